@@ -1,0 +1,21 @@
+"""pytest set-up shared by every Python test: import paths and where the built programs are."""
+import os
+import pathlib
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+@pytest.fixture(scope="session")
+def bindir() -> pathlib.Path:
+    """Folder of the host programs (make passes NAVCTL_BIN; default build/host/bin)."""
+    return pathlib.Path(os.environ.get("NAVCTL_BIN", ROOT / "build" / "host" / "bin")).resolve()
+
+
+@pytest.fixture(scope="session")
+def root() -> pathlib.Path:
+    return ROOT
