@@ -1,0 +1,514 @@
+/*
+ * apf.c - APF planner with virtual targets (SPEC section 2). See apf.h for the contract.
+ * Arithmetic follows SPEC section 0: norms are sqrt of sequential sums, expressions are
+ * evaluated as SPEC writes them (left to right), no hypot, no fused multiply-add.
+ * Values that SPEC computes per source but that do not depend on the source (1/Po,
+ * pow(rho_g, n), pow(rho_g, n - 1), (0.5*n)*beta, Xg - X) are computed once per step:
+ * the same operations on the same operands, so the same bits.
+ */
+#include "apf.h"
+
+#include <math.h>
+
+/* Largest of a and b; returns a when they compare equal (as Python's max(a, b)). */
+static navctl_real_t rmax(navctl_real_t a, navctl_real_t b)
+{
+    return (b > a) ? b : a;
+}
+
+/* sqrt of the sequential sum of squares of v[0..dim-1]. */
+static navctl_real_t norm_n(int dim, const navctl_real_t *v)
+{
+    navctl_real_t s = v[0] * v[0] + v[1] * v[1];
+    if (dim == 3) s = s + v[2] * v[2];
+    return NV_SQRT(s);
+}
+
+/* |a - b| over dim values. */
+static navctl_real_t dist_n(int dim, const navctl_real_t *a, const navctl_real_t *b)
+{
+    navctl_real_t d[3] = {a[0] - b[0], a[1] - b[1], 0};
+    if (dim == 3) d[2] = a[2] - b[2];
+    return norm_n(dim, d);
+}
+
+static bool finite_n(int dim, const navctl_real_t *v)
+{
+    for (int i = 0; i < dim; i++) {
+        if (!NV_ISFINITE(v[i])) return false;
+    }
+    return true;
+}
+
+static bool uses_vt(apf_method_t m)
+{
+    return m == APF_CONV_VT || m == APF_EXP_VT;
+}
+
+void apf_config_default(apf_config_t *cfg)
+{
+    if (cfg == NULL) return;
+    cfg->method = APF_GNRON;
+    cfg->dim = 2;
+    cfg->kappa = NV_R(15.0);
+    cfg->beta = NV_R(3.0);
+    cfg->Po = NV_R(2.0);
+    cfg->step = NV_R(0.2);
+    cfg->J = 600;
+    cfg->alpha = NV_R(0.3);
+    cfg->d = APF_DERIVED;
+    cfg->n = NV_R(2.0);
+    cfg->lm_ratio = NV_R(0.5);
+    cfg->lm_cos = NV_R(-0.9);
+    cfg->vt_side = APF_SIDE_CCW;
+    cfg->vt_turn_deg = NV_R(90.0);
+    cfg->vt_timeout = NV_R(2.0);
+    cfg->goal_tol = APF_DERIVED;
+    cfg->turn_deg = NV_R(10.0);
+}
+
+/* finite and > 0 */
+static bool pos(navctl_real_t x)
+{
+    return NV_ISFINITE(x) && x > 0;
+}
+
+/* finite and >= 0 */
+static bool nonneg(navctl_real_t x)
+{
+    return NV_ISFINITE(x) && x >= 0;
+}
+
+navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
+{
+    if (cfg == NULL) return NAVCTL_E_NULL;
+    if (cfg->method != APF_TRADITIONAL && cfg->method != APF_GNRON &&
+        cfg->method != APF_CONV_VT && cfg->method != APF_EXP_VT) return NAVCTL_E_P_METHOD;
+    if (cfg->dim != 2 && cfg->dim != 3) return NAVCTL_E_P_DIM;
+    if (!pos(cfg->kappa)) return NAVCTL_E_P_KAPPA;
+    if (!nonneg(cfg->beta)) return NAVCTL_E_P_APF_BETA;
+    if (!pos(cfg->Po)) return NAVCTL_E_P_PO;
+    if (!pos(cfg->step)) return NAVCTL_E_P_STEP;
+    if (cfg->J < 1 || cfg->J > APF_J_MAX) return NAVCTL_E_P_J;
+    if (!pos(cfg->alpha)) return NAVCTL_E_P_APF_ALPHA;
+    if (!isnan(cfg->d) && !pos(cfg->d)) return NAVCTL_E_P_D;
+    if (!nonneg(cfg->n)) return NAVCTL_E_P_N;
+    if (!pos(cfg->lm_ratio)) return NAVCTL_E_P_LM_RATIO;
+    if (!(NV_ISFINITE(cfg->lm_cos) && cfg->lm_cos >= -1 && cfg->lm_cos <= 1)) return NAVCTL_E_P_LM_COS;
+    if (cfg->vt_side != APF_SIDE_CCW && cfg->vt_side != APF_SIDE_CW) return NAVCTL_E_P_VT_SIDE;
+    if (!NV_ISFINITE(cfg->vt_turn_deg)) return NAVCTL_E_P_VT_TURN_DEG;
+    if (!pos(cfg->vt_timeout)) return NAVCTL_E_P_VT_TIMEOUT;
+    if (!isnan(cfg->goal_tol) && !pos(cfg->goal_tol)) return NAVCTL_E_P_GOAL_TOL;
+    if (!(NV_ISFINITE(cfg->turn_deg) && cfg->turn_deg > 0 && cfg->turn_deg < 180)) return NAVCTL_E_P_TURN_DEG;
+    if (resolved != NULL) {
+        *resolved = *cfg;
+        if (isnan(resolved->d)) resolved->d = cfg->Po;
+        if (isnan(resolved->goal_tol)) resolved->goal_tol = cfg->step;
+    }
+    return NAVCTL_OK;
+}
+
+/* Clears the run state (not the task). */
+static void run_clear(apf_t *p)
+{
+    for (int i = 0; i < 3; i++) p->G[i] = 0;
+    p->lifetime = 0;
+    p->j = 0;
+    p->n_vt = 0;
+    p->g_active = false;
+    p->finished = false;
+    p->status = APF_MOVING;
+}
+
+navctl_status_t apf_configure(apf_t *p, const apf_config_t *cfg)
+{
+    if (p == NULL || cfg == NULL) return NAVCTL_E_NULL;
+    apf_config_t r;
+    navctl_status_t st = apf_validate(cfg, &r);
+    if (st != NAVCTL_OK) return st;
+    p->cfg = r;
+    for (int i = 0; i < 3; i++) {
+        p->start[i] = 0;
+        p->goal[i] = 0;
+    }
+    run_clear(p);
+    p->configured = true;
+    p->has_task = false;
+    return NAVCTL_OK;
+}
+
+navctl_status_t apf_set_task(apf_t *p, const navctl_real_t *start, const navctl_real_t *goal)
+{
+    if (p == NULL || start == NULL || goal == NULL) return NAVCTL_E_NULL;
+    if (!p->configured) return NAVCTL_E_STATE;
+    int dim = p->cfg.dim;
+    if (!finite_n(dim, start)) return NAVCTL_E_P_START;
+    if (!finite_n(dim, goal)) return NAVCTL_E_P_GOAL;
+    for (int i = 0; i < 3; i++) {
+        p->start[i] = (i < dim) ? start[i] : 0;
+        p->goal[i] = (i < dim) ? goal[i] : 0;
+    }
+    run_clear(p);
+    p->has_task = true;
+    return NAVCTL_OK;
+}
+
+navctl_status_t apf_reset(apf_t *p)
+{
+    if (p == NULL) return NAVCTL_E_NULL;
+    if (!p->configured || !p->has_task) return NAVCTL_E_STATE;
+    run_clear(p);
+    return NAVCTL_OK;
+}
+
+/* Attraction at X toward target T (SPEC "Forces"): traditional -kappa*D; the other methods
+ * -kappa*D inside d, else ((-d*kappa)*D)/r. */
+static void attraction(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t *T,
+                       navctl_real_t F[3])
+{
+    int dim = c->dim;
+    navctl_real_t D[3] = {X[0] - T[0], X[1] - T[1], 0};
+    if (dim == 3) D[2] = X[2] - T[2];
+    if (c->method == APF_TRADITIONAL) {
+        for (int i = 0; i < 3; i++) F[i] = -c->kappa * D[i];
+        if (dim == 2) F[2] = 0;
+        return;
+    }
+    navctl_real_t r = norm_n(dim, D);
+    if (r <= c->d) {
+        for (int i = 0; i < 3; i++) F[i] = -c->kappa * D[i];
+    } else {
+        navctl_real_t k = -c->d * c->kappa;
+        for (int i = 0; i < 3; i++) F[i] = (k * D[i]) / r;
+    }
+    if (dim == 2) F[2] = 0;
+}
+
+/* Whole repulsion at X from the sources (SPEC "Forces"); rho_g = |X - Xg|, gd = Xg - X. */
+static void repulsion(const apf_config_t *c, const navctl_real_t *X,
+                      const navctl_real_t (*src)[3], size_t n, navctl_real_t rho_g,
+                      const navctl_real_t gd[3], navctl_real_t F[3])
+{
+    const navctl_real_t Po = c->Po;
+    const navctl_real_t inv_Po = NV_R(1.0) / Po;
+    const navctl_real_t beta = c->beta;
+    const navctl_real_t x0 = X[0], x1 = X[1];
+    navctl_real_t f0 = 0, f1 = 0, f2 = 0;
+
+    if (c->method == APF_TRADITIONAL) {
+        if (c->dim == 2) {
+            for (size_t k = 0; k < n; k++) {
+                navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];
+                navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);
+                if (!(rho <= Po)) continue;
+                rho = rmax(rho, APF_RHO_MIN);
+                navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+                navctl_real_t m1 = (beta * w) / (rho * rho);
+                f0 = f0 + (m1 * d0) / rho;
+                f1 = f1 + (m1 * d1) / rho;
+            }
+        } else {
+            const navctl_real_t x2 = X[2];
+            for (size_t k = 0; k < n; k++) {
+                navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];
+                navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);
+                if (!(rho <= Po)) continue;
+                rho = rmax(rho, APF_RHO_MIN);
+                navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+                navctl_real_t m1 = (beta * w) / (rho * rho);
+                f0 = f0 + (m1 * d0) / rho;
+                f1 = f1 + (m1 * d1) / rho;
+                f2 = f2 + (m1 * d2) / rho;
+            }
+        }
+        F[0] = f0; F[1] = f1; F[2] = f2;
+        return;
+    }
+
+    /* gnron and the virtual-target methods */
+    const navctl_real_t pg_n = NV_POW(rho_g, c->n);
+    const bool second = rho_g > 0;
+    const navctl_real_t pg_n1 = second ? NV_POW(rho_g, c->n - NV_R(1.0)) : 0;
+    const navctl_real_t hb = (NV_R(0.5) * c->n) * beta;
+    const navctl_real_t g0 = gd[0], g1 = gd[1], g2 = gd[2];
+    if (c->dim == 2) {
+        for (size_t k = 0; k < n; k++) {
+            navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];
+            navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);
+            if (!(rho <= Po)) continue;
+            rho = rmax(rho, APF_RHO_MIN);
+            navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+            navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
+            f0 = f0 + (m1 * d0) / rho;
+            f1 = f1 + (m1 * d1) / rho;
+            if (second) {
+                navctl_real_t m2 = ((hb * w) * w) * pg_n1;
+                f0 = f0 + (m2 * g0) / rho_g;
+                f1 = f1 + (m2 * g1) / rho_g;
+            }
+        }
+    } else {
+        const navctl_real_t x2 = X[2];
+        for (size_t k = 0; k < n; k++) {
+            navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];
+            navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);
+            if (!(rho <= Po)) continue;
+            rho = rmax(rho, APF_RHO_MIN);
+            navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+            navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
+            f0 = f0 + (m1 * d0) / rho;
+            f1 = f1 + (m1 * d1) / rho;
+            f2 = f2 + (m1 * d2) / rho;
+            if (second) {
+                navctl_real_t m2 = ((hb * w) * w) * pg_n1;
+                f0 = f0 + (m2 * g0) / rho_g;
+                f1 = f1 + (m2 * g1) / rho_g;
+                f2 = f2 + (m2 * g2) / rho_g;
+            }
+        }
+    }
+    F[0] = f0; F[1] = f1; F[2] = f2;
+}
+
+/* Local-minimum test 3.3.2 (SPEC reading): magnitudes within lm_ratio and forces opposed. */
+static bool local_minimum(const apf_config_t *c, const navctl_real_t Fa[3], const navctl_real_t Fr[3])
+{
+    int dim = c->dim;
+    navctl_real_t na = norm_n(dim, Fa), nr = norm_n(dim, Fr);
+    if (na == 0 || nr == 0) return false;
+    navctl_real_t dot = Fa[0] * Fr[0] + Fa[1] * Fr[1];
+    if (dim == 3) dot = dot + Fa[2] * Fr[2];
+    bool mag = NV_FABS(na - nr) / na < c->lm_ratio;
+    bool opp = dot / (na * nr) <= c->lm_cos;
+    return mag && opp;
+}
+
+/* Escape direction e (unit) from the attraction Fa (non-zero). */
+static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], navctl_real_t e[3])
+{
+    int dim = c->dim;
+    navctl_real_t na = norm_n(dim, Fa);
+    navctl_real_t a[3] = {Fa[0] / na, Fa[1] / na, 0};
+    if (dim == 3) a[2] = Fa[2] / na;
+    navctl_real_t perp[3];
+    if (dim == 2) {
+        perp[0] = -a[1]; perp[1] = a[0]; perp[2] = 0;
+    } else {
+        navctl_real_t h[3] = {-a[1], a[0], 0};
+        navctl_real_t hn = norm_n(3, h);
+        if (hn <= APF_DIR_EPS) {
+            perp[0] = 1; perp[1] = 0; perp[2] = 0;
+        } else {
+            for (int i = 0; i < 3; i++) perp[i] = h[i] / hn;
+        }
+    }
+    if (c->vt_side == APF_SIDE_CW) {
+        for (int i = 0; i < 3; i++) perp[i] = -perp[i];
+    }
+    if (c->vt_turn_deg == 90) {
+        for (int i = 0; i < 3; i++) e[i] = perp[i];
+        return;
+    }
+    navctl_real_t t = (c->vt_turn_deg * NAVCTL_PI) / NV_R(180.0);
+    navctl_real_t ct = NV_COS(t), stt = NV_SIN(t);
+    navctl_real_t v[3];
+    for (int i = 0; i < 3; i++) v[i] = ct * a[i] + stt * perp[i];
+    navctl_real_t vn = norm_n(dim, v);
+    for (int i = 0; i < 3; i++) e[i] = v[i] / vn;
+    if (dim == 2) e[2] = 0;
+}
+
+/* Virtual target at X along e: 3.3.3 (conv_vt) or 3.3.6 (exp_vt). */
+static void virtual_target(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t e[3],
+                           navctl_real_t G[3])
+{
+    G[2] = 0;
+    for (int i = 0; i < c->dim; i++) {
+        if (c->method == APF_EXP_VT) {
+            G[i] = X[i] + ((c->Po * e[i]) * NV_EXP(NV_ATAN(NAVCTL_PI * NV_FABS(X[i])))) * c->alpha;
+        } else {
+            G[i] = X[i] + c->Po * e[i];
+        }
+    }
+}
+
+/* Lifetime ceil(vt_timeout*|G - X|/l - guard), capped at J + 1 (a cap that is never reached
+ * within one plan; it also catches NaN). */
+static long vt_lifetime(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t G[3])
+{
+    navctl_real_t gx = dist_n(c->dim, G, X);
+    navctl_real_t v = NV_CEIL((c->vt_timeout * gx) / c->step - APF_LIFETIME_GUARD);
+    navctl_real_t cap = (navctl_real_t)c->J + NV_R(1.0);
+    if (!(v < cap)) return c->J + 1;
+    if (v < 0) return 0;
+    return (long)v;
+}
+
+navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (*sources)[3],
+                         size_t n_sources, apf_step_out_t *out)
+{
+    if (p == NULL || X == NULL || out == NULL) return NAVCTL_E_NULL;
+    if (n_sources > 0 && sources == NULL) return NAVCTL_E_NULL;
+    if (!p->configured || !p->has_task || p->finished) return NAVCTL_E_STATE;
+    if (n_sources > APF_SOURCE_CAPACITY) return NAVCTL_E_CAPACITY;
+    const apf_config_t *c = &p->cfg;
+    const int dim = c->dim;
+    if (!finite_n(dim, X)) return NAVCTL_E_NONFINITE;
+    for (size_t k = 0; k < n_sources; k++) {
+        if (!finite_n(dim, sources[k])) return NAVCTL_E_NONFINITE;
+    }
+
+    apf_step_out_t o;
+    for (int i = 0; i < 3; i++) {
+        o.next[i] = (i < dim) ? X[i] : 0;
+        o.vt[i] = 0;
+        o.F[i] = 0;
+    }
+    o.vt_created = false;
+    o.vt_active = false;
+    o.j = p->j;
+
+    /* goal test (inside the loop and after it: the same test) */
+    navctl_real_t Dg[3] = {X[0] - p->goal[0], X[1] - p->goal[1], 0};
+    if (dim == 3) Dg[2] = X[2] - p->goal[2];
+    navctl_real_t rho_g = norm_n(dim, Dg);
+    if (rho_g <= c->goal_tol || p->j >= c->J) {
+        o.status = (rho_g <= c->goal_tol) ? APF_REACHED : APF_MAX_STEPS;
+        p->finished = true;
+        p->status = o.status;
+        *out = o;
+        return NAVCTL_OK;
+    }
+    const long j = p->j + 1;
+
+    navctl_real_t gd[3] = {p->goal[0] - X[0], p->goal[1] - X[1], 0};
+    if (dim == 3) gd[2] = p->goal[2] - X[2];
+    navctl_real_t Frep[3];
+    repulsion(c, X, sources, n_sources, rho_g, gd, Frep);
+
+    bool g_active = p->g_active;
+    navctl_real_t G[3] = {p->G[0], p->G[1], p->G[2]};
+    long lifetime = p->lifetime;
+    if (g_active && (dist_n(dim, X, G) <= c->step || lifetime <= 0)) g_active = false;
+
+    navctl_real_t Fatt[3] = {0, 0, 0};
+    if (!g_active) {
+        attraction(c, X, p->goal, Fatt);
+        if (uses_vt(c->method) && local_minimum(c, Fatt, Frep)) {
+            navctl_real_t e[3];
+            escape_direction(c, Fatt, e);
+            virtual_target(c, X, e, G);
+            lifetime = vt_lifetime(c, X, G);
+            g_active = true;
+            o.vt_created = true;
+        }
+    }
+    if (g_active) {
+        attraction(c, X, G, Fatt);
+        lifetime -= 1;
+        o.vt_active = true;
+        for (int i = 0; i < dim; i++) o.vt[i] = G[i];
+    }
+
+    navctl_real_t F[3] = {Fatt[0] + Frep[0], Fatt[1] + Frep[1], 0};
+    if (dim == 3) F[2] = Fatt[2] + Frep[2];
+    navctl_real_t nF = norm_n(dim, F);
+    o.j = j;
+    for (int i = 0; i < 3; i++) o.F[i] = F[i];
+
+    bool stuck = !(nF > 0) || !NV_ISFINITE(nF) || !finite_n(dim, F);
+    if (stuck) {
+        o.status = APF_STUCK;
+    } else {
+        for (int i = 0; i < dim; i++) {
+            o.next[i] = X[i] + (c->step * F[i]) / nF;
+        }
+        if (!finite_n(dim, o.next)) return NAVCTL_E_NUMERIC;
+        o.status = APF_MOVING;
+    }
+
+    /* commit */
+    p->j = j;
+    p->g_active = g_active;
+    for (int i = 0; i < 3; i++) p->G[i] = g_active ? G[i] : 0;
+    p->lifetime = g_active ? lifetime : 0;
+    if (o.vt_created) p->n_vt += 1;
+    p->status = o.status;
+    if (stuck) p->finished = true;
+    *out = o;
+    return NAVCTL_OK;
+}
+
+void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl_real_t src[3])
+{
+    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
+    navctl_real_t z = X[2];
+    navctl_real_t zc = (z < c->z0) ? c->z0 : ((z > c->z1) ? c->z1 : z);
+    bool inside = q <= c->r && c->z0 <= z && z <= c->z1;
+    if (!inside) {
+        if (q > c->r) {
+            src[0] = c->cx + (c->r * dx) / q;
+            src[1] = c->cy + (c->r * dy) / q;
+        } else {
+            src[0] = X[0];
+            src[1] = X[1];
+        }
+        src[2] = zc;
+        return;
+    }
+    navctl_real_t nx = 1, ny = 0;
+    if (q != 0) {
+        nx = dx / q;
+        ny = dy / q;
+    }
+    navctl_real_t m = rmax(c->r - q, APF_CYL_INSIDE_MIN);
+    src[0] = X[0] - m * nx;
+    src[1] = X[1] - m * ny;
+    src[2] = X[2]; /* n_out has no z component */
+}
+
+bool apf_cylinder_inside(const apf_cylinder_t *c, const navctl_real_t *X)
+{
+    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
+    return q <= c->r && c->z0 <= X[2] && X[2] <= c->z1;
+}
+
+navctl_real_t apf_cylinder_clearance(const apf_cylinder_t *c, const navctl_real_t *X)
+{
+    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
+    navctl_real_t dr = q - c->r;
+    navctl_real_t dz = rmax(c->z0 - X[2], X[2] - c->z1);
+    if (dr <= 0 && dz <= 0) return rmax(dr, dz);
+    navctl_real_t pr = rmax(dr, 0), pz = rmax(dz, 0);
+    return NV_SQRT(pr * pr + pz * pz);
+}
+
+navctl_real_t apf_point_clearance(int dim, const navctl_real_t *X, const navctl_real_t *P)
+{
+    return dist_n(dim == 3 ? 3 : 2, X, P);
+}
+
+bool apf_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
+                     size_t n_points, const apf_cylinder_t *cyls, size_t n_cyls,
+                     size_t *bad_index)
+{
+    int dn = (dim == 3) ? 3 : 2;
+    for (size_t k = 0; k < n_points; k++) {
+        if (!(apf_point_clearance(dn, X, points + k * (size_t)dn) > APF_ENDPOINT_EPS)) {
+            if (bad_index != NULL) *bad_index = k;
+            return false;
+        }
+    }
+    if (dn == 3) {
+        for (size_t k = 0; k < n_cyls; k++) {
+            if (apf_cylinder_inside(&cyls[k], X)) {
+                if (bad_index != NULL) *bad_index = n_points + k;
+                return false;
+            }
+        }
+    }
+    return true;
+}
