@@ -94,7 +94,7 @@ $(HOST)/bin/navctl-%: $(HOST)/obj/firmware/ports/linux/%_main.o $(PORT_OBJ) $(PL
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 # The README's "embedding the tracker" example, built and run by make test.
-$(EXAMPLE): $(HOST)/obj/examples/embed_tracker.o $(CORE_OBJ)
+$(EXAMPLE): $(HOST)/obj/firmware/examples/embed_tracker.o $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 

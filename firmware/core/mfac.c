@@ -9,6 +9,15 @@
 
 static bool is_finite(navctl_real_t x) { return NV_ISFINITE(x) != 0; }
 
+/* True when a, b and c are all finite: x*0 is 0 for finite x and NaN for NaN or +-Inf, and a NaN
+ * survives the sum (IEEE arithmetic; the project never builds with -ffast-math). One compare
+ * instead of three classifications on the hot path. */
+static bool all_finite3(navctl_real_t a, navctl_real_t b, navctl_real_t c)
+{
+    const navctl_real_t z = NV_R(0.0);
+    return (a * z + b * z + c * z) == z;
+}
+
 void mfac_config_default(mfac_config_t *cfg)
 {
     if (cfg == NULL) return;
@@ -68,7 +77,17 @@ navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg)
     if (t == NULL) return NAVCTL_E_NULL;
     navctl_status_t s = mfac_validate(cfg);
     if (s != NAVCTL_OK) return s;
-    t->cfg = *cfg;
+    /* field by field: the struct's padding bytes stay as they were (deterministic images) */
+    t->cfg.law = cfg->law;
+    t->cfg.eta = cfg->eta;
+    t->cfg.rho = cfg->rho;
+    t->cfg.lambda = cfg->lambda;
+    t->cfg.mu = cfg->mu;
+    t->cfg.alpha = cfg->alpha;
+    t->cfg.beta = cfg->beta;
+    t->cfg.phi1 = cfg->phi1;
+    t->cfg.eps = cfg->eps;
+    t->cfg.K = cfg->K;
     t->configured = true;
     t->u_last = NV_R(0.0);
     t->n = 1u;
@@ -110,28 +129,28 @@ navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, nav
     }
     *u = t->u_last;
     if (!t->configured || t->k < 1u || t->k > t->cfg.K) return NAVCTL_E_STATE;
-    if (!is_finite(y) || !is_finite(yd_next)) return NAVCTL_E_NONFINITE;
+    if (!all_finite3(y, yd_next, NV_R(0.0))) return NAVCTL_E_NONFINITE;
 
     const mfac_config_t *c = &t->cfg;
     const uint32_t k = t->k;
+    const navctl_real_t du = t->ub1 - t->ub2; /* ub[k-1] - ub[k-2] */
     navctl_real_t phi;
     navctl_real_t e_k = NV_R(0.0);
     if (k == 1u) {
         phi = c->phi1;
     } else {
         e_k = t->yd1 - y;
-        const navctl_real_t du = t->ub1 - t->ub2;
         const navctl_real_t dy = y - t->y1;
         phi = t->phi + ((c->eta * du) / den_estimator(c, du)) * (dy - t->phi * du);
     }
-    const bool reset = (k >= 3u) && (phi <= c->eps || NV_FABS(t->ub1 - t->ub2) <= c->eps);
+    const bool reset = (k >= 3u) && (phi <= c->eps || NV_FABS(du) <= c->eps);
     navctl_real_t uf = NV_R(0.0);
     if (t->n > 1u) uf = t->uf_prev[k] + c->beta * t->e_prev[k + 1u];
     navctl_real_t ub = NV_R(0.0);
     if (k > 1u) ub = t->ub1 + ((c->rho * phi) / den_control(c, phi)) * (yd_next - y);
     if (reset) phi = c->phi1;
     const navctl_real_t uk = uf + ub;
-    if (!is_finite(uk) || !is_finite(phi) || !is_finite(e_k)) return NAVCTL_E_NUMERIC;
+    if (!all_finite3(uk, phi, e_k)) return NAVCTL_E_NUMERIC;
 
     /* commit */
     if (k > 1u) t->e[k] = e_k;
