@@ -20,7 +20,7 @@ static bool all_finite3(navctl_real_t a, navctl_real_t b, navctl_real_t c)
 
 void mfac_config_default(mfac_config_t *cfg)
 {
-    if (cfg == NULL) return;
+    if (cfg == NULL) { return; }
     cfg->law = MFAC_LAW_CONVENTIONAL;
     cfg->eta = NV_R(1.0);
     cfg->rho = NV_R(0.2);
@@ -38,17 +38,17 @@ static bool nonneg(navctl_real_t x) { return is_finite(x) && x >= NV_R(0.0); }
 
 navctl_status_t mfac_validate(const mfac_config_t *cfg)
 {
-    if (cfg == NULL) return NAVCTL_E_NULL;
-    if (cfg->law != MFAC_LAW_CONVENTIONAL && cfg->law != MFAC_LAW_EXPONENTIAL) return NAVCTL_E_P_LAW;
-    if (!positive(cfg->eta)) return NAVCTL_E_P_ETA;
-    if (!positive(cfg->rho)) return NAVCTL_E_P_RHO;
-    if (!positive(cfg->lambda)) return NAVCTL_E_P_LAMBDA;
-    if (!positive(cfg->mu)) return NAVCTL_E_P_MU;
-    if (!nonneg(cfg->alpha)) return NAVCTL_E_P_ALPHA;
-    if (!nonneg(cfg->beta)) return NAVCTL_E_P_BETA;
-    if (!is_finite(cfg->phi1) || cfg->phi1 == NV_R(0.0)) return NAVCTL_E_P_PHI1;
-    if (!nonneg(cfg->eps)) return NAVCTL_E_P_EPS;
-    if (cfg->K < 2u || cfg->K > MFAC_K_CAPACITY) return NAVCTL_E_P_K;
+    if (cfg == NULL) { return NAVCTL_E_NULL; }
+    if (cfg->law != MFAC_LAW_CONVENTIONAL && cfg->law != MFAC_LAW_EXPONENTIAL) { return NAVCTL_E_P_LAW; }
+    if (!positive(cfg->eta)) { return NAVCTL_E_P_ETA; }
+    if (!positive(cfg->rho)) { return NAVCTL_E_P_RHO; }
+    if (!positive(cfg->lambda)) { return NAVCTL_E_P_LAMBDA; }
+    if (!positive(cfg->mu)) { return NAVCTL_E_P_MU; }
+    if (!nonneg(cfg->alpha)) { return NAVCTL_E_P_ALPHA; }
+    if (!nonneg(cfg->beta)) { return NAVCTL_E_P_BETA; }
+    if (!is_finite(cfg->phi1) || cfg->phi1 == NV_R(0.0)) { return NAVCTL_E_P_PHI1; }
+    if (!nonneg(cfg->eps)) { return NAVCTL_E_P_EPS; }
+    if (cfg->K < 2u || cfg->K > MFAC_K_CAPACITY) { return NAVCTL_E_P_K; }
     return NAVCTL_OK;
 }
 
@@ -74,9 +74,9 @@ static void start_iteration(mfac_t *t)
 
 navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg)
 {
-    if (t == NULL) return NAVCTL_E_NULL;
+    if (t == NULL) { return NAVCTL_E_NULL; }
     navctl_status_t s = mfac_validate(cfg);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     /* field by field: the struct's padding bytes stay as they were (deterministic images) */
     t->cfg.law = cfg->law;
     t->cfg.eta = cfg->eta;
@@ -98,8 +98,8 @@ navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg)
 
 navctl_status_t mfac_reset(mfac_t *t)
 {
-    if (t == NULL) return NAVCTL_E_NULL;
-    if (!t->configured) return NAVCTL_E_STATE;
+    if (t == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured) { return NAVCTL_E_STATE; }
     t->u_last = NV_R(0.0);
     t->n = 1u;
     clear_memory(t);
@@ -110,26 +110,26 @@ navctl_status_t mfac_reset(mfac_t *t)
 /* Control denominator Dc(phi) of the configured law. */
 static navctl_real_t den_control(const mfac_config_t *c, navctl_real_t phi)
 {
-    if (c->law == MFAC_LAW_CONVENTIONAL) return c->lambda + c->alpha * (phi * phi);
+    if (c->law == MFAC_LAW_CONVENTIONAL) { return c->lambda + c->alpha * (phi * phi); }
     return c->lambda + c->alpha * NV_EXP(-NV_ATAN(NAVCTL_PI * NV_FABS(phi)));
 }
 
 /* Estimator denominator De(du) of the configured law. */
 static navctl_real_t den_estimator(const mfac_config_t *c, navctl_real_t du)
 {
-    if (c->law == MFAC_LAW_CONVENTIONAL) return c->mu + c->alpha * (du * du);
+    if (c->law == MFAC_LAW_CONVENTIONAL) { return c->mu + c->alpha * (du * du); }
     return c->mu + c->alpha * NV_EXP(-NV_ATAN(NAVCTL_PI * NV_FABS(du)));
 }
 
 navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, navctl_real_t *u)
 {
     if (t == NULL || u == NULL) {
-        if (u != NULL) *u = NV_R(0.0);
+        if (u != NULL) { *u = NV_R(0.0); }
         return NAVCTL_E_NULL;
     }
     *u = t->u_last;
-    if (!t->configured || t->k < 1u || t->k > t->cfg.K) return NAVCTL_E_STATE;
-    if (!all_finite3(y, yd_next, NV_R(0.0))) return NAVCTL_E_NONFINITE;
+    if (!t->configured || t->k < 1u || t->k > t->cfg.K) { return NAVCTL_E_STATE; }
+    if (!all_finite3(y, yd_next, NV_R(0.0))) { return NAVCTL_E_NONFINITE; }
 
     const mfac_config_t *c = &t->cfg;
     const uint32_t k = t->k;
@@ -145,15 +145,15 @@ navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, nav
     }
     const bool reset = (k >= 3u) && (phi <= c->eps || NV_FABS(du) <= c->eps);
     navctl_real_t uf = NV_R(0.0);
-    if (t->n > 1u) uf = t->uf_prev[k] + c->beta * t->e_prev[k + 1u];
+    if (t->n > 1u) { uf = t->uf_prev[k] + c->beta * t->e_prev[k + 1u]; }
     navctl_real_t ub = NV_R(0.0);
-    if (k > 1u) ub = t->ub1 + ((c->rho * phi) / den_control(c, phi)) * (yd_next - y);
-    if (reset) phi = c->phi1;
+    if (k > 1u) { ub = t->ub1 + ((c->rho * phi) / den_control(c, phi)) * (yd_next - y); }
+    if (reset) { phi = c->phi1; }
     const navctl_real_t uk = uf + ub;
-    if (!all_finite3(uk, phi, e_k)) return NAVCTL_E_NUMERIC;
+    if (!all_finite3(uk, phi, e_k)) { return NAVCTL_E_NUMERIC; }
 
     /* commit */
-    if (k > 1u) t->e[k] = e_k;
+    if (k > 1u) { t->e[k] = e_k; }
     t->uf[k] = uf;
     t->phi = phi;
     t->ub2 = t->ub1;
@@ -168,11 +168,11 @@ navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, nav
 
 navctl_status_t mfac_end_iteration(mfac_t *t, navctl_real_t y_last)
 {
-    if (t == NULL) return NAVCTL_E_NULL;
-    if (!t->configured || t->k != t->cfg.K + 1u) return NAVCTL_E_STATE;
-    if (!is_finite(y_last)) return NAVCTL_E_NONFINITE;
+    if (t == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->k != t->cfg.K + 1u) { return NAVCTL_E_STATE; }
+    if (!is_finite(y_last)) { return NAVCTL_E_NONFINITE; }
     const navctl_real_t e_last = t->yd1 - y_last;
-    if (!is_finite(e_last)) return NAVCTL_E_NUMERIC;
+    if (!is_finite(e_last)) { return NAVCTL_E_NUMERIC; }
     t->e[t->cfg.K + 1u] = e_last;
     for (uint32_t i = 0u; i <= t->cfg.K + 1u; ++i) {
         t->uf_prev[i] = t->uf[i];
@@ -188,14 +188,14 @@ navctl_status_t mfac_end_iteration(mfac_t *t, navctl_real_t y_last)
 navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
                            navctl_real_t *mse, navctl_real_t *max_abs_e)
 {
-    if (e == NULL || mse == NULL || max_abs_e == NULL) return NAVCTL_E_NULL;
-    if (n == 0u || !(divisor > NV_R(0.0))) return NAVCTL_E_RANGE;
+    if (e == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
+    if (n == 0u || !(divisor > NV_R(0.0))) { return NAVCTL_E_RANGE; }
     navctl_real_t sum = NV_R(0.0);
     navctl_real_t mx = NV_R(0.0);
     for (size_t i = 0u; i < n; ++i) {
         sum = sum + e[i] * e[i];
         const navctl_real_t a = NV_FABS(e[i]);
-        if (a > mx) mx = a;
+        if (a > mx) { mx = a; }
     }
     *mse = sum / divisor;
     *max_abs_e = mx;
@@ -204,13 +204,13 @@ navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divis
 
 navctl_status_t mfac_last_metrics(const mfac_t *t, navctl_real_t *mse, navctl_real_t *max_abs_e)
 {
-    if (t == NULL || mse == NULL || max_abs_e == NULL) return NAVCTL_E_NULL;
-    if (!t->configured || t->n < 2u) return NAVCTL_E_STATE;
+    if (t == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->n < 2u) { return NAVCTL_E_STATE; }
     return navctl_mse(&t->e_prev[2], t->cfg.K, (navctl_real_t)t->cfg.K, mse, max_abs_e);
 }
 
 uint32_t mfac_iterations_done(const mfac_t *t)
 {
-    if (t == NULL || !t->configured) return 0u;
+    if (t == NULL || !t->configured) { return 0u; }
     return t->n - 1u;
 }

@@ -56,11 +56,11 @@ int main(int argc, char **argv)
     const double t0 = now_ns();
     for (long s = 0; s < steps; ++s) {
         double u;
-        if (mfac_step(&g_t, y, yd[k], &u) != NAVCTL_OK) return 3;
+        if (mfac_step(&g_t, y, yd[k], &u) != NAVCTL_OK) { free(us); return 3; }
         if (us) us[s] = u;
         y = tracking_plant_step(&plant, k, y, u);
         if (++k > cfg.K) {
-            if (mfac_end_iteration(&g_t, y) != NAVCTL_OK) return 3;
+            if (mfac_end_iteration(&g_t, y) != NAVCTL_OK) { free(us); return 3; }
             y = 0.0;
             k = 1;
         }
@@ -73,7 +73,7 @@ int main(int argc, char **argv)
         k = 1;
         const double t1 = now_ns();
         for (long s = 0; s < steps; ++s) {
-            y2 = tracking_plant_step(&plant, k, y2, us[s]);
+            y2 = tracking_plant_step(&plant, k, y2, us[s]); /* NOLINT(clang-analyzer-core.NullDereference): us is set when timed */
             checksum += y2;
             if (++k > cfg.K) { y2 = 0.0; k = 1; }
         }
