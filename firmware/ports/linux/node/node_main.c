@@ -1,0 +1,243 @@
+/*
+ * node_main.c - navctl-node: the firmware as its own process. Runs the tracker (firmware/core)
+ * in the lockstep loop (firmware/loop/node) against a plant process over LCM (lcm_port).
+ * Exit: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost, 5 transport error
+ * (or interrupted), 6 configuration mismatch.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "channels.h"
+#include "cli.h"
+#include "lcm_port.h"
+#include "mfac.h"
+#include "node.h"
+
+static node_t g_node; /* ~33 kB: static storage, owned by this port */
+
+typedef struct {
+    const char *url;
+    const char *log_path;
+    const char *experiment_id;
+    int quiet;
+    char config_text[512];
+} node_opts_t;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: navctl-node [options]   (options in any order; --name=value also works)\n"
+        "Runs the ILC-MFAC tracker as a node in lockstep with a plant process over LCM.\n"
+        "tracker (same as navctl-track):\n"
+        "  --law conventional|exponential   control law (default conventional)\n"
+        "  --alpha A --eta E --rho R --lambda L --mu M --beta B --phi1 P --eps X\n"
+        "                                   tracker parameters (SPEC defaults 1 1 0.2 1 2 0.4 0.4 0.01)\n"
+        "  --K N                            steps per iteration (default 500, max %u)\n"
+        "  --iterations N                   iterations to run (default 100)\n"
+        "  --diverge-limit Y                |y| above this ends the run as diverged (default 1e6)\n"
+        "protocol and transport:\n"
+        "  --lcm-url URL                    LCM URL (default %s; udpm only in a\n"
+        "                                   private network namespace)\n"
+        "  --log FILE                       the node's own LCM event log (every message in and out)\n"
+        "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
+        "  --timeout-ms N                   plant lost after N ms without an answer (default 5000)\n"
+        "  --experiment-id ID               experiment identity, part of the hashed configuration\n"
+        "                                   (default empty; the plant must be given the same)\n"
+        "  --seq0 N                         first sequence number, 0..4294967295 (default 1)\n"
+        "  --quiet                          print only the summary lines\n"
+        "  --help, --version\n"
+        "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\".\n"
+        "exit status: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost,\n"
+        "             5 transport error or interrupted, 6 configuration mismatch\n",
+        MFAC_K_CAPACITY, NAVCTL_DEFAULT_LCM_URL, NAVCTL_TRACK_CONFIG_TAG);
+}
+
+static int bad(const char *msg, const char *arg)
+{
+    fprintf(stderr, "navctl-node: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
+    fprintf(stderr, "(navctl-node --help lists the options)\n");
+    return NODE_EXIT_USAGE;
+}
+
+static const char *law_name(const node_t *nd)
+{
+    return nd->cfg.tracker.law == MFAC_LAW_CONVENTIONAL ? "conventional" : "exponential";
+}
+
+static void on_event(void *ctx, const node_t *nd, node_event_t ev)
+{
+    const node_opts_t *o = ctx;
+    switch (ev) {
+    case NODE_EV_ITERATION_END:
+        if (!o->quiet)
+            printf("iteration %u mse %.17g max_abs_e %.17g\n", nd->iteration,
+                   (double)nd->last_mse, (double)nd->last_max_abs_e);
+        break;
+    case NODE_EV_DIVERGED:
+        fprintf(stderr, "navctl-node: diverged at iteration %u step %u: y = %g (limit %g); "
+                "safe command u = 0 sent\n", nd->iteration, nd->k, (double)nd->last_y,
+                (double)nd->cfg.diverge_limit);
+        break;
+    case NODE_EV_TRACKER_ERROR:
+        fprintf(stderr, "navctl-node: tracker error at iteration %u step %u: %s; safe command "
+                "u = 0 sent\n", nd->iteration, nd->k, navctl_status_str(nd->tracker_status));
+        break;
+    case NODE_EV_MISMATCH:
+        fprintf(stderr, "navctl-node: configuration mismatch: node hash %016" PRIx64 ", plant hash "
+                "%016" PRIx64 "; the node hashed \"%s\". Node and plant must be started with the "
+                "same K, iterations and experiment id. Stopping.\n",
+                nd->cfg.config_hash, nd->peer_hash, o->config_text);
+        break;
+    case NODE_EV_PLANT_LOST:
+        fprintf(stderr, "navctl-node: plant lost: no answer to request %" PRIu32 " within %" PRId64
+                " ms (iteration %u step %u); safe command u = 0 sent\n", nd->seq - 2u,
+                nd->cfg.timeout_us / 1000, nd->iteration, nd->k);
+        break;
+    case NODE_EV_STOP_UNACKED:
+        fprintf(stderr, "navctl-node: the plant did not acknowledge the end of the run within "
+                "%" PRId64 " ms\n", nd->cfg.timeout_us / 1000);
+        break;
+    default:
+        break;
+    }
+    fflush(stdout);
+}
+
+static const char *status_word(int code)
+{
+    switch (code) {
+    case NODE_EXIT_DONE: return "done";
+    case NODE_EXIT_DIVERGED: return "diverged";
+    case NODE_EXIT_PLANT_LOST: return "plant_lost";
+    case NODE_EXIT_TRANSPORT: return "transport_error";
+    case NODE_EXIT_MISMATCH: return "config_mismatch";
+    default: return "error";
+    }
+}
+
+int main(int argc, char **argv)
+{
+    node_config_t cfg;
+    mfac_config_default(&cfg.tracker);
+    cfg.mode = NODE_MODE_TRACK;
+    cfg.iterations = 100u;
+    cfg.diverge_limit = 1e6;
+    cfg.config_hash = 0u;
+    cfg.seq0 = 1u;
+    cfg.resend_us = 200000;
+    cfg.timeout_us = 5000000;
+    node_opts_t o = { NULL, NULL, "", 0, { 0 } };
+
+    struct { const char *name; navctl_real_t *dst; } reals[] = {
+        { "--alpha", &cfg.tracker.alpha }, { "--eta", &cfg.tracker.eta },
+        { "--rho", &cfg.tracker.rho }, { "--lambda", &cfg.tracker.lambda },
+        { "--mu", &cfg.tracker.mu }, { "--beta", &cfg.tracker.beta },
+        { "--phi1", &cfg.tracker.phi1 }, { "--eps", &cfg.tracker.eps },
+        { "--diverge-limit", &cfg.diverge_limit },
+    };
+    for (int i = 1; i < argc; ++i) {
+        const char *v = NULL;
+        int r;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
+        if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
+        if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
+        int matched = 0;
+        for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
+            r = cli_opt(argc, argv, &i, reals[j].name, &v);
+            if (r < 0) return bad("missing value for", reals[j].name);
+            if (r > 0) {
+                double d;
+                if (!cli_parse_double(v, &d)) return bad("not a finite number", argv[i]);
+                *reals[j].dst = (navctl_real_t)d;
+                matched = 1;
+                break;
+            }
+        }
+        if (matched) continue;
+        long l;
+        if ((r = cli_opt(argc, argv, &i, "--law", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--law");
+            if (strcmp(v, "conventional") == 0) cfg.tracker.law = MFAC_LAW_CONVENTIONAL;
+            else if (strcmp(v, "exponential") == 0) cfg.tracker.law = MFAC_LAW_EXPONENTIAL;
+            else return bad("invalid parameter law (conventional|exponential)", v);
+        } else if ((r = cli_opt(argc, argv, &i, "--K", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--K");
+            if (!cli_parse_long(v, 0, 1000000000L, &l)) return bad("invalid parameter K", v);
+            cfg.tracker.K = (uint32_t)l;
+        } else if ((r = cli_opt(argc, argv, &i, "--iterations", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--iterations");
+            if (!cli_parse_long(v, 1, 1000000L, &l)) return bad("invalid --iterations (1..1000000)", v);
+            cfg.iterations = (uint32_t)l;
+        } else if ((r = cli_opt(argc, argv, &i, "--resend-ms", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--resend-ms");
+            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --resend-ms (1..3600000)", v);
+            cfg.resend_us = (int64_t)l * 1000;
+        } else if ((r = cli_opt(argc, argv, &i, "--timeout-ms", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--timeout-ms");
+            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --timeout-ms (1..3600000)", v);
+            cfg.timeout_us = (int64_t)l * 1000;
+        } else if ((r = cli_opt(argc, argv, &i, "--seq0", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--seq0");
+            if (!cli_parse_long(v, 0, 4294967295L, &l)) return bad("invalid --seq0 (0..4294967295)", v);
+            cfg.seq0 = (uint32_t)l;
+        } else if ((r = cli_opt(argc, argv, &i, "--lcm-url", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--lcm-url");
+            o.url = v;
+        } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--log");
+            o.log_path = v;
+        } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--experiment-id");
+            if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
+                return bad("invalid --experiment-id (at most 128 characters, no ; = or newline)", v);
+            o.experiment_id = v;
+        } else {
+            return bad("unknown option", argv[i]);
+        }
+    }
+
+    const char *param = NULL;
+    navctl_status_t s = node_validate(&cfg, &param);
+    if (s != NAVCTL_OK) {
+        fprintf(stderr, "navctl-node: invalid parameter %s: %s\n", param ? param : "?",
+                navctl_status_str(s));
+        return NODE_EXIT_USAGE;
+    }
+    const int tn = snprintf(o.config_text, sizeof o.config_text, "%s;K=%" PRIu32 ";iterations=%"
+                            PRIu32 ";experiment=%s", NAVCTL_TRACK_CONFIG_TAG, cfg.tracker.K,
+                            cfg.iterations, o.experiment_id);
+    if (tn < 0 || (size_t)tn >= sizeof o.config_text) return bad("configuration text too long", NULL);
+    cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)tn);
+    s = node_configure(&g_node, &cfg);
+    if (s != NAVCTL_OK) {
+        fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
+        return NODE_EXIT_USAGE;
+    }
+
+    if (!lcm_port_open("navctl-node", o.url, o.log_path)) {
+        lcm_port_close();
+        return NODE_EXIT_TRANSPORT;
+    }
+    node_transport_t tp;
+    lcm_port_transport(&tp);
+    int code = node_run(&g_node, &tp, on_event, &o);
+    if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
+    const lcm_port_stats_t ps = lcm_port_stats();
+    if (!lcm_port_close()) {
+        fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
+        if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
+    }
+
+    const node_counters_t *c = &g_node.counters;
+    printf("status %s law %s alpha %.17g iterations_done %" PRIu32 " final_mse %.17g hash %016"
+           PRIx64 "\n", status_word(code), law_name(&g_node), (double)cfg.tracker.alpha,
+           g_node.iterations_done, g_node.iterations_done > 0u ? (double)g_node.last_mse : 0.0,
+           cfg.config_hash);
+    printf("counters rx %" PRIu32 " tx %" PRIu32 " resends %" PRIu32 " duplicates %" PRIu32
+           " stale %" PRIu32 " unexpected %" PRIu32 " malformed %" PRIu32 " timeouts %" PRIu32
+           " rx_dropped %" PRIu32 "\n", c->rx, c->tx, c->resends, c->duplicates, c->stale,
+           c->unexpected, c->malformed, c->timeouts, ps.rx_dropped);
+    return code;
+}

@@ -1,0 +1,65 @@
+# mk/node.mk - the node (navctl-node), the C twin of the LCM tracking plant
+# (navctl-tracking-plant) and the LCM codecs generated from msgs/navctl/*.lcm (lcm-gen, at
+# build time, into $(BUILD)/gen/lcm; nothing generated is committed or edited).
+# LCM comes from the venv's PyPI wheel (lcm==1.5.3): headers, liblcm.a and lcm-gen live in its
+# site-packages; asked from the venv's Python at recipe time (after the venv exists).
+
+APT_PKGS += libglib2.0-0 iproute2 util-linux
+
+LCM_SP = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+LCM_GEN_DIR := $(BUILD)/gen/lcm
+LCM_GEN_C := $(LCM_GEN_DIR)/c
+LCM_GEN_PY := $(LCM_GEN_DIR)/python
+LCM_MSGS := $(wildcard msgs/navctl/*.lcm)
+LCM_TYPES := $(basename $(notdir $(LCM_MSGS)))
+LCM_GEN_SRC := $(patsubst %,$(LCM_GEN_C)/navctl_%.c,$(LCM_TYPES))
+LCM_GEN_OBJ := $(patsubst $(LCM_GEN_C)/%.c,$(HOST)/obj/gen/lcm/%.o,$(LCM_GEN_SRC))
+LCM_STAMP := $(LCM_GEN_DIR)/.stamp
+
+# generated code: its own, relaxed flags (same arithmetic flags; warnings are not ours to fix)
+LCM_GEN_CFLAGS := -std=c11 -ffp-contract=off $(OPT) -w
+LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl
+LCM_LIBS = $(LCM_SP)/lib/liblcm.a -l:libglib-2.0.so.0 -pthread
+
+NODE_SRC := $(wildcard firmware/ports/linux/node/*.c)
+NODE_OBJ := $(call obj,$(HOST),$(NODE_SRC))
+LCM_PLANT_SRC := $(wildcard sil/plants/lcm/*.c)
+LCM_PLANT_OBJ := $(call obj,$(HOST),$(LCM_PLANT_SRC))
+NODE_BIN := $(HOST)/bin/navctl-node
+LCM_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant
+
+.PHONY: lcm-gen
+all: $(NODE_BIN) $(LCM_PLANT_BIN) $(LCM_STAMP)
+lcm-gen: $(LCM_STAMP)
+
+# One lcm-gen run writes the C and the Python codecs of every type.
+$(LCM_STAMP): $(LCM_MSGS) $(VENV)/.stamp
+	@rm -rf $(LCM_GEN_C) $(LCM_GEN_PY)
+	@mkdir -p $(LCM_GEN_C) $(LCM_GEN_PY)
+	$(LCM_SP)/bin/lcm-gen -c --c-no-pubsub --c-cpath $(LCM_GEN_C) --c-hpath $(LCM_GEN_C) $(LCM_MSGS)
+	$(LCM_SP)/bin/lcm-gen -p --ppath $(LCM_GEN_PY) $(LCM_MSGS)
+	@touch $@
+
+$(LCM_GEN_SRC): $(LCM_STAMP) ;
+
+$(HOST)/obj/gen/lcm/%.o: $(LCM_GEN_C)/%.c | $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(LCM_GEN_CFLAGS) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
+
+# Node port and LCM plant: the project's flags plus the LCM and generated headers.
+$(HOST)/obj/firmware/ports/linux/node/%.o: firmware/ports/linux/node/%.c | $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
+
+$(HOST)/obj/sil/plants/lcm/%.o: sil/plants/lcm/%.c | $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
+
+$(NODE_BIN): $(NODE_OBJ) $(HOST)/obj/firmware/ports/linux/cli.o $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
+# The plant links the plant twin and the codecs, never the firmware.
+$(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM_GEN_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
