@@ -1,9 +1,14 @@
-"""python -m sil reproduce: the reproduction of the paper's experiments (make sil).
+"""python -m sil reproduce: the whole reproduction of the paper (make sil).
 
-This stage runs the tracker experiment (both laws, alpha = 1, 100 iterations) with
-navctl-track and every public planner scenario with all four methods with navctl-plan,
-and prints their tables; the outputs go to one folder (out/reproduce-<timestamp>/)."""
+Tracking for both laws at alpha 0.3, 0.5, 1 and 2 (100 iterations each) and every public
+planner scenario with all four methods; then the plots and report.md. Output: one folder
+(out/reproduce-<timestamp>/ by default) with report.md and the plots at its root and one run
+folder per run inside; its path is printed at the end.
+
+--transport inproc runs the host programs navctl-track and navctl-plan (controller and
+plant in one process); other transports run node and plant processes over a bus."""
 import argparse
+import concurrent.futures
 import csv
 import datetime
 import json
@@ -11,86 +16,95 @@ import os
 import pathlib
 import subprocess
 import sys
+import time
 
 from sil import ROOT
 
 GOLDEN = {"conventional": {10: 2.1710991058e-02, 85: 3.2637355879e-05},
           "exponential": {10: 2.0657738515e-02, 85: 4.2932320534e-07}}
-PAPER_TABLE1 = {"conventional": {10: 0.025, 15: 0.015, 55: 0.008, 85: 0.003},
-                "exponential": {10: 0.005, 15: 7.999e-9, 55: 0.004, 85: 1.637e-7}}
-SCENARIOS = ["concave", "I", "L", "U", "3D-1", "3D-2", "3D-3"]
-METHODS = ["traditional", "gnron", "conv_vt", "exp_vt"]
+LAWS = ("conventional", "exponential")
+ALPHAS = (0.3, 0.5, 1.0, 2.0)
+SCENARIOS = ("concave", "I", "L", "U", "3D-1", "3D-2", "3D-3")
+METHODS = ("traditional", "gnron", "conv_vt", "exp_vt")
+TRACE_ITERATIONS = (1, 10, 100)
 
 
-def _bin_dir() -> pathlib.Path:
+def bin_dir() -> pathlib.Path:
     return pathlib.Path(os.environ.get("NAVCTL_BIN", ROOT / "build" / "host" / "bin"))
 
 
-def run_tracking(out: pathlib.Path, iterations: int, alpha: float) -> dict:
-    """Runs navctl-track for both laws; returns {law: [mse per iteration]}."""
-    result = {}
-    for law in ("conventional", "exponential"):
-        path = out / f"track-{law}-alpha{alpha:g}.csv"
-        p = subprocess.run([str(_bin_dir() / "navctl-track"), "--law", law, "--alpha", repr(alpha),
-                            "--iterations", str(iterations), "--csv", str(path), "--quiet"],
-                           capture_output=True, text=True)
-        if p.returncode not in (0, 3):
-            raise RuntimeError(f"navctl-track failed ({p.returncode}): {p.stderr.strip()}")
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-        result[law] = [float(r["mse"]) for r in rows]
-    return result
+def scenario_path(name: str) -> pathlib.Path:
+    return ROOT / "sil" / "scenarios" / f"{name}.json"
 
 
-def print_tracking(mse: dict, alpha: float) -> bool:
-    print(f"Tracking (SPEC 2.3), alpha = {alpha:g}: MSE per iteration")
-    print(f"{'iteration':>9s}  {'conventional':>24s}  {'exponential':>24s}")
-    n = max(len(v) for v in mse.values())
-    for i in range(n):
-        cells = [f"{v[i]:24.17g}" if i < len(v) else f"{'diverged':>24s}" for v in mse.values()]
-        print(f"{i + 1:9d}  {cells[0]}  {cells[1]}")
-    ok = True
-    if alpha == 1.0:
-        for law, gold in GOLDEN.items():
-            for it, want in gold.items():
-                if len(mse[law]) < it:
-                    continue
-                got = mse[law][it - 1]
-                agree = abs(got - want) <= 1e-9 * abs(want) + 1e-15
-                ok &= agree
-                print(f"golden {law:12s} n={it:<3d} {got:.10e} vs SPEC {want:.10e}: "
-                      f"{'agrees' if agree else 'DISAGREES'}; paper's Table 1: "
-                      f"{PAPER_TABLE1[law].get(it, float('nan')):g}")
-    return ok
+# ----------------------------------------------------------------------------- runs
+def track_inproc(law: str, alpha: float, iterations: int, run_dir: pathlib.Path) -> dict:
+    """One tracking run with navctl-track; returns metrics (status, mse, max_abs_e) + traces."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    csv_path, trace_path = run_dir / "iterations.csv", run_dir / "trace.csv"
+    p = subprocess.run([str(bin_dir() / "navctl-track"), "--law", law, "--alpha", repr(alpha),
+                        "--iterations", str(iterations), "--csv", str(csv_path),
+                        "--trace", str(trace_path), "--quiet"], capture_output=True, text=True)
+    if p.returncode not in (0, 3):
+        raise RuntimeError(f"navctl-track {law} alpha {alpha}: exit {p.returncode}: {p.stderr.strip()}")
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    traces = {}
+    with open(trace_path, newline="") as f:
+        for r in csv.DictReader(f):
+            n = int(r["iteration"])
+            if n in TRACE_ITERATIONS or n == iterations:
+                y, yd = traces.setdefault(n, ([], []))
+                y.append(float(r["y"]))
+                yd.append(float(r["yd"]))
+    trace_path.unlink()  # large; the per-iteration CSV and metrics.json stay
+    m = {"status": "done" if p.returncode == 0 else "diverged",
+         "mse": [float(r["mse"]) for r in rows], "max_abs_e": [float(r["max_abs_e"]) for r in rows]}
+    (run_dir / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
+    (run_dir / "summary.txt").write_text(p.stdout.strip().splitlines()[-1] + "\n")
+    m["traces"] = traces
+    return m
 
 
-def run_planning(out: pathlib.Path) -> list:
-    rows = []
-    for sc in SCENARIOS:
-        for m in METHODS:
-            js = out / f"plan-{sc}-{m}.json"
-            p = subprocess.run([str(_bin_dir() / "navctl-plan"), str(ROOT / "sil" / "scenarios" / f"{sc}.json"),
-                                "--method", m, "--json", str(js)], capture_output=True, text=True)
-            if p.returncode not in (0, 1):
-                raise RuntimeError(f"navctl-plan {sc} {m} failed ({p.returncode}): {p.stderr.strip()}")
-            r = json.loads(js.read_text())
-            r["scenario"], r["method"] = sc, m
-            rows.append(r)
-    return rows
+def plan_inproc(scenario: str, method: str, run_dir: pathlib.Path) -> dict:
+    """One planner run with navctl-plan; returns its metrics JSON."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    js = run_dir / "metrics.json"
+    p = subprocess.run([str(bin_dir() / "navctl-plan"), str(scenario_path(scenario)), "--method", method,
+                        "--json", str(js)], capture_output=True, text=True)
+    if p.returncode not in (0, 1):
+        raise RuntimeError(f"navctl-plan {scenario} {method}: exit {p.returncode}: {p.stderr.strip()}")
+    (run_dir / "summary.txt").write_text(p.stdout)
+    return json.loads(js.read_text())
 
 
-def _fmt(v, spec):
-    return "null" if v is None else format(v, spec)
+RUNNERS = {"inproc": (track_inproc, plan_inproc)}
 
 
-def print_planning(rows: list) -> None:
-    print("Planning (SPEC section 2): every public scenario with every method")
-    print(f"{'scenario':8s} {'method':12s} {'status':10s} {'iters':>5s} {'length':>9s} "
-          f"{'min_dist':>9s} {'turns':>5s} {'Q':>9s} {'n_vt':>4s}")
-    for r in rows:
-        print(f"{r['scenario']:8s} {r['method']:12s} {r['status']:10s} {r['iterations']:5d} "
-              f"{_fmt(r['length'], '9.4f')} {_fmt(r['min_dist'], '9.4f')} {r['turns']:5d} "
-              f"{_fmt(r['Q'], '9.5f')} {r['n_vt']:4d}")
+def available_transports() -> dict:
+    """The transports this build can run (SIL transports register in sil.transports)."""
+    runners = dict(RUNNERS)
+    try:
+        from sil import transports  # noqa: WPS433 (optional until the SIL transports exist)
+        runners.update(transports.RUNNERS)
+    except ImportError:
+        pass
+    return runners
+
+
+# ----------------------------------------------------------------------------- main
+def golden_lines(mse1: dict) -> list:
+    out = []
+    for law, gold in GOLDEN.items():
+        for it, want in gold.items():
+            series = mse1.get(law, [])
+            if len(series) < it:
+                continue
+            got = series[it - 1]
+            ok = abs(got - want) <= 1e-9 * abs(want) + 1e-15
+            out.append((ok, f"golden {law:12s} n={it:<3d} {got:.10e} vs SPEC {want:.10e}: "
+                            f"{'agrees' if ok else 'DISAGREES'}"))
+    return out
 
 
 def main(argv: list) -> int:
@@ -98,22 +112,103 @@ def main(argv: list) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=pathlib.Path, help="output folder (default out/reproduce-<timestamp>)")
     ap.add_argument("--iterations", type=int, default=100, help="tracking iterations (default 100)")
-    ap.add_argument("--quick", action="store_true", help="few iterations (a smoke run)")
+    ap.add_argument("--quick", action="store_true", help="a short run: 5 iterations, alpha 1 only")
+    ap.add_argument("--transport", default=None,
+                    help="inproc, or a SIL transport (default: lcm when available, else inproc)")
+    ap.add_argument("--jobs", type=int, default=2, help="runs in parallel (default 2)")
+    ap.add_argument("--version", action="version", version=f"sil reproduce {__import__('sil').__version__}")
     args = ap.parse_args(argv)
+    runners = available_transports()
+    transport = args.transport or ("lcm" if "lcm" in runners else "inproc")
+    if transport not in runners:
+        ap.error(f"transport {transport!r} is not available (have: {', '.join(sorted(runners))})")
     iterations = 5 if args.quick else args.iterations
-    if iterations < 1:
-        ap.error("--iterations must be >= 1")
+    if iterations < 1 or args.jobs < 1:
+        ap.error("--iterations and --jobs must be >= 1")
+    alphas = (1.0,) if args.quick else ALPHAS
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = args.out or (ROOT / "out" / f"reproduce-{stamp}")
+    out = (args.out or (ROOT / "out" / f"reproduce-{stamp}")).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    mse = run_tracking(out, iterations, 1.0)
-    ok = print_tracking(mse, 1.0)
-    print()
-    if (_bin_dir() / "navctl-plan").exists():
-        print_planning(run_planning(out))
-        print()
-    print(f"outputs in {out}")
-    return 0 if ok else 1
+    track_run, plan_run = runners[transport]
+
+    jobs = [("track", law, a) for a in alphas for law in LAWS] + \
+           [("plan", sc, m) for sc in SCENARIOS for m in METHODS]
+    t0 = time.monotonic()
+    results = {"transport": transport, "tracking": {}, "plans": {}, "traces": {}}
+    done = 0
+    errors = []
+
+    def submit(pool, job):
+        kind, a, b = job
+        if kind == "track":
+            return pool.submit(track_run, a, b, iterations, out / f"track-{a}-alpha{b:g}")
+        return pool.submit(plan_run, a, b, out / f"plan-{a}-{b}")
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {submit(pool, j): j for j in jobs}
+        for fut in concurrent.futures.as_completed(futures):
+            kind, a, b = futures[fut]
+            done += 1
+            label = f"track {a} alpha {b:g}" if kind == "track" else f"plan {a} {b}"
+            try:
+                r = fut.result()
+            except Exception as exc:  # a failed run is reported, the others go on
+                errors.append(f"{label}: {exc}")
+                print(f"[{done:2d}/{len(jobs)}] {label}: FAILED ({exc})", flush=True)
+                continue
+            if kind == "track":
+                results["tracking"].setdefault(b, {})[a] = r["mse"]
+                if b == 1.0:
+                    results["traces"][a] = r.get("traces", {})
+                status = f"{r['status']}, {len(r['mse'])} iterations"
+            else:
+                results["plans"][(a, b)] = r
+                status = f"{r['status']} in {r['iterations']} iterations"
+            print(f"[{done:2d}/{len(jobs)}] {label}: {status} ({time.monotonic() - t0:.1f} s)", flush=True)
+
+    results["plans"] = {k: results["plans"][k] for k in sorted(results["plans"],
+                        key=lambda k: (SCENARIOS.index(k[0]), METHODS.index(k[1])))}
+    results["plots"] = make_plots(out, results)
+    results["wall_s"] = time.monotonic() - t0
+    from tools.report import build_report
+    (out / "report.md").write_text(build_report(results))
+    gl = golden_lines(results["tracking"].get(1.0, {}))
+    for _, line in gl:
+        print(line)
+    for e in errors:
+        print("error:", e)
+    print(f"report: {out / 'report.md'}")
+    print(out)
+    return 0 if not errors and all(ok for ok, _ in gl) else 1
+
+
+def make_plots(out: pathlib.Path, results: dict) -> list:
+    """Writes the PNGs into out; returns their file names (for the report)."""
+    from tools import plots
+    from sil.scenario import load as load_scenario
+    names = []
+    for law, traces in results["traces"].items():
+        if traces:
+            names.append(plots.tracking(traces, out / f"tracking-{law}.png",
+                                        f"{law} law, alpha 1: y against yd").name)
+    curves = {(law, a): mse for a, laws in results["tracking"].items() for law, mse in laws.items()}
+    if curves:
+        names.append(plots.mse_curves(curves, out / "mse.png").name)
+    for sc in SCENARIOS:
+        paths = {m: r for (s, m), r in results["plans"].items() if s == sc}
+        if not paths:
+            continue
+        scen = load_scenario(scenario_path(sc))
+        raw = json.loads(scenario_path(sc).read_text())
+        if raw["dim"] == 2:
+            names.append(plots.path_2d(raw, paths, out / f"path-{sc}.png").name)
+        else:
+            names.append(plots.path_3d(raw, paths, out / f"path-{sc}.png").name)
+        turn_deg = scen.planner["turn_deg"]
+        names.append(plots.turning({m: r["path"] for m, r in paths.items() if "vt" in m},
+                                   out / f"turning-{sc}.png", turn_deg,
+                                   f"{sc}: turning angle along the path").name)
+    return names
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ static void usage(FILE *f)
         "  --plant paper|script             plant second regime (default paper)\n"
         "  --diverge-limit Y                |y| above this ends the run as diverged (default 1e6)\n"
         "  --csv FILE                       write iteration,mse,max_abs_e (%%.17g) to FILE\n"
+        "  --trace FILE                     write iteration,k,y,yd,u of every step (%%.17g) to FILE\n"
         "  --quiet                          print only the summary line\n"
         "  --help, --version\n"
         "exit status: 0 done, 2 bad option or configuration, 3 diverged\n",
@@ -50,6 +51,7 @@ int main(int argc, char **argv)
     long iterations = 100;
     double diverge_limit = 1e6;
     const char *csv_path = NULL;
+    const char *trace_path = NULL;
     int quiet = 0;
 
     struct { const char *name; navctl_real_t *dst; } reals[] = {
@@ -102,6 +104,9 @@ int main(int argc, char **argv)
         } else if ((r = cli_opt(argc, argv, &i, "--csv", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--csv");
             csv_path = v;
+        } else if ((r = cli_opt(argc, argv, &i, "--trace", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--trace");
+            trace_path = v;
         } else {
             return bad("unknown option", argv[i]);
         }
@@ -117,6 +122,12 @@ int main(int argc, char **argv)
         csv = fopen(csv_path, "w");
         if (csv == NULL) { perror(csv_path); return 2; }
         fprintf(csv, "iteration,mse,max_abs_e\n");
+    }
+    FILE *trace = NULL;
+    if (trace_path != NULL) {
+        trace = fopen(trace_path, "w");
+        if (trace == NULL) { perror(trace_path); if (csv) fclose(csv); return 2; }
+        fprintf(trace, "iteration,k,y,yd,u\n");
     }
 
     const char *law = cfg.law == MFAC_LAW_CONVENTIONAL ? "conventional" : "exponential";
@@ -136,6 +147,7 @@ int main(int argc, char **argv)
                 diverged = 1;
                 break;
             }
+            if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,%.17g\n", n, k, y, tracking_plant_yd_next(k - 1u), (double)u);
             y = tracking_plant_step(&plant, k, y, (double)u);
             if (!isfinite(y) || fabs(y) > diverge_limit) {
                 fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
@@ -145,6 +157,7 @@ int main(int argc, char **argv)
             }
         }
         if (diverged) break;
+        if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,nan\n", n, cfg.K + 1u, y, tracking_plant_yd_next(cfg.K));
         s = mfac_end_iteration(&g_tracker, (navctl_real_t)y);
         navctl_real_t m, a;
         if (s == NAVCTL_OK) s = mfac_last_metrics(&g_tracker, &m, &a);
@@ -159,6 +172,7 @@ int main(int argc, char **argv)
         if (csv) fprintf(csv, "%ld,%.17g,%.17g\n", n, mse, mx);
     }
     if (csv && fclose(csv) != 0) { perror(csv_path); return 2; }
+    if (trace && fclose(trace) != 0) { perror(trace_path); return 2; }
     if (diverged) {
         printf("status diverged law %s alpha %.17g iterations_done %u\n", law, (double)cfg.alpha,
                mfac_iterations_done(&g_tracker));
