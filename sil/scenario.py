@@ -106,6 +106,35 @@ def _planner_value(key: str, v):
     return x
 
 
+def _override_value(key: str, v):
+    """An override (navctl-plan --set NAME=VALUE); strings are parsed as the CLI parses them."""
+    if key not in PLANNER_KEYS:
+        raise ScenarioError(f"planner.{key}", "unknown key (--set)")
+    kind, _ = PLANNER_KEYS[key]
+    if not isinstance(v, str):
+        return _planner_value(key, v)
+    fld = f"planner.{key}"
+    if kind == "side":
+        if v not in ("ccw", "cw"):
+            raise ScenarioError(fld, 'must be "ccw" or "cw" (--set)')
+        return v
+    if kind == "int":
+        try:
+            j = int(v, 10)
+        except ValueError:
+            j = None
+        if j is None or not 1 <= j <= J_MAX:
+            raise ScenarioError(fld, "must be an integer in [1, 2147483647] (--set)")
+        return j
+    try:
+        x = float(v)
+    except ValueError:
+        x = math.nan
+    if not math.isfinite(x):
+        raise ScenarioError(fld, "must be a finite number (--set)")
+    return x
+
+
 def _check_ranges(p: dict, method: str | None):
     """apf_validate's order and reasons."""
     def pos(k):
@@ -245,9 +274,7 @@ def parse(text: str, method: str | None = None, overrides: dict | None = None) -
         if k in pl:
             planner[k] = _planner_value(k, pl[k])
     for k, v in (overrides or {}).items():
-        if k not in PLANNER_KEYS:
-            raise ScenarioError(f"planner.{k}", "unknown key (--set)")
-        planner[k] = _planner_value(k, v)
+        planner[k] = _override_value(k, v)
     planner.setdefault("d", planner["Po"])
     planner.setdefault("goal_tol", planner["step"])
     _check_ranges(planner, method)
