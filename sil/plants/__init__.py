@@ -1,0 +1,1 @@
+"""Plant processes of the SIL (Python) and their C twins (tracking_plant.c, lcm/)."""

@@ -1,0 +1,366 @@
+"""python -m sil track [EXPERIMENT.json] [options] [--out DIR] [--plant-impl c|python]
+
+The SPEC 2.3 tracking experiment through the SIL: navctl-node (the firmware) and a plant process
+exchange LCM messages in lockstep inside a private network namespace. Options are
+navctl-track's (they override the experiment file; with neither, SPEC's defaults). The run folder
+DIR (created if missing; default: a new temporary folder) receives node.lcmlog, plant.lcmlog,
+metrics.json, summary.txt, config.json and the processes' output. The exit code is the node's
+(sil/README.md has the table)."""
+import argparse
+import hashlib
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Dict, List, Optional
+
+from sil.transport import lcm_bus, netns
+
+# key: (type, default); the experiment file's keys (unknown keys are an error)
+TRACKER_KEYS = {
+    "law": (str, "conventional"), "alpha": (float, 1.0), "eta": (float, 1.0), "rho": (float, 0.2),
+    "lambda": (float, 1.0), "mu": (float, 2.0), "beta": (float, 0.4), "phi1": (float, 0.4),
+    "eps": (float, 0.01), "K": (int, 500), "iterations": (int, 100),
+    "diverge_limit": (float, 1e6),
+}
+PLANT_KEYS = {"a_k": (str, "paper"), "plant": (str, "paper")}
+RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms": (int, 5000)}
+INFO_KEYS = {"name": str, "description": str}
+ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **RUN_KEYS}
+
+STATUS = {0: "done", 1: "unreached", 2: "bad_config", 3: "diverged", 4: "plant_lost",
+          5: "transport_error", 6: "config_mismatch"}
+
+
+class ExperimentError(ValueError):
+    """A malformed experiment file or option (exit code 2)."""
+
+
+def _check_value(key: str, value):
+    typ = ALL_KEYS[key][0]
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ExperimentError(f"{key} must be an integer, not {value!r}")
+    elif typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ExperimentError(f"{key} must be a finite number, not {value!r}")
+        value = float(value)
+    elif not isinstance(value, str):
+        raise ExperimentError(f"{key} must be a string, not {value!r}")
+    if key == "law" and value not in ("conventional", "exponential"):
+        raise ExperimentError(f"law must be conventional or exponential, not {value!r}")
+    if key == "plant" and value not in ("paper", "script"):
+        raise ExperimentError(f"plant must be paper or script, not {value!r}")
+    if key == "plant_impl" and value not in ("c", "python"):
+        raise ExperimentError(f"plant_impl must be c or python, not {value!r}")
+    if key == "a_k":
+        from sil.plants.tracking import parse_ak
+        try:
+            parse_ak(value)
+        except ValueError as exc:
+            raise ExperimentError(str(exc)) from None
+    if key in ("resend_ms", "timeout_ms") and not 1 <= value <= 3600000:
+        raise ExperimentError(f"{key} must be in 1..3600000")
+    return value
+
+
+def load_experiment(path) -> dict:
+    """The experiment file's settings (validated keys and types; ranges are the node's job)."""
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ExperimentError(f"cannot read experiment {path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ExperimentError(f"{path}: an experiment is a JSON object")
+    out = {}
+    for key, value in data.items():
+        if key in INFO_KEYS:
+            if not isinstance(value, INFO_KEYS[key]):
+                raise ExperimentError(f"{path}: {key} must be a string")
+            out[key] = value
+            continue
+        if key not in ALL_KEYS:
+            raise ExperimentError(f"{path}: unknown key {key!r} (known: {', '.join(sorted(ALL_KEYS))}, "
+                                  "name, description)")
+        out[key] = _check_value(key, value)
+    return out
+
+
+def effective(file_settings: dict, overrides: dict) -> dict:
+    """Defaults <- file <- command-line options."""
+    exp = {k: d for k, (_, d) in ALL_KEYS.items()}
+    exp.update(file_settings)
+    exp.update({k: v for k, v in overrides.items() if v is not None})
+    for k in ALL_KEYS:
+        exp[k] = _check_value(k, exp[k])
+    return exp
+
+
+def experiment_id(exp: dict) -> str:
+    """16 hex digits identifying the numerical experiment (tracker, plant, K, iterations)."""
+    keys = sorted(list(TRACKER_KEYS) + list(PLANT_KEYS))
+    canon = json.dumps({k: exp[k] for k in keys}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+
+def _num(x) -> str:
+    return repr(float(x))  # shortest round-trip text: the C side parses the same double
+
+
+def node_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: str,
+              url: str) -> List[str]:
+    argv = [str(bin_dir / "navctl-node"), "--law", exp["law"]]
+    for key in ("alpha", "eta", "rho", "lambda", "mu", "beta", "phi1", "eps"):
+        argv += [f"--{key}", _num(exp[key])]
+    argv += ["--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
+             "--diverge-limit", _num(exp["diverge_limit"]),
+             "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]),
+             "--experiment-id", exp_id, "--lcm-url", url, "--log", str(run_dir / "node.lcmlog"),
+             "--quiet"]
+    return argv
+
+
+def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: str,
+               url: str) -> List[str]:
+    common = ["--a-k", exp["a_k"], "--plant", exp["plant"], "--K", str(exp["K"]),
+              "--iterations", str(exp["iterations"]), "--experiment-id", exp_id,
+              "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
+              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+    if exp["plant_impl"] == "c":
+        return [str(bin_dir / "navctl-tracking-plant")] + common
+    return [sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
+
+
+# ------------------------------------------------------------------ log analysis
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
+    """Metrics of a run from the node's own log: per iteration MSE and max |e| with SPEC's
+    sequential formula, recomputed from the states the node received (first copy of each seq),
+    checked against the MSE the node reported; the safe commands; the final counters."""
+    from sil import ROOT
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from tools.metrics import mse_and_max
+    m = lcm_bus.types(bin_dir)
+    log = run_dir / "node.lcmlog"
+    res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
+           "counters": None, "config_hash": None, "messages": {"received": 0, "sent": 0}}
+    if not log.is_file():
+        return res
+    seen = set()
+    states: Dict[int, Dict[int, tuple]] = {}
+    ended = []  # (n, mse, max_abs_e) reported by the node
+    for ch, data, _ in lcm_bus.read_log(log):
+        if ch in (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_RUN_PLANT):
+            res["messages"]["received"] += 1
+        else:
+            res["messages"]["sent"] += 1
+        try:
+            if ch == lcm_bus.CH_TRACK_STATE:
+                s = m.tracker_state_t.decode(data)
+                if (ch, s.seq) in seen:
+                    continue
+                seen.add((ch, s.seq))
+                states.setdefault(s.iteration, {}).setdefault(s.k, (s.y, s.yd))
+            elif ch == lcm_bus.CH_RUN_NODE:
+                r = m.run_control_t.decode(data)
+                if (ch, r.seq) in seen:
+                    continue
+                seen.add((ch, r.seq))
+                if r.kind == m.run_control_t.END_ITERATION:
+                    ended.append((r.iteration, r.mse, r.max_abs_e))
+                elif r.kind == m.run_control_t.START:
+                    res["config_hash"] = f"{r.config_hash & 0xFFFFFFFFFFFFFFFF:016x}"
+            elif ch == lcm_bus.CH_TRACK_CMD:
+                c = m.tracker_command_t.decode(data)
+                if c.status != 0 and (ch, c.seq) not in seen:
+                    seen.add((ch, c.seq))
+                    res["safe_commands"].append({"iteration": c.iteration, "k": c.k, "u": c.u,
+                                                 "status": c.status})
+            elif ch == lcm_bus.CH_NODE_STATUS:
+                st = m.node_status_t.decode(data)
+                res["counters"] = {k: getattr(st, k) for k in (
+                    "rx", "tx", "resends", "duplicates", "stale", "unexpected", "malformed",
+                    "timeouts")}
+        except (ValueError, IOError, KeyError):
+            continue  # a malformed message in the log (counted by the node)
+    agrees = True
+    for n, node_mse, node_max in ended:
+        it = states.get(n, {})
+        if not all(k in it for k in range(1, K + 2)):
+            agrees = False
+            continue
+        errors = (it[k - 1][1] - it[k][0] for k in range(2, K + 2))  # e[k] = yd[k] - y[k]
+        mse, mx = mse_and_max(errors, float(K))
+        res["mse"].append(mse)
+        res["max_abs_e"].append(mx)
+        agrees = agrees and mse == node_mse and mx == node_max
+    res["node_mse_agrees"] = agrees if ended else None
+    return res
+
+
+def trace(run_dir: pathlib.Path, bin_dir: pathlib.Path, iteration: int):
+    """(y[1..K+1], yd[2..K+2]) of one iteration from the node's log (numpy arrays)."""
+    import numpy as np
+    m = lcm_bus.types(bin_dir)
+    got = {}
+    for _, data, _ in lcm_bus.read_log(run_dir / "node.lcmlog", {lcm_bus.CH_TRACK_STATE}):
+        s = m.tracker_state_t.decode(data)
+        if s.iteration == iteration:
+            got.setdefault(s.k, (s.y, s.yd))
+    ks = sorted(got)
+    return np.array([got[k][0] for k in ks]), np.array([got[k][1] for k in ks])
+
+
+def _json_num(x):
+    return x if isinstance(x, float) and math.isfinite(x) else (None if isinstance(x, float) else x)
+
+
+# ------------------------------------------------------------------ one run
+def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.Path] = None,
+                   url: str = lcm_bus.DEFAULT_URL, quiet: bool = True) -> dict:
+    """Runs one tracking experiment (an `effective()` dict) through the SIL into run_dir;
+    returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
+    bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
+    run_dir = pathlib.Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid"):
+        (run_dir / name).unlink(missing_ok=True)
+    exp_id = experiment_id(exp)
+    (run_dir / "config.json").write_text(json.dumps({**exp, "experiment_id": exp_id}, indent=1) + "\n")
+    spec = {
+        "dir": str(run_dir), "primary": "node", "grace_s": 3.0,
+        "procs": [
+            {"name": "plant", "argv": plant_argv(bin_dir, exp, run_dir, exp_id, url),
+             "stdout": str(run_dir / "plant.out"), "stderr": str(run_dir / "plant.err")},
+            {"name": "node", "argv": node_argv(bin_dir, exp, run_dir, exp_id, url),
+             "stdout": str(run_dir / "node.out"), "stderr": str(run_dir / "node.err")},
+        ],
+    }
+    (run_dir / "launch.json").write_text(json.dumps(spec, indent=1) + "\n")
+    t0 = time.monotonic()
+    node_rc, plant_rc, error = None, None, None
+    try:
+        cmd = netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
+                          str(run_dir / "launch.json")])
+        p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        try:
+            out, err = p.communicate()
+        except KeyboardInterrupt:
+            p.terminate()
+            out, err = p.communicate()
+        if (run_dir / "exit.json").is_file():
+            rcs = json.loads((run_dir / "exit.json").read_text())
+            node_rc, plant_rc = rcs.get("node"), rcs.get("plant")
+        else:
+            error = (err or out or "").strip() or f"the namespace launcher exited {p.returncode}"
+            node_rc = 5
+    except netns.NetnsUnavailable as exc:
+        error = str(exc)
+        node_rc = 5
+    wall = time.monotonic() - t0
+    res = analyse(run_dir, bin_dir, exp["K"])
+    status = STATUS.get(node_rc, "error")
+    steps = len(res["mse"]) * exp["K"]
+    metrics = {
+        "status": status, "exit_code": node_rc, "plant_exit_code": plant_rc,
+        "law": exp["law"], "alpha": exp["alpha"], "K": exp["K"],
+        "iterations": exp["iterations"], "iterations_done": len(res["mse"]),
+        "mse": [_json_num(x) for x in res["mse"]],
+        "max_abs_e": [_json_num(x) for x in res["max_abs_e"]],
+        "node_mse_agrees": res["node_mse_agrees"], "safe_commands": res["safe_commands"],
+        "counters": res["counters"], "messages": res["messages"],
+        "config_hash": res["config_hash"], "experiment_id": exp_id,
+        "plant_impl": exp["plant_impl"], "wall_time_s": wall,
+        "steps_per_s": steps / wall if wall > 0 else None, "config": exp,
+    }
+    if error:
+        metrics["error"] = error
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    final = res["mse"][-1] if res["mse"] else float("nan")
+    summary = (f"status {status} law {exp['law']} alpha {exp['alpha']!r} iterations_done "
+               f"{len(res['mse'])}/{exp['iterations']} final_mse {final!r} plant {exp['plant_impl']} "
+               f"exit {node_rc} run {run_dir}")
+    (run_dir / "summary.txt").write_text(summary + "\n")
+    metrics["summary"] = summary
+    return metrics
+
+
+# ------------------------------------------------------------------ command line
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m sil track", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("experiment", nargs="?", help="experiment JSON file (sil/README.md)")
+    ap.add_argument("--law", choices=["conventional", "exponential"])
+    for key in ("alpha", "eta", "rho", "lambda", "mu", "beta", "phi1", "eps"):
+        ap.add_argument(f"--{key}", type=float, dest=key)
+    ap.add_argument("--K", type=int)
+    ap.add_argument("--iterations", type=int)
+    ap.add_argument("--a-k", dest="a_k", help="paper|hou|zero|const:V")
+    ap.add_argument("--plant", choices=["paper", "script"])
+    ap.add_argument("--diverge-limit", dest="diverge_limit", type=float)
+    ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
+    ap.add_argument("--resend-ms", dest="resend_ms", type=int)
+    ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
+    ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
+    ap.add_argument("--csv", help="also write iteration,mse,max_abs_e (as navctl-track --csv)")
+    ap.add_argument("--quiet", action="store_true", help="print only the summary line")
+    ap.add_argument("--bin", help="folder of the host programs (default $NAVCTL_BIN or build/host/bin)")
+    return ap
+
+
+def main(argv: list) -> int:
+    ap = _parser()
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:
+        return 0 if exc.code == 0 else 2
+    try:
+        settings = load_experiment(args.experiment) if args.experiment else {}
+        overrides = {k: getattr(args, k) for k in ALL_KEYS if getattr(args, k, None) is not None}
+        exp = effective(settings, overrides)
+    except ExperimentError as exc:
+        sys.stderr.write(f"sil track: {exc}\n")
+        return 2
+    bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
+    needed = ["navctl-node"] + (["navctl-tracking-plant"] if exp["plant_impl"] == "c" else [])
+    missing = [n for n in needed if not (bin_dir / n).is_file()]
+    if missing or not (lcm_bus.gen_python_dir(bin_dir) / "navctl").is_dir():
+        sys.stderr.write(f"sil track: {', '.join(missing) or 'generated LCM types'} not built in "
+                         f"{bin_dir} (run make)\n")
+        return 2
+    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-"))
+    try:
+        netns.unshare_prefix()
+    except netns.NetnsUnavailable as exc:
+        sys.stderr.write(f"sil track: {exc}\n")
+        return 5
+    m = run_experiment(exp, run_dir, bin_dir)
+    if m.get("error"):
+        sys.stderr.write(f"sil track: {m['error']}\n")
+    node_err = (run_dir / "node.err")
+    if m["exit_code"] != 0 and node_err.is_file() and node_err.read_text().strip():
+        sys.stderr.write(node_err.read_text())
+    if not args.quiet:
+        print(f"# law {exp['law']} alpha {exp['alpha']!r} K {exp['K']} plant {exp['plant_impl']} (SIL over LCM)")
+        print(f"{'iteration':>9s}  {'mse':24s}  {'max_abs_e':24s}")
+        for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
+            print(f"{n:9d}  {a!r:24s}  {b!r:24s}")
+    if args.csv:
+        with open(args.csv, "w") as f:
+            f.write("iteration,mse,max_abs_e\n")
+            for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
+                f.write(f"{n},{a:.17g},{b:.17g}\n")
+    if m["node_mse_agrees"] is False:
+        sys.stderr.write("sil track: warning: the MSE recomputed from the log differs from the node's\n")
+    print(m["summary"])
+    return int(m["exit_code"]) if m["exit_code"] is not None else 5
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

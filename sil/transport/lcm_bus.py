@@ -1,0 +1,198 @@
+"""The SIL's LCM bus, Python side: channel names, the generated types, a bus with its own event
+log, log reading, and the process supervisor that runs inside a private network namespace.
+
+Only processes started through `sil.transport.netns.wrap` may open LCM udpm (see netns.py).
+The generated Python types (lcm-gen, at build time) live in BUILD/gen/lcm/python; `types()`
+finds them from the folder of the host programs (BUILD/host/bin).
+"""
+import importlib
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+from typing import Dict, Iterator, List, Optional, Tuple
+
+# Channel names: the same as msgs/navctl/channels.h
+CH_RUN_NODE = "NAVCTL_RUN_NODE"        # run_control_t, node -> plant
+CH_RUN_PLANT = "NAVCTL_RUN_PLANT"      # run_control_t (ACK), plant -> node
+CH_TRACK_CMD = "NAVCTL_TRACK_CMD"      # tracker_command_t, node -> plant
+CH_TRACK_STATE = "NAVCTL_TRACK_STATE"  # tracker_state_t, plant -> node
+CH_NODE_STATUS = "NAVCTL_NODE_STATUS"  # node_status_t, node -> anyone
+DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
+TRACK_CONFIG_TAG = "navctl.track/1"
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
+
+
+def default_bin_dir() -> pathlib.Path:
+    """The host programs' folder: $NAVCTL_BIN, else build/host/bin of the checkout."""
+    return pathlib.Path(os.environ.get("NAVCTL_BIN", ROOT / "build" / "host" / "bin")).resolve()
+
+
+def gen_python_dir(bin_dir: pathlib.Path) -> pathlib.Path:
+    """Folder of the generated Python LCM types that belong to the build of bin_dir."""
+    return (pathlib.Path(bin_dir).resolve().parent.parent / "gen" / "lcm" / "python")
+
+
+def types(bin_dir: Optional[pathlib.Path] = None):
+    """The generated `navctl` package (tracker_state_t, tracker_command_t, run_control_t,
+    node_status_t). Raises FileNotFoundError if the build has not generated them."""
+    gen = gen_python_dir(bin_dir or default_bin_dir())
+    if not (gen / "navctl" / "__init__.py").is_file():
+        raise FileNotFoundError(f"generated LCM types missing in {gen} (run make)")
+    if str(gen) not in sys.path:
+        sys.path.insert(0, str(gen))
+    return importlib.import_module("navctl")
+
+
+def fnv1a64(text: str) -> int:
+    """FNV-1a 64 of text's UTF-8 bytes (node_fnv1a64 in C)."""
+    h = 0xcbf29ce484222325
+    for b in text.encode():
+        h ^= b
+        h = (h * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def track_config_text(K: int, iterations: int, experiment_id: str) -> str:
+    """The configuration text node and plant hash (the same as navctl-node builds)."""
+    return f"{TRACK_CONFIG_TAG};K={K};iterations={iterations};experiment={experiment_id}"
+
+
+def seq_lt(a: int, b: int) -> bool:
+    """Serial-number arithmetic (RFC 1982, 32 bits): a precedes b."""
+    d = (b - a) & 0xFFFFFFFF
+    return d != 0 and d < 0x80000000
+
+
+def to_i64(x: int) -> int:
+    """uint64 -> int64 as carried in an LCM int64 field."""
+    return x - (1 << 64) if x >= (1 << 63) else x
+
+
+def to_i32(x: int) -> int:
+    """uint32 -> int32 as carried in an LCM int32 field."""
+    x &= 0xFFFFFFFF
+    return x - (1 << 32) if x >= (1 << 31) else x
+
+
+class Bus:
+    """An LCM instance that writes its own event log of every message received and sent.
+    Use only inside a private network namespace."""
+
+    def __init__(self, url: str = DEFAULT_URL, log_path: Optional[str] = None):
+        import lcm  # imported here: reading logs needs no bus
+        self._lcm_mod = lcm
+        self.lc = lcm.LCM(url)
+        self.log = lcm.EventLog(log_path, "w", overwrite=True) if log_path else None
+
+    def subscribe(self, channel: str, handler) -> None:
+        """handler(channel, data) for every message on channel (logged first)."""
+        def logged(ch, data):
+            if self.log is not None:
+                self.log.write_event(int(time.time() * 1e6), ch, data)
+            handler(ch, data)
+        self.lc.subscribe(channel, logged)
+
+    def publish(self, channel: str, data: bytes) -> None:
+        """Publishes raw bytes and logs them."""
+        self.lc.publish(channel, data)
+        if self.log is not None:
+            self.log.write_event(int(time.time() * 1e6), channel, data)
+
+    def handle_timeout(self, ms: int) -> int:
+        """Dispatches at most one message within ms; >0 if one was handled."""
+        return self.lc.handle_timeout(ms)
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def read_log(path, channels=None) -> Iterator[Tuple[str, bytes, int]]:
+    """(channel, data, timestamp_us) of every event in an LCM log, in order (optionally only
+    those on `channels`)."""
+    import lcm
+    log = lcm.EventLog(str(path), "r")
+    try:
+        for ev in log:
+            if channels is None or ev.channel in channels:
+                yield ev.channel, ev.data, ev.timestamp
+    finally:
+        log.close()
+
+
+# ------------------------------------------------------------------ supervisor
+def launch(spec: dict) -> int:
+    """Runs spec["procs"] (each {"name", "argv", "stdout", "stderr"}) in order, writes
+    DIR/<name>.pid as each starts, waits for the first one named spec["primary"], then gives
+    the others spec["grace_s"] seconds before SIGTERM (SIGKILL after 2 s more). Writes
+    DIR/exit.json {name: exit code}. Returns the primary's exit code."""
+    run_dir = pathlib.Path(spec["dir"])
+    procs: Dict[str, subprocess.Popen] = {}
+    files = []
+    stopping = {"sig": None}
+
+    def forward(sig, _frame):
+        stopping["sig"] = sig
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(sig)
+    signal.signal(signal.SIGTERM, forward)
+    signal.signal(signal.SIGINT, forward)
+    rc: Dict[str, Optional[int]] = {}
+    try:
+        for pr in spec["procs"]:
+            out = open(pr["stdout"], "w")
+            err = open(pr["stderr"], "w")
+            files += [out, err]
+            p = subprocess.Popen(pr["argv"], stdout=out, stderr=err, stdin=subprocess.DEVNULL)
+            procs[pr["name"]] = p
+            (run_dir / f"{pr['name']}.pid").write_text(f"{p.pid}\n")
+            if pr.get("settle_s"):
+                time.sleep(pr["settle_s"])
+        primary = procs[spec["primary"]]
+        rc[spec["primary"]] = primary.wait()
+        grace = float(spec.get("grace_s", 2.0))
+        if rc[spec["primary"]] != 0:  # the others may wait for a peer that is gone
+            grace = min(grace, float(spec.get("error_grace_s", 0.5)))
+        deadline = time.monotonic() + grace
+        for name, p in procs.items():
+            if name == spec["primary"]:
+                continue
+            try:
+                rc[name] = p.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.terminate()
+                try:
+                    rc[name] = p.wait(timeout=2.0)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    rc[name] = p.wait()
+    finally:
+        for f in files:
+            f.close()
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    (run_dir / "exit.json").write_text(json.dumps(rc) + "\n")
+    return rc[spec["primary"]]
+
+
+def main(argv: List[str]) -> int:
+    if len(argv) != 2 or argv[0] != "launch":
+        sys.stderr.write("usage: python -m sil.transport.lcm_bus launch SPEC.json  "
+                         "(inside a namespace made by sil.transport.netns)\n")
+        return 2
+    with open(argv[1]) as f:
+        spec = json.load(f)
+    return launch(spec)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
