@@ -40,6 +40,14 @@ static bool finite_n(int dim, const navctl_real_t *v)
     return true;
 }
 
+static bool all_finite(int dim, const navctl_real_t (*src)[3], size_t n)
+{
+    for (size_t k = 0; k < n; k++) {
+        if (!finite_n(dim, src[k])) return false;
+    }
+    return true;
+}
+
 static bool uses_vt(apf_method_t m)
 {
     return m == APF_CONV_VT || m == APF_EXP_VT;
@@ -184,45 +192,63 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
     if (dim == 2) F[2] = 0;
 }
 
-/* Whole repulsion at X from the sources (SPEC "Forces"); rho_g = |X - Xg|, gd = Xg - X. */
-static void repulsion(const apf_config_t *c, const navctl_real_t *X,
+/* Repulsion loop bodies (SPEC "Forces"). One loop per (method family, dim, second term) so
+ * that no per-source branch other than the rho <= Po test remains. A source that passes the
+ * test is finite (X is finite and rho <= Po bounds X - O); if any source fails it, all are
+ * checked for finiteness after the loop (keeps the hot loop free of that work). */
+#define APF_REP_HEAD2                                                                          \
+    navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];                                    \
+    navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);                                            \
+    if (!(rho <= Po)) {                                                                        \
+        skipped = true;                                                                        \
+        continue;                                                                              \
+    }                                                                                          \
+    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = rmax(rho, APF_RHO_MIN) */              \
+    navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+
+#define APF_REP_HEAD3                                                                          \
+    navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];               \
+    navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);                                  \
+    if (!(rho <= Po)) {                                                                        \
+        skipped = true;                                                                        \
+        continue;                                                                              \
+    }                                                                                          \
+    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = rmax(rho, APF_RHO_MIN) */              \
+    navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+
+/* Whole repulsion at X from the sources (SPEC "Forces"); rho_g = |X - Xg|, gd = Xg - X.
+ * Returns false (F untouched) if a source is not finite. */
+static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
                       const navctl_real_t (*src)[3], size_t n, navctl_real_t rho_g,
                       const navctl_real_t gd[3], navctl_real_t F[3])
 {
     const navctl_real_t Po = c->Po;
     const navctl_real_t inv_Po = NV_R(1.0) / Po;
     const navctl_real_t beta = c->beta;
-    const navctl_real_t x0 = X[0], x1 = X[1];
+    const navctl_real_t x0 = X[0], x1 = X[1], x2 = (c->dim == 3) ? X[2] : 0;
     navctl_real_t f0 = 0, f1 = 0, f2 = 0;
+    bool skipped = false;
 
     if (c->method == APF_TRADITIONAL) {
         if (c->dim == 2) {
             for (size_t k = 0; k < n; k++) {
-                navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];
-                navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);
-                if (!(rho <= Po)) continue;
-                rho = rmax(rho, APF_RHO_MIN);
-                navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+                APF_REP_HEAD2
                 navctl_real_t m1 = (beta * w) / (rho * rho);
                 f0 = f0 + (m1 * d0) / rho;
                 f1 = f1 + (m1 * d1) / rho;
             }
         } else {
-            const navctl_real_t x2 = X[2];
             for (size_t k = 0; k < n; k++) {
-                navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];
-                navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);
-                if (!(rho <= Po)) continue;
-                rho = rmax(rho, APF_RHO_MIN);
-                navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+                APF_REP_HEAD3
                 navctl_real_t m1 = (beta * w) / (rho * rho);
                 f0 = f0 + (m1 * d0) / rho;
                 f1 = f1 + (m1 * d1) / rho;
                 f2 = f2 + (m1 * d2) / rho;
             }
         }
+        if (skipped && !all_finite(c->dim, src, n)) return false;
         F[0] = f0; F[1] = f1; F[2] = f2;
-        return;
+        return true;
     }
 
     /* gnron and the virtual-target methods */
@@ -231,43 +257,47 @@ static void repulsion(const apf_config_t *c, const navctl_real_t *X,
     const navctl_real_t pg_n1 = second ? NV_POW(rho_g, c->n - NV_R(1.0)) : 0;
     const navctl_real_t hb = (NV_R(0.5) * c->n) * beta;
     const navctl_real_t g0 = gd[0], g1 = gd[1], g2 = gd[2];
-    if (c->dim == 2) {
+    if (c->dim == 2 && second) {
         for (size_t k = 0; k < n; k++) {
-            navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];
-            navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);
-            if (!(rho <= Po)) continue;
-            rho = rmax(rho, APF_RHO_MIN);
-            navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+            APF_REP_HEAD2
+            navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
+            navctl_real_t m2 = ((hb * w) * w) * pg_n1;
+            f0 = f0 + (m1 * d0) / rho;
+            f1 = f1 + (m1 * d1) / rho;
+            f0 = f0 + (m2 * g0) / rho_g;
+            f1 = f1 + (m2 * g1) / rho_g;
+        }
+    } else if (c->dim == 2) {
+        for (size_t k = 0; k < n; k++) {
+            APF_REP_HEAD2
             navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
             f0 = f0 + (m1 * d0) / rho;
             f1 = f1 + (m1 * d1) / rho;
-            if (second) {
-                navctl_real_t m2 = ((hb * w) * w) * pg_n1;
-                f0 = f0 + (m2 * g0) / rho_g;
-                f1 = f1 + (m2 * g1) / rho_g;
-            }
+        }
+    } else if (second) {
+        for (size_t k = 0; k < n; k++) {
+            APF_REP_HEAD3
+            navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
+            navctl_real_t m2 = ((hb * w) * w) * pg_n1;
+            f0 = f0 + (m1 * d0) / rho;
+            f1 = f1 + (m1 * d1) / rho;
+            f2 = f2 + (m1 * d2) / rho;
+            f0 = f0 + (m2 * g0) / rho_g;
+            f1 = f1 + (m2 * g1) / rho_g;
+            f2 = f2 + (m2 * g2) / rho_g;
         }
     } else {
-        const navctl_real_t x2 = X[2];
         for (size_t k = 0; k < n; k++) {
-            navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];
-            navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);
-            if (!(rho <= Po)) continue;
-            rho = rmax(rho, APF_RHO_MIN);
-            navctl_real_t w = NV_R(1.0) / rho - inv_Po;
+            APF_REP_HEAD3
             navctl_real_t m1 = ((beta * w) / (rho * rho)) * pg_n;
             f0 = f0 + (m1 * d0) / rho;
             f1 = f1 + (m1 * d1) / rho;
             f2 = f2 + (m1 * d2) / rho;
-            if (second) {
-                navctl_real_t m2 = ((hb * w) * w) * pg_n1;
-                f0 = f0 + (m2 * g0) / rho_g;
-                f1 = f1 + (m2 * g1) / rho_g;
-                f2 = f2 + (m2 * g2) / rho_g;
-            }
         }
     }
+    if (skipped && !all_finite(c->dim, src, n)) return false;
     F[0] = f0; F[1] = f1; F[2] = f2;
+    return true;
 }
 
 /* Local-minimum test 3.3.2 (SPEC reading): magnitudes within lm_ratio and forces opposed. */
@@ -354,9 +384,8 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     const apf_config_t *c = &p->cfg;
     const int dim = c->dim;
     if (!finite_n(dim, X)) return NAVCTL_E_NONFINITE;
-    for (size_t k = 0; k < n_sources; k++) {
-        if (!finite_n(dim, sources[k])) return NAVCTL_E_NONFINITE;
-    }
+    /* the sources are checked for finiteness by the repulsion loop (O(1) extra per source
+     * that fails the rho <= Po test), or here when the plan ends without a pass */
 
     apf_step_out_t o;
     for (int i = 0; i < 3; i++) {
@@ -373,6 +402,7 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     if (dim == 3) Dg[2] = X[2] - p->goal[2];
     navctl_real_t rho_g = norm_n(dim, Dg);
     if (rho_g <= c->goal_tol || p->j >= c->J) {
+        if (!all_finite(dim, sources, n_sources)) return NAVCTL_E_NONFINITE;
         o.status = (rho_g <= c->goal_tol) ? APF_REACHED : APF_MAX_STEPS;
         p->finished = true;
         p->status = o.status;
@@ -384,7 +414,7 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     navctl_real_t gd[3] = {p->goal[0] - X[0], p->goal[1] - X[1], 0};
     if (dim == 3) gd[2] = p->goal[2] - X[2];
     navctl_real_t Frep[3];
-    repulsion(c, X, sources, n_sources, rho_g, gd, Frep);
+    if (!repulsion(c, X, sources, n_sources, rho_g, gd, Frep)) return NAVCTL_E_NONFINITE;
 
     bool g_active = p->g_active;
     navctl_real_t G[3] = {p->G[0], p->G[1], p->G[2]};

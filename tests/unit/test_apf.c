@@ -600,6 +600,10 @@ static void test_nonfinite_inputs_leave_state(void **st)
     assert_int_equal(apf_step(&p, Xn, NULL, 0, &o), NAVCTL_E_NONFINITE);
     assert_int_equal(apf_step(&p, Xi, NULL, 0, &o), NAVCTL_E_NONFINITE);
     assert_int_equal(apf_step(&p, X, src, 1, &o), NAVCTL_E_NONFINITE);
+    const double src_inf[2][3] = {{0.5, 0.5, 0}, {-INFINITY, 1, 0}};
+    assert_int_equal(apf_step(&p, X, src_inf, 2, &o), NAVCTL_E_NONFINITE);
+    const double Xg[2] = {1, 1}; /* at the goal: the sources are still checked */
+    assert_int_equal(apf_step(&p, Xg, src, 1, &o), NAVCTL_E_NONFINITE);
     assert_int_equal(apf_step(&p, X, NULL, 1, &o), NAVCTL_E_NULL);
     assert_int_equal(apf_step(NULL, X, NULL, 0, &o), NAVCTL_E_NULL);
     assert_int_equal(apf_step(&p, X, NULL, 0, NULL), NAVCTL_E_NULL);
