@@ -130,7 +130,8 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
     common = ["--a-k", exp["a_k"], "--plant", exp["plant"], "--K", str(exp["K"]),
               "--iterations", str(exp["iterations"]), "--experiment-id", exp_id,
               "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
-              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
+              "--ready-file", str(run_dir / "plant.ready")]
     if exp["plant_impl"] == "c":
         return [str(bin_dir / "navctl-tracking-plant")] + common
     return [sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
@@ -228,7 +229,7 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid"):
+    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid", "plant.ready"):
         (run_dir / name).unlink(missing_ok=True)
     exp_id = experiment_id(exp)
     (run_dir / "config.json").write_text(json.dumps({**exp, "experiment_id": exp_id}, indent=1) + "\n")
@@ -236,7 +237,8 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
         "dir": str(run_dir), "primary": "node", "grace_s": 3.0,
         "procs": [
             {"name": "plant", "argv": plant_argv(bin_dir, exp, run_dir, exp_id, url),
-             "stdout": str(run_dir / "plant.out"), "stderr": str(run_dir / "plant.err")},
+             "stdout": str(run_dir / "plant.out"), "stderr": str(run_dir / "plant.err"),
+             "ready_file": str(run_dir / "plant.ready")},
             {"name": "node", "argv": node_argv(bin_dir, exp, run_dir, exp_id, url),
              "stdout": str(run_dir / "node.out"), "stderr": str(run_dir / "node.err")},
         ],

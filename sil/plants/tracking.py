@@ -248,6 +248,7 @@ def main(argv=None) -> int:
     ap.add_argument("--log", default=None, help="the plant's own LCM event log")
     ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
+    ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
     ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
     try:
         args = ap.parse_args(argv)
@@ -270,6 +271,8 @@ def main(argv=None) -> int:
     bus = lcm_bus.Bus(url, args.log)
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
     code = 0
+    if args.ready_file:
+        open(args.ready_file, "w").close()
     last_rx = time.monotonic()
     try:
         while not proc.stopped:

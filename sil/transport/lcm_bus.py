@@ -128,8 +128,8 @@ def read_log(path, channels=None) -> Iterator[Tuple[str, bytes, int]]:
 
 # ------------------------------------------------------------------ supervisor
 def launch(spec: dict) -> int:
-    """Runs spec["procs"] (each {"name", "argv", "stdout", "stderr"}) in order, writes
-    DIR/<name>.pid as each starts, waits for the first one named spec["primary"], then gives
+    """Runs spec["procs"] (each {"name", "argv", "stdout", "stderr"}, optional "ready_file":
+    wait until it exists before the next) in order, writes DIR/<name>.pid as each starts, waits for the first one named spec["primary"], then gives
     the others spec["grace_s"] seconds before SIGTERM (SIGKILL after 2 s more). Writes
     DIR/exit.json {name: exit code}. Returns the primary's exit code."""
     run_dir = pathlib.Path(spec["dir"])
@@ -153,8 +153,11 @@ def launch(spec: dict) -> int:
             p = subprocess.Popen(pr["argv"], stdout=out, stderr=err, stdin=subprocess.DEVNULL)
             procs[pr["name"]] = p
             (run_dir / f"{pr['name']}.pid").write_text(f"{p.pid}\n")
-            if pr.get("settle_s"):
-                time.sleep(pr["settle_s"])
+            ready = pr.get("ready_file")
+            if ready:  # wait until the process is subscribed (or gone), at most 20 s
+                limit = time.monotonic() + 20.0
+                while not os.path.exists(ready) and p.poll() is None and time.monotonic() < limit:
+                    time.sleep(0.005)
         primary = procs[spec["primary"]]
         rc[spec["primary"]] = primary.wait()
         grace = float(spec.get("grace_s", 2.0))

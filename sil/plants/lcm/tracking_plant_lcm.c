@@ -37,7 +37,7 @@ typedef struct {
     tracking_plant_t plant;
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
-    const char *url, *log_path, *experiment_id;
+    const char *url, *log_path, *experiment_id, *ready_file;
     uint64_t hash;
     char text[512];
     /* run state */
@@ -231,6 +231,7 @@ static int usage(FILE *f, int code)
         "  --log FILE                     the plant's own LCM event log\n"
         "  --timeout-ms N                 node lost after N ms without a request (default 10000)\n"
         "  --start-timeout-ms N           wait this long for the first request (default 30000)\n"
+        "  --ready-file FILE              create FILE once subscribed (a launcher waits for it)\n"
         "  --help, --version\n"
         "exit status: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error,\n"
         "             6 configuration mismatch\n", NAVCTL_DEFAULT_LCM_URL);
@@ -310,6 +311,7 @@ int main(int argc, char **argv)
         else if (strcmp(a, "--lcm-url") == 0) g.url = v;
         else if (strcmp(a, "--log") == 0) g.log_path = v;
         else if (strcmp(a, "--experiment-id") == 0) g.experiment_id = v;
+        else if (strcmp(a, "--ready-file") == 0) g.ready_file = v;
         else { fprintf(stderr, PROG ": unknown option %s\n", a); return usage(stderr, 2); }
         if (!ok) { fprintf(stderr, PROG ": invalid value for %s: %s\n", a, v); return 2; }
     }
@@ -336,6 +338,10 @@ int main(int argc, char **argv)
         lcm_subscribe(g.lcm, NAVCTL_CH_TRACK_CMD, on_cmd, NULL) == NULL) {
         fprintf(stderr, PROG ": LCM set-up failed for %s\n", g.url);
         code = 5;
+    }
+    if (code == 0 && g.ready_file != NULL) {
+        FILE *rf = fopen(g.ready_file, "w");
+        if (rf == NULL || fclose(rf) != 0) { fprintf(stderr, PROG ": cannot create %s\n", g.ready_file); code = 5; }
     }
     int64_t last_rx = mono_us();
     while (code == 0 && !g.stopped) {
