@@ -1,0 +1,49 @@
+"""Writes the seed corpus of the fuzz targets (deterministic): python3 tests/fuzz/make_seeds.py."""
+import json
+import pathlib
+import random
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+
+
+def write(target: str, name: str, data: bytes) -> None:
+    d = HERE / "corpus" / target
+    d.mkdir(parents=True, exist_ok=True)
+    (d / name).write_bytes(data)
+
+
+def main() -> None:
+    rng = random.Random(20261213)
+    scenarios = sorted((ROOT / "sil" / "scenarios").glob("*.json"))
+    for p in scenarios:
+        text = p.read_text()
+        write("scenario", p.stem, text.encode())
+        write("json", p.stem, text.encode())
+    base = json.loads((ROOT / "sil" / "scenarios" / "concave.json").read_text())
+    variants = {
+        "missing-goal": {k: v for k, v in base.items() if k != "goal"},
+        "unknown-key": {**base, "colour": "red"},
+        "dim-mismatch": {**base, "start": [4, 4, 0]},
+        "bad-gain": {**base, "planner": {**base["planner"], "Po": -1}},
+        "start-on-point": {**base, "start": base["points"][0]},
+        "cylinders-in-2d": {**base, "cylinders": [[1, 1, 1, 0, 1]]},
+    }
+    for name, obj in variants.items():
+        write("scenario", name, json.dumps(obj).encode())
+    for name, text in {"nan": '{"a": NaN}', "trunc": '{"name": "x", "dim": 2, "start": [1,',
+                       "deep": "[" * 2000 + "]" * 2000, "dupkey": '{"a": 1, "a": 2}',
+                       "escapes": '["\\u00e9\\n\\t\\"", -0.0, 1e308, 1e-320, 123456789012345678901234567890]',
+                       "bom": "\ufeff{}", "empty": ""}.items():
+        write("json", name, text.encode())
+        write("scenario", "json-" + name, text.encode())
+    for i in range(24):
+        write("tracker", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 600))))
+        write("planner", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 600))))
+    # defaults, then a long run of plausible steps (selector >= 160: small values)
+    write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
+    write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
+
+
+if __name__ == "__main__":
+    main()
