@@ -63,3 +63,14 @@ $(NODE_BIN): $(NODE_OBJ) $(HOST)/obj/firmware/ports/linux/cli.o $(LCM_GEN_OBJ) $
 $(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM_GEN_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
+# Bare LCM ping-pong (the baseline of the SIL benchmark, tools/bench/sil.py).
+PINGPONG_BIN := $(HOST)/bin/navctl-lcm-pingpong
+all: $(PINGPONG_BIN)
+$(HOST)/obj/tools/bench/lcm/%.o: tools/bench/lcm/%.c | $(LCM_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
+
+$(PINGPONG_BIN): $(HOST)/obj/tools/bench/lcm/lcm_pingpong.o
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
