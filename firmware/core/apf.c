@@ -450,8 +450,23 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     if (stuck) {
         o.status = APF_STUCK;
     } else {
-        for (int i = 0; i < dim; i++) {
-            o.next[i] = X[i] + (c->step * F[i]) / nF;
+        if (nF >= APF_NORM_SAFE_MIN) {
+            for (int i = 0; i < dim; i++) {
+                o.next[i] = X[i] + (c->step * F[i]) / nF;
+            }
+        } else {
+            /* |F| so small that the squares in its norm are subnormal: the literal formula
+             * would give a step up to ~22 % off length l. Scale F by its largest component
+             * first (the direction is unchanged; the bits of every normal case are SPEC's). */
+            navctl_real_t big = NV_R(0.0);
+            for (int i = 0; i < dim; i++) {
+                if (NV_FABS(F[i]) > big) { big = NV_FABS(F[i]); }
+            }
+            navctl_real_t Fs[3] = {F[0] / big, F[1] / big, dim == 3 ? F[2] / big : NV_R(0.0)};
+            const navctl_real_t nFs = norm_n(dim, Fs);
+            for (int i = 0; i < dim; i++) {
+                o.next[i] = X[i] + (c->step * Fs[i]) / nFs;
+            }
         }
         if (!finite_n(dim, o.next)) return NAVCTL_E_NUMERIC;
         o.status = APF_MOVING;

@@ -45,6 +45,14 @@
 /* Start/goal closer than this to an obstacle point are rejected (SPEC). */
 #define APF_ENDPOINT_EPS NV_R(1e-9)
 
+/* Below this |F| the sum of squares in the force norm is subnormal (inexact): apf_step then
+ * normalises F after scaling it by its largest component (sqrt of the type's least normal). */
+#ifdef NAVCTL_REAL_FLOAT
+#define APF_NORM_SAFE_MIN NV_R(1.0842022e-19)
+#else
+#define APF_NORM_SAFE_MIN 1.4916681462400413e-154
+#endif
+
 /* Marker for the derived defaults: d = NaN means "d = Po", goal_tol = NaN means
  * "goal_tol = step"; apf_configure resolves them. Any other non-finite value is invalid. */
 #define APF_DERIVED NAN

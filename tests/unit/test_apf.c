@@ -533,6 +533,25 @@ static void test_max_steps(void **st)
     assert_int_equal(step_at(&p, 0, 0, NULL, 0).status, APF_MOVING);
 }
 
+/* A force so small that its squares are subnormal still gives a step of length l along F
+ * (found by fuzzing: the literal norm was 0.1 % to 22 % off). */
+static void test_tiny_force_step_has_length_l(void **st)
+{
+    (void)st;
+    const double kappas[3] = {1.7e-159, 3e-160, 1e-161};
+    for (int i = 0; i < 3; ++i) {
+        apf_t p;
+        apf_config_t c = cfg2(APF_TRADITIONAL);
+        c.kappa = kappas[i];
+        setup_task(&p, &c, 0, 0, 3, 4);
+        apf_step_out_t o = step_at(&p, 0, 0, NULL, 0);
+        assert_int_equal(o.status, APF_MOVING);
+        const double len = sqrt(o.next[0] * o.next[0] + o.next[1] * o.next[1]);
+        assert_true(fabs(len - 0.5) <= 1e-15);
+        assert_true(fabs(o.next[0] / o.next[1] - 0.75) <= 1e-15); /* direction of F = (3, 4) */
+    }
+}
+
 static void test_stuck_when_F_zero(void **st)
 {
     (void)st;
@@ -1005,6 +1024,7 @@ int main(void)
         cmocka_unit_test(test_reached_at_start),
         cmocka_unit_test(test_reached_on_the_Jth_move),
         cmocka_unit_test(test_max_steps),
+        cmocka_unit_test(test_tiny_force_step_has_length_l),
         cmocka_unit_test(test_stuck_when_F_zero),
         cmocka_unit_test(test_stuck_when_F_not_finite),
         cmocka_unit_test(test_capacity_overflow),
