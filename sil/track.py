@@ -10,7 +10,6 @@ import argparse
 import hashlib
 import json
 import math
-import os
 import pathlib
 import subprocess
 import sys

@@ -270,6 +270,11 @@ def main(argv=None) -> int:
     msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
     bus = lcm_bus.Bus(url, args.log)
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
+    import signal
+
+    def _stop(_sig, _frame):
+        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
+    signal.signal(signal.SIGTERM, _stop)
     code = 0
     if args.ready_file:
         open(args.ready_file, "w").close()
