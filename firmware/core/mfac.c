@@ -33,21 +33,21 @@ void mfac_config_default(mfac_config_t *cfg)
     cfg->K = 500u;
 }
 
-static bool positive(navctl_real_t x) { return is_finite(x) && x > NV_R(0.0); }
-static bool nonneg(navctl_real_t x) { return is_finite(x) && x >= NV_R(0.0); }
+static bool mfac_positive(navctl_real_t x) { return is_finite(x) && x > NV_R(0.0); }
+static bool mfac_nonneg(navctl_real_t x) { return is_finite(x) && x >= NV_R(0.0); }
 
 navctl_status_t mfac_validate(const mfac_config_t *cfg)
 {
     if (cfg == NULL) { return NAVCTL_E_NULL; }
     if (cfg->law != MFAC_LAW_CONVENTIONAL && cfg->law != MFAC_LAW_EXPONENTIAL) { return NAVCTL_E_P_LAW; }
-    if (!positive(cfg->eta)) { return NAVCTL_E_P_ETA; }
-    if (!positive(cfg->rho)) { return NAVCTL_E_P_RHO; }
-    if (!positive(cfg->lambda)) { return NAVCTL_E_P_LAMBDA; }
-    if (!positive(cfg->mu)) { return NAVCTL_E_P_MU; }
-    if (!nonneg(cfg->alpha)) { return NAVCTL_E_P_ALPHA; }
-    if (!nonneg(cfg->beta)) { return NAVCTL_E_P_BETA; }
+    if (!mfac_positive(cfg->eta)) { return NAVCTL_E_P_ETA; }
+    if (!mfac_positive(cfg->rho)) { return NAVCTL_E_P_RHO; }
+    if (!mfac_positive(cfg->lambda)) { return NAVCTL_E_P_LAMBDA; }
+    if (!mfac_positive(cfg->mu)) { return NAVCTL_E_P_MU; }
+    if (!mfac_nonneg(cfg->alpha)) { return NAVCTL_E_P_ALPHA; }
+    if (!mfac_nonneg(cfg->beta)) { return NAVCTL_E_P_BETA; }
     if (!is_finite(cfg->phi1) || cfg->phi1 == NV_R(0.0)) { return NAVCTL_E_P_PHI1; }
-    if (!nonneg(cfg->eps)) { return NAVCTL_E_P_EPS; }
+    if (!mfac_nonneg(cfg->eps)) { return NAVCTL_E_P_EPS; }
     if (cfg->K < 2u || cfg->K > MFAC_K_CAPACITY) { return NAVCTL_E_P_K; }
     return NAVCTL_OK;
 }
