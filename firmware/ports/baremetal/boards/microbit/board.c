@@ -1,0 +1,14 @@
+/* board.c - microbit (nRF51822): SysTick runs from the 16 MHz core clock. */
+#include <stdint.h>
+
+/* SysTick counter frequency used by boards/cortex-m/systick.c. */
+extern const uint32_t bm_board_tick_hz;
+const uint32_t bm_board_tick_hz = 16000000u;
+
+/* SysTick control value: enable, exception on wrap and the clock source. */
+extern const uint32_t bm_board_systick_csr;
+const uint32_t bm_board_systick_csr = 0x7u;
+
+/* Name printed by the images. */
+extern const char bm_board_name[];
+const char bm_board_name[] = "microbit";
