@@ -1,0 +1,105 @@
+# mk/can.mk - CAN FD over SocketCAN: the C codecs generated from msgs/navctl.dbc (cantools
+# generate_c_source --use-round, at build time, into $(BUILD)/gen/can; nothing generated is
+# committed or edited), the frame layer and the SocketCAN port (firmware/ports/linux/can), their
+# tests, and the VM that gives these machines a kernel with vcan (sil/transport/vm.py).
+#
+# For the node: link $(CAN_OBJ) and compile with $(CAN_CPPFLAGS) (see can_port.h).
+#   make can            codecs, port objects, the CAN test programs
+#   make can-vm         install what the VM needs (apt packages, kernel .deb in $(BUILD)/vm)
+#   make test-can       the CAN tests (one VM boot; part of make test through tests/sil)
+
+# make test boots the VM: qemu, udev (the guest's output), kmod (depmod), can-utils
+# (candump/cansend), busybox-static (virtme-ng's initramfs). The kernel is set up by can-vm.
+APT_PKGS += qemu-system-x86 udev kmod can-utils busybox-static
+
+CANTOOLS = $(VENV)/bin/cantools
+CAN_DBC := msgs/navctl.dbc
+CAN_GEN_DIR := $(BUILD)/gen/can
+CAN_GEN_C := $(CAN_GEN_DIR)/navctl_can.c
+CAN_GEN_H := $(CAN_GEN_DIR)/navctl_can.h
+CAN_SRC_DIR := firmware/ports/linux/can
+CAN_CPPFLAGS := -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
+
+CAN_GEN_OBJ := $(HOST)/obj/gen/can/navctl_can.o
+CAN_FRAMES_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o
+CAN_PORT_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o
+CAN_FRAMES_ALL := $(CAN_GEN_OBJ) $(CAN_FRAMES_OBJ)
+# what a Linux program that speaks CAN links (the node, the CAN test programs)
+CAN_OBJ := $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
+
+CAN_UNIT_BIN := $(BUILD)/test/test_can_frames
+CAN_ASAN_BIN := $(BUILD)/asan/test/test_can_frames
+CAN_CHECK_BIN := $(BUILD)/test/can/can_port_check
+CAN_NODE_HARNESS := $(BUILD)/test/can/can_track_node
+
+# the cmocka frame test runs with the unit tests (valgrind) and the sanitizer tests
+UNIT_BINS += $(CAN_UNIT_BIN)
+ASAN_BINS += $(CAN_ASAN_BIN)
+test-unit: $(CAN_UNIT_BIN)
+test-asan: $(CAN_ASAN_BIN)
+# the VM's programs are built with everything else (make test builds `all` before pytest)
+all: $(CAN_CHECK_BIN) $(CAN_NODE_HARNESS)
+
+.PHONY: can can-gen can-vm test-can
+can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_NODE_HARNESS)
+can-gen: $(CAN_GEN_C)
+
+$(CAN_GEN_C): $(CAN_DBC) | $(VENV)/.stamp
+	@test -x $(CANTOOLS) || { echo "can.mk: $(CANTOOLS) missing (cantools is pinned in requirements.txt: make venv)" >&2; exit 1; }
+	@rm -rf $(CAN_GEN_DIR).tmp && mkdir -p $(CAN_GEN_DIR).tmp
+	$(CANTOOLS) generate_c_source --use-round --database-name navctl_can -o $(CAN_GEN_DIR).tmp $(CAN_DBC)
+	@! grep -nE '\b(malloc|calloc|realloc|free)\b *\(' $(CAN_GEN_DIR).tmp/navctl_can.c || { echo "can.mk: generated codec uses the heap" >&2; exit 1; }
+	@rm -rf $(CAN_GEN_DIR) && mv $(CAN_GEN_DIR).tmp $(CAN_GEN_DIR)
+$(CAN_GEN_H): $(CAN_GEN_C) ;
+
+# generated codec: the project's flags (it compiles cleanly with them)
+$(CAN_GEN_OBJ): $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
+
+$(HOST)/obj/$(CAN_SRC_DIR)/%.o: $(CAN_SRC_DIR)/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
+
+$(HOST)/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+
+# cmocka test of the frame layer: no kernel CAN needed
+$(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+
+# its sanitizer build
+CAN_ASAN_OBJ := $(BUILD)/asan/obj/tests/can/test_can_frames.o $(BUILD)/asan/obj/gen/can/navctl_can.o \
+                $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_frames.o
+$(BUILD)/asan/obj/gen/can/navctl_can.o: $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(ASAN_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
+$(BUILD)/asan/obj/$(CAN_SRC_DIR)/%.o: $(CAN_SRC_DIR)/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
+$(BUILD)/asan/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+$(CAN_ASAN_BIN): $(CAN_ASAN_OBJ) $(call obj,$(BUILD)/asan,$(CORE_SRC))
+	@mkdir -p $(@D)
+	$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+
+# programs run inside the VM on vcan0 (tests/sil/test_can.py)
+$(CAN_CHECK_BIN): $(HOST)/obj/tests/can/can_port_check.o $(CAN_OBJ) $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+
+$(CAN_NODE_HARNESS): $(HOST)/obj/tests/can/can_track_node.o $(CAN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+
+# the VM (kernel with vcan) for hosts whose kernel has no CAN; part of the set-up, so that
+# make test and make sil find it (nothing is downloaded when it is in place)
+setup: can-vm
+can-vm: venv
+	$(PY) -m sil.transport.vm --build $(BUILD) --prepare --check
+
+test-can: all can can-vm
+	NAVCTL_BIN=$(abspath $(HOST)/bin) $(PY) -m pytest -q tests/sil/test_can.py

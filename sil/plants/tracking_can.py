@@ -1,0 +1,224 @@
+"""The SPEC 2.3 tracking plant as a CAN FD process answering navctl-node over SocketCAN
+(`python -m sil.plants.tracking_can --ifname vcan0 ...`; python-can, fd=True, and cantools).
+
+Arithmetic: sil.plants.tracking (TrackingPlant, yd_next: `math`, SPEC's order), the same bits
+as the C twin and the LCM plant. Protocol: the same as the LCM plant (sil/plants/tracking.py):
+each request is answered once with its seq; a request whose seq was just answered gets the
+stored reply again (never a second step); older seqs are ignored; START is answered with the
+plant's configuration hash. Frames failing their checks (length, CRC, range) are counted and
+dropped. Exit: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error, 6 mismatch.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from sil.plants.tracking import TrackingPlant, yd_next
+from sil.transport import can_bus as cb
+
+TRACK_CONFIG_TAG = "navctl.track/1"  # msgs/navctl/channels.h
+
+
+def fnv1a64(text: str) -> int:
+    """FNV-1a 64 of text's UTF-8 bytes (node_fnv1a64 in C)."""
+    h = 0xcbf29ce484222325
+    for b in text.encode():
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def track_config_text(K: int, iterations: int, experiment_id: str) -> str:
+    """The configuration text node and plant hash (the same as navctl-node builds)."""
+    return f"{TRACK_CONFIG_TAG};K={K};iterations={iterations};experiment={experiment_id}"
+
+
+def seq_lt(a: int, b: int) -> bool:
+    """Serial-number arithmetic (RFC 1982, 32 bits): a precedes b."""
+    d = (b - a) & 0xFFFFFFFF
+    return d != 0 and d < 0x80000000
+
+
+class CanPlant:
+    """The protocol side of the plant over a CanBus-like object (send(id, data), recv(t))."""
+
+    def __init__(self, bus, codec: cb.Codec, plant: TrackingPlant, K: int, iterations: int,
+                 experiment_id: str = "", step_us: int = 1000):
+        self.bus, self.codec, self.plant = bus, codec, plant
+        self.K = K
+        self.text = track_config_text(K, iterations, experiment_id)
+        self.hash = fnv1a64(self.text)
+        self.step_us = step_us
+        self.yd = [0.0] * (K + 3)
+        for k in range(1, K + 3):
+            self.yd[k] = yd_next(k)
+        self.have_last = False
+        self.last_seq = 0
+        self.reply = None  # (id, payload)
+        self.started = self.mismatch = self.stopped = False
+        self.n = self.k = 0
+        self.y = 0.0
+        self.t_us = 0
+        self.first_sample = True
+        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
+                           crc_errors=0, unknown_id=0, status=0)
+
+    # ------------------------------------------------------------ replies
+    def _send_reply(self):
+        self.bus.send(*self.reply)
+        self.counts["tx"] += 1
+
+    def _commit(self, seq: int, name: str, fields: dict):
+        self.reply = self.codec.encode(name, fields)
+        self.have_last = True
+        self.last_seq = seq
+        self._send_reply()
+
+    def _ack(self, seq: int, code: int) -> dict:
+        return dict(seq=seq, t_us=self.t_us, kind=cb.ACK, config_hash=self.hash,
+                    iteration=self.n, K=self.K, code=code)
+
+    def _state(self, seq: int) -> dict:
+        yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
+        return dict(seq=seq, t_us=self.t_us, iteration=self.n, k=self.k, y=self.y, yd=yd)
+
+    def _advance_clock(self):
+        if self.first_sample:
+            self.first_sample = False
+        else:
+            self.t_us += self.step_us
+
+    def _new_request(self, seq: int) -> bool:
+        if self.have_last and seq == self.last_seq:
+            self.counts["duplicates"] += 1
+            self._send_reply()
+            return False
+        if self.have_last and not seq_lt(self.last_seq, seq):
+            self.counts["stale"] += 1
+            return False
+        return True
+
+    # ------------------------------------------------------------ input
+    def on_frame(self, frame_id: int, data: bytes) -> None:
+        """Handles one received frame."""
+        if frame_id not in (cb.ID_TRACK_CMD, cb.ID_RUN_NODE, cb.ID_NODE_STATUS):
+            self.counts["unknown_id"] += 1
+            return
+        self.counts["rx"] += 1
+        try:
+            name, s = self.codec.decode(frame_id, data)
+        except cb.FrameError as exc:
+            self.counts["crc_errors" if exc.reason == "crc" else "malformed"] += 1
+            return
+        if name == "NodeStatus":
+            self.counts["status"] += 1
+            return
+        seq = s["seq"]
+        if not self._new_request(seq):
+            return
+        if name == "TrackCmd":
+            if not self.started or s["iteration"] != self.n or s["k"] != self.k or s["k"] < 1:
+                self.counts["unexpected"] += 1
+                return
+            self.y = self.plant.step(self.k, self.y, s["u"])
+            self.k += 1
+            self._advance_clock()
+            self._commit(seq, "TrackState", self._state(seq))
+            return
+        kind = s["kind"]
+        if kind == cb.START:
+            if s["config_hash"] != self.hash:
+                self.mismatch = True
+                sys.stderr.write(f"tracking plant (CAN): configuration mismatch: node hash "
+                                 f"{s['config_hash']:016x}, plant hash {self.hash:016x}; the plant "
+                                 f"hashed \"{self.text}\". Node and plant must be started with "
+                                 "the same K, iterations and experiment id. Stopping.\n")
+            self.started = not self.mismatch
+            self._commit(seq, "RunPlant",
+                         self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
+        elif kind == cb.BEGIN_ITERATION:
+            if not self.started or s["iteration"] < 1:
+                self.counts["unexpected"] += 1
+                return
+            self.n, self.k, self.y = s["iteration"], 1, 0.0  # y[1] = 0 every iteration
+            self._advance_clock()
+            self._commit(seq, "TrackState", self._state(seq))
+        elif kind == cb.END_ITERATION:
+            if not self.started:
+                self.counts["unexpected"] += 1
+                return
+            self._commit(seq, "RunPlant", self._ack(seq, cb.CODE_OK))
+        elif kind == cb.STOP:
+            code = cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK
+            self._commit(seq, "RunPlant", self._ack(seq, code))
+            self.stopped = True
+        else:
+            self.counts["unexpected"] += 1
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sil.plants.tracking_can",
+                                 description="The SPEC 2.3 tracking plant as a CAN FD process "
+                                 "answering navctl-node over SocketCAN.")
+    ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (default vcan0)")
+    ap.add_argument("--a-k", default="paper", help="paper|hou|zero|const:V (default paper)")
+    ap.add_argument("--plant", default="paper", choices=["paper", "script"])
+    ap.add_argument("--K", type=int, default=500)
+    ap.add_argument("--iterations", type=int, default=100)
+    ap.add_argument("--experiment-id", default="")
+    ap.add_argument("--step-us", type=int, default=1000, help="simulated time per step, us")
+    ap.add_argument("--log", default=None, help="candump -L log of the plant's frames")
+    ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
+    ap.add_argument("--start-timeout-ms", type=int, default=30000)
+    ap.add_argument("--ready-file", default=None, help="created once the bus is open")
+    try:
+        args = ap.parse_args(argv)
+        plant = TrackingPlant(args.a_k, args.plant)
+        if args.K < 2 or args.iterations < 1 or args.step_us < 1:
+            raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
+    except SystemExit as exc:
+        return 0 if exc.code == 0 else 2
+    except ValueError as exc:
+        sys.stderr.write(f"tracking plant (CAN): {exc}\n")
+        return 2
+    try:
+        bus = cb.CanBus(args.ifname, args.log)
+    except Exception as exc:  # python-can raises several types for a missing interface
+        sys.stderr.write(f"tracking plant (CAN): cannot open {args.ifname}: {exc}\n")
+        return 5
+    proc = CanPlant(bus, cb.Codec(), plant, args.K, args.iterations, args.experiment_id,
+                    args.step_us)
+    if args.ready_file:
+        open(args.ready_file, "w").close()
+    code = 0
+    last_rx = time.monotonic()
+    try:
+        while not proc.stopped:
+            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
+            idle = time.monotonic() - last_rx
+            if idle >= limit:
+                sys.stderr.write(f"tracking plant (CAN): node lost: no request for "
+                                 f"{limit * 1000:.0f} ms\n")
+                code = 4
+                break
+            fr = bus.recv(min(1.0, limit - idle))
+            if fr is not None:
+                last_rx = time.monotonic()
+                proc.on_frame(*fr)
+    except KeyboardInterrupt:
+        code = 5
+    except OSError as exc:
+        sys.stderr.write(f"tracking plant (CAN): transport error: {exc}\n")
+        code = 5
+    finally:
+        bus.close()
+    if code == 0 and proc.mismatch:
+        code = 6
+    c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()})
+    sys.stderr.write(f"tracking plant (CAN): exit {code} "
+                     + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

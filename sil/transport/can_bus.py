@@ -1,0 +1,240 @@
+"""The SIL's CAN FD bus, Python side: the frames of msgs/navctl.dbc (cantools), their CRC, a
+python-can SocketCAN bus with its own candump log, and a candump log reader.
+
+Frames (see msgs/navctl.dbc and firmware/ports/linux/can/can_frames.h): 64-byte CAN FD payloads,
+bytes 0-3 the sequence number, bytes 62-63 a CRC-16/CCITT-FALSE over bytes 0-61 (little-endian).
+Real values are IEEE doubles, encoded and decoded raw (scaling off), so bits pass unchanged.
+"""
+from __future__ import annotations
+
+import errno
+import pathlib
+import time
+from typing import Dict, Iterator, Optional, Tuple
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DBC_PATH = ROOT / "msgs" / "navctl.dbc"
+
+ID_TRACK_CMD = 0x100     # Node -> Plant
+ID_TRACK_STATE = 0x101   # Plant -> Node
+ID_RUN_NODE = 0x110      # Node -> Plant
+ID_RUN_PLANT = 0x111     # Plant -> Node
+ID_NODE_STATUS = 0x120   # Node -> anyone
+ID_BLOCK_BASE, ID_BLOCK_MASK = 0x100, 0x700
+PAYLOAD = 64
+CRC_OFFSET = 62
+
+# run_control kinds, command status values (firmware/loop/transport.h)
+START, ACK, BEGIN_ITERATION, END_ITERATION, STOP = 1, 2, 3, 4, 5
+CODE_OK, CODE_MISMATCH = 0, 6
+
+_CRC_TABLE = []
+for _i in range(256):
+    _c = _i << 8
+    for _ in range(8):
+        _c = ((_c << 1) ^ 0x1021) if _c & 0x8000 else (_c << 1)
+    _CRC_TABLE.append(_c & 0xFFFF)
+
+
+def crc16_ccitt_false(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor);
+    crc16_ccitt_false(b"123456789") == 0x29B1."""
+    crc = 0xFFFF
+    for b in data:
+        crc = ((crc << 8) & 0xFFFF) ^ _CRC_TABLE[((crc >> 8) ^ b) & 0xFF]
+    return crc
+
+
+class FrameError(ValueError):
+    """A frame that failed its checks; .reason is 'id', 'length', 'crc' or 'value'."""
+
+    def __init__(self, reason: str, text: str):
+        super().__init__(text)
+        self.reason = reason
+
+
+class Codec:
+    """Encoder/decoder of the navctl frames from the DBC (cantools)."""
+
+    def __init__(self, dbc_path: pathlib.Path = DBC_PATH):
+        import cantools
+        self.db = cantools.database.load_file(str(dbc_path), strict=True)
+        self.by_id = {m.frame_id: m for m in self.db.messages}
+        self.by_name = {m.name: m for m in self.db.messages}
+        for m in self.db.messages:
+            if not m.is_fd or m.length != PAYLOAD:
+                raise ValueError(f"{dbc_path}: {m.name} is not a 64-byte CAN FD frame")
+
+    def encode(self, name: str, fields: Dict[str, object]) -> Tuple[int, bytes]:
+        """(id, 64-byte payload with the CRC) of frame `name`; unnamed signals are 0."""
+        m = self.by_name[name]
+        data = {}
+        for s in m.signals:
+            v = fields.get(s.name, 0)
+            data[s.name] = float(v) if s.is_float else int(v)
+        data["crc"] = 0
+        raw = bytearray(m.encode(data, scaling=False, padding=False, strict=True))
+        c = crc16_ccitt_false(bytes(raw[:CRC_OFFSET]))
+        raw[CRC_OFFSET] = c & 0xFF
+        raw[CRC_OFFSET + 1] = c >> 8
+        return m.frame_id, bytes(raw)
+
+    def decode(self, frame_id: int, data: bytes) -> Tuple[str, Dict[str, object]]:
+        """(name, signals) of a frame after the length, CRC and range checks; FrameError else."""
+        m = self.by_id.get(frame_id)
+        if m is None:
+            raise FrameError("id", f"unknown frame ID 0x{frame_id:X}")
+        if len(data) != PAYLOAD:
+            raise FrameError("length", f"{m.name}: {len(data)} bytes, expected {PAYLOAD}")
+        got = data[CRC_OFFSET] | (data[CRC_OFFSET + 1] << 8)
+        if got != crc16_ccitt_false(bytes(data[:CRC_OFFSET])):
+            raise FrameError("crc", f"{m.name}: CRC mismatch")
+        sig = m.decode(bytes(data), decode_choices=False, scaling=False)
+        if m.name in ("RunNode", "RunPlant") and not START <= sig["kind"] <= STOP:
+            raise FrameError("value", f"{m.name}: kind {sig['kind']}")
+        if m.name == "TrackCmd" and sig["status"] > 3:
+            raise FrameError("value", f"TrackCmd: status {sig['status']}")
+        if m.name == "NodeStatus" and sig["phase"] > 7:
+            raise FrameError("value", f"NodeStatus: phase {sig['phase']}")
+        return m.name, sig
+
+
+def candump_line(ts: float, ifname: str, frame_id: int, data: bytes, fd: bool = True,
+                 flags: int = 1) -> str:
+    """One candump -L line: "(sec.usec) IF 101##1<hex>" (FD; flags nibble, 1 = BRS)."""
+    sec = int(ts)
+    usec = int(round((ts - sec) * 1e6))
+    if usec >= 1000000:
+        sec, usec = sec + 1, usec - 1000000
+    sep = f"##{flags:X}" if fd else "#"
+    return f"({sec}.{usec:06d}) {ifname} {frame_id:03X}{sep}{data.hex().upper()}\n"
+
+
+def read_candump(path) -> Iterator[Tuple[float, str, int, bytes, bool]]:
+    """(timestamp, interface, id, data, is_fd) of every data frame in a candump -L log
+    (error frames and comments skipped)."""
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) != 3 or not parts[0].startswith("("):
+                continue
+            ts = float(parts[0][1:-1])
+            ident, _, rest = parts[2].partition("#")
+            frame_id = int(ident, 16)
+            if len(ident) == 8 and frame_id & 0x20000000:
+                continue  # error frame
+            if rest.startswith("#"):
+                yield ts, parts[1], frame_id, bytes.fromhex(rest[2:]), True
+            elif not rest.startswith("R"):
+                yield ts, parts[1], frame_id, bytes.fromhex(rest), False
+
+
+def decode_candump(path, codec: Optional[Codec] = None) -> Dict[str, Dict[str, list]]:
+    """Every valid navctl frame of a candump log, per frame name: {signal: [values in order]}
+    plus "_t" (timestamps); frames failing their checks are counted under "_rejected"."""
+    codec = codec or Codec()
+    out: Dict[str, Dict[str, list]] = {"_rejected": {"count": [0]}}
+    for ts, _if, fid, data, _fd in read_candump(path):
+        try:
+            name, sig = codec.decode(fid, data)
+        except FrameError:
+            out["_rejected"]["count"][0] += 1
+            continue
+        d = out.setdefault(name, {"_t": []})
+        d["_t"].append(ts)
+        for k, v in sig.items():
+            d.setdefault(k, []).append(v)
+    return out
+
+
+def candump_arrays(path, codec: Optional[Codec] = None):
+    """decode_candump as numpy arrays (float64 for doubles and timestamps, int64/uint64 else)."""
+    import numpy as np
+    res = {}
+    for name, d in decode_candump(path, codec).items():
+        res[name] = {}
+        for k, v in d.items():
+            if v and isinstance(v[0], float):
+                res[name][k] = np.array(v, dtype=np.float64)
+            elif v and max(v) >= 1 << 63:
+                res[name][k] = np.array(v, dtype=np.uint64)
+            else:
+                res[name][k] = np.array(v, dtype=np.int64)
+    return res
+
+
+class CanBus:
+    """A python-can SocketCAN bus (CAN FD) on one interface, receiving the navctl ID block,
+    with a candump -L log of every frame read and written. ENOBUFS on send is retried with
+    back-off (counted in .stats['enobufs'])."""
+
+    def __init__(self, ifname: str, log_path: Optional[str] = None,
+                 enobufs_budget_s: float = 1.0):
+        import can
+        self._can = can
+        self.ifname = ifname
+        self.bus = can.Bus(interface="socketcan", channel=ifname, fd=True,
+                           receive_own_messages=False,
+                           can_filters=[{"can_id": ID_BLOCK_BASE, "can_mask": ID_BLOCK_MASK,
+                                         "extended": False}])
+        self.log = open(log_path, "w", buffering=1 << 16) if log_path else None
+        self.budget = enobufs_budget_s
+        self.stats = dict(rx_frames=0, tx_frames=0, error_frames=0, enobufs=0)
+
+    def send(self, frame_id: int, data: bytes) -> None:
+        """Writes one CAN FD frame (BRS); raises OSError when the queue stays full."""
+        msg = self._can.Message(arbitration_id=frame_id, data=data, is_extended_id=False,
+                                is_fd=True, bitrate_switch=True)
+        waited, backoff = 0.0, 50e-6
+        while True:
+            try:
+                self.bus.send(msg, timeout=1.0)
+                break
+            except self._can.CanOperationError as exc:
+                code = getattr(exc, "error_code", None)
+                if code not in (errno.ENOBUFS, errno.EAGAIN) or waited >= self.budget:
+                    raise OSError(code or errno.EIO, f"send on {self.ifname}: {exc}") from exc
+                self.stats["enobufs"] += 1
+                time.sleep(backoff)
+                waited += backoff
+                backoff = min(backoff * 2, 5e-3)
+        self.stats["tx_frames"] += 1
+        if self.log is not None:
+            self.log.write(candump_line(time.time(), self.ifname, frame_id, data))
+
+    def recv(self, timeout: float):
+        """(id, data) of the next data frame within timeout seconds, or None. Error frames are
+        counted and skipped."""
+        deadline = time.monotonic() + max(0.0, timeout)
+        while True:
+            msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
+            if msg is None:
+                return None
+            self.stats["rx_frames"] += 1
+            if msg.is_error_frame:
+                self.stats["error_frames"] += 1
+                if self.log is not None:
+                    self.log.write(f"({msg.timestamp:.6f}) {self.ifname} "
+                                   f"{msg.arbitration_id | 0x20000000:08X}#\n")
+                continue
+            data = bytes(msg.data)
+            if self.log is not None:
+                self.log.write(candump_line(msg.timestamp, self.ifname, msg.arbitration_id, data,
+                                            fd=msg.is_fd, flags=1 if msg.bitrate_switch else 0))
+            return msg.arbitration_id, data
+
+    def close(self) -> None:
+        self.bus.shutdown()
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def bits(x: float) -> int:
+    """The IEEE bits of a double (for bit-for-bit comparisons)."""
+    import struct
+    return struct.unpack("<Q", struct.pack("<d", x))[0]
+
+
+__all__ = ["Codec", "CanBus", "FrameError", "crc16_ccitt_false", "read_candump",
+           "decode_candump", "candump_arrays", "candump_line", "bits"]
