@@ -151,6 +151,11 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
            "counters": None, "config_hash": None, "messages": {"received": 0, "sent": 0}}
     if not log.is_file():
         return res
+    size = {lcm_bus.CH_TRACK_STATE: len(m.tracker_state_t().encode()),
+            lcm_bus.CH_RUN_NODE: len(m.run_control_t().encode()),
+            lcm_bus.CH_RUN_PLANT: len(m.run_control_t().encode()),
+            lcm_bus.CH_TRACK_CMD: len(m.tracker_command_t().encode()),
+            lcm_bus.CH_NODE_STATUS: len(m.node_status_t().encode())}
     seen = set()
     states: Dict[int, Dict[int, tuple]] = {}
     ended = []  # (n, mse, max_abs_e) reported by the node
@@ -159,6 +164,8 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
             res["messages"]["received"] += 1
         else:
             res["messages"]["sent"] += 1
+        if len(data) != size.get(ch, -1):
+            continue  # wrong size: malformed, as the node judges it
         try:
             if ch == lcm_bus.CH_TRACK_STATE:
                 s = m.tracker_state_t.decode(data)
@@ -186,8 +193,8 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
                 res["counters"] = {k: getattr(st, k) for k in (
                     "rx", "tx", "resends", "duplicates", "stale", "unexpected", "malformed",
                     "timeouts")}
-        except (ValueError, IOError, KeyError):
-            continue  # a malformed message in the log (counted by the node)
+        except Exception:  # noqa: BLE001 - a malformed message in the log (counted by the node)
+            continue
     agrees = True
     for n, node_mse, node_max in ended:
         it = states.get(n, {})
@@ -209,7 +216,10 @@ def trace(run_dir: pathlib.Path, bin_dir: pathlib.Path, iteration: int):
     m = lcm_bus.types(bin_dir)
     got = {}
     for _, data, _ in lcm_bus.read_log(run_dir / "node.lcmlog", {lcm_bus.CH_TRACK_STATE}):
-        s = m.tracker_state_t.decode(data)
+        try:
+            s = m.tracker_state_t.decode(data)
+        except Exception:  # noqa: BLE001 - malformed (counted by the node)
+            continue
         if s.iteration == iteration:
             got.setdefault(s.k, (s.y, s.yd))
     ks = sorted(got)

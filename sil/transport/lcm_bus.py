@@ -187,14 +187,36 @@ def launch(spec: dict) -> int:
     return rc[spec["primary"]]
 
 
+def inject(url: str, channel: str, payloads: List[bytes], count: int, period_s: float) -> int:
+    """Test helper: publishes each payload in turn on channel, count times, period_s apart
+    (malformed or stray messages for fault tests). Inside a private namespace only."""
+    import lcm
+    lc = lcm.LCM(url)
+    for i in range(count):
+        lc.publish(channel, payloads[i % len(payloads)])
+        time.sleep(period_s)
+    return 0
+
+
+USAGE = ("usage: python -m sil.transport.lcm_bus launch SPEC.json\n"
+         "       python -m sil.transport.lcm_bus inject CHANNEL HEX[,HEX...] COUNT PERIOD_MS\n"
+         "(inside a namespace made by sil.transport.netns)\n")
+
+
 def main(argv: List[str]) -> int:
-    if len(argv) != 2 or argv[0] != "launch":
-        sys.stderr.write("usage: python -m sil.transport.lcm_bus launch SPEC.json  "
-                         "(inside a namespace made by sil.transport.netns)\n")
-        return 2
-    with open(argv[1]) as f:
-        spec = json.load(f)
-    return launch(spec)
+    if len(argv) == 2 and argv[0] == "launch":
+        with open(argv[1]) as f:
+            spec = json.load(f)
+        return launch(spec)
+    if len(argv) == 5 and argv[0] == "inject":
+        from sil.transport import netns
+        if [n for n in netns.interfaces() if n != "lo"]:
+            sys.stderr.write("lcm_bus inject: refusing outside a private network namespace\n")
+            return 5
+        payloads = [bytes.fromhex(h) for h in argv[2].split(",")]
+        return inject(DEFAULT_URL, argv[1], payloads, int(argv[3]), float(argv[4]) / 1000.0)
+    sys.stderr.write(USAGE)
+    return 2
 
 
 if __name__ == "__main__":

@@ -284,3 +284,36 @@ def test_sequence_wraps_through_the_sil(bindir, tmp_path):
     res = track.analyse(tmp_path, bindir, 50)
     rc, mse, _ = track_csv(bindir, tmp_path, "--K", "50", "--iterations", "3")
     assert res["mse"] == mse and res["node_mse_agrees"]
+
+
+def test_malformed_messages_counted_and_ignored(bindir, tmp_path):
+    """Garbage on the node's channels (wrong fingerprint, truncated, one byte too many) while a
+    run goes on: counted as malformed, ignored; the results do not change."""
+    from sil import track
+    msgs = lcm_bus.types(bindir)
+    good = msgs.tracker_state_t().encode()
+    bad = [bytes(len(good)), good[:-3], good + b"\0"]  # zero fingerprint, truncated, too long
+    hexes = ",".join(b.hex() for b in bad)
+    exp = track.effective({}, {"iterations": 10})
+    node = track.node_argv(bindir, exp, tmp_path, "m", lcm_bus.DEFAULT_URL)
+    plant = track.plant_argv(bindir, exp, tmp_path, "m", lcm_bus.DEFAULT_URL)
+    inj = [sys.executable, "-m", "sil.transport.lcm_bus", "inject"]
+    spec = {"dir": str(tmp_path), "primary": "node", "procs": [
+        {"name": "plant", "argv": plant, "stdout": str(tmp_path / "plant.out"),
+         "stderr": str(tmp_path / "plant.err"), "ready_file": str(tmp_path / "plant.ready")},
+        {"name": "inj1", "argv": inj + [lcm_bus.CH_TRACK_STATE, hexes, "30", "5"],
+         "stdout": str(tmp_path / "inj1.out"), "stderr": str(tmp_path / "inj1.err")},
+        {"name": "inj2", "argv": inj + [lcm_bus.CH_RUN_PLANT, hexes, "30", "5"],
+         "stdout": str(tmp_path / "inj2.out"), "stderr": str(tmp_path / "inj2.err")},
+        {"name": "node", "argv": node, "stdout": str(tmp_path / "node.out"),
+         "stderr": str(tmp_path / "node.err")}]}
+    (tmp_path / "spec.json").write_text(json.dumps(spec))
+    subprocess.run(netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
+                               str(tmp_path / "spec.json")]), env=netns.child_env(env_for(bindir)),
+                   capture_output=True, text=True, timeout=60)
+    rcs = json.loads((tmp_path / "exit.json").read_text())
+    assert rcs["node"] == 0 and rcs["plant"] == 0, (tmp_path / "node.err").read_text()
+    res = track.analyse(tmp_path, bindir, exp["K"])
+    rc, mse, _ = track_csv(bindir, tmp_path, "--iterations", "10")
+    assert res["mse"] == mse
+    assert res["counters"]["malformed"] >= 10  # some arrived during the run (all are logged)
