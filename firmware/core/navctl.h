@@ -12,11 +12,26 @@
 #define NAVCTL_VERSION "0.1.0"
 
 /* The one real type of the core. Double by default; -DNAVCTL_REAL_FLOAT selects float
- * (SPEC section 5). The NV_* names are the math functions for that type. */
+ * (SPEC section 5). The NV_* names are the math functions for that type: libm by default,
+ * the project's own (nmath.h: the same bits on every target) with -DNAVCTL_PORTABLE_MATH.
+ * NV_SQRT is always IEEE sqrt (correctly rounded on every target). */
+#ifdef NAVCTL_PORTABLE_MATH
+#include "nmath.h"
+#endif
 #ifdef NAVCTL_REAL_FLOAT
 typedef float navctl_real_t;
 #define NV_R(x) x##f
 #define NV_SQRT sqrtf
+#ifdef NAVCTL_PORTABLE_MATH
+#define NV_EXP nm_expf
+#define NV_ATAN nm_atanf
+#define NV_POW nm_powf
+#define NV_FABS nm_fabsf
+#define NV_SIN nm_sinf
+#define NV_COS nm_cosf
+#define NV_ACOS nm_acosf
+#define NV_CEIL nm_ceilf
+#else
 #define NV_EXP expf
 #define NV_ATAN atanf
 #define NV_POW powf
@@ -25,11 +40,22 @@ typedef float navctl_real_t;
 #define NV_COS cosf
 #define NV_ACOS acosf
 #define NV_CEIL ceilf
+#endif
 #define NV_ISFINITE(x) isfinite(x)
 #else
 typedef double navctl_real_t;
 #define NV_R(x) x
 #define NV_SQRT sqrt
+#ifdef NAVCTL_PORTABLE_MATH
+#define NV_EXP nm_exp
+#define NV_ATAN nm_atan
+#define NV_POW nm_pow
+#define NV_FABS nm_fabs
+#define NV_SIN nm_sin
+#define NV_COS nm_cos
+#define NV_ACOS nm_acos
+#define NV_CEIL nm_ceil
+#else
 #define NV_EXP exp
 #define NV_ATAN atan
 #define NV_POW pow
@@ -38,6 +64,7 @@ typedef double navctl_real_t;
 #define NV_COS cos
 #define NV_ACOS acos
 #define NV_CEIL ceil
+#endif
 #define NV_ISFINITE(x) isfinite(x)
 #endif
 
