@@ -214,3 +214,144 @@ uint32_t mfac_iterations_done(const mfac_t *t)
     if (t == NULL || !t->configured) { return 0u; }
     return t->n - 1u;
 }
+
+/* ------------------------------------------------------------------ learned state */
+
+#define STATE_HEADER 16u /* magic 4, version 2, real size 1, law 1, K 4, iterations 4 */
+#define STATE_NPARAM 8u
+
+/* The bit pattern of a real, as an unsigned integer of the same width (C11 union punning). */
+#ifdef NAVCTL_REAL_FLOAT
+typedef uint32_t real_bits_t;
+#else
+typedef uint64_t real_bits_t;
+#endif
+typedef union { navctl_real_t r; real_bits_t u; } real_pun_t;
+
+static void put_u(uint8_t *p, uint64_t v, unsigned nbytes)
+{
+    for (unsigned i = 0u; i < nbytes; ++i) { p[i] = (uint8_t)(v >> (8u * i)); }
+}
+
+static uint64_t get_u(const uint8_t *p, unsigned nbytes)
+{
+    uint64_t v = 0u;
+    for (unsigned i = 0u; i < nbytes; ++i) { v |= (uint64_t)p[i] << (8u * i); }
+    return v;
+}
+
+static void put_real(uint8_t *p, navctl_real_t x)
+{
+    real_pun_t b;
+    b.r = x;
+    put_u(p, (uint64_t)b.u, (unsigned)sizeof(navctl_real_t));
+}
+
+static navctl_real_t get_real(const uint8_t *p)
+{
+    real_pun_t b;
+    b.u = (real_bits_t)get_u(p, (unsigned)sizeof(navctl_real_t));
+    return b.r;
+}
+
+/* CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF), bitwise: no table. */
+static uint32_t crc32_ieee(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0u; i < n; ++i) {
+        c ^= p[i];
+        for (unsigned b = 0u; b < 8u; ++b) { c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u))); }
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static const navctl_real_t *param_ptr(const mfac_config_t *c, unsigned i)
+{
+    const navctl_real_t *const p[STATE_NPARAM] = { &c->eta, &c->rho, &c->lambda, &c->mu,
+                                                   &c->alpha, &c->beta, &c->phi1, &c->eps };
+    return p[i];
+}
+
+size_t mfac_state_size(const mfac_t *t)
+{
+    if (t == NULL || !t->configured) { return 0u; }
+    return STATE_HEADER + (STATE_NPARAM + 2u * (size_t)t->cfg.K) * sizeof(navctl_real_t) + 4u;
+}
+
+navctl_status_t mfac_save_state(const mfac_t *t, uint8_t *buf, size_t cap, size_t *len)
+{
+    if (t == NULL || buf == NULL || len == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->k != 1u || t->n < 2u) { return NAVCTL_E_STATE; }
+    const size_t need = mfac_state_size(t);
+    if (cap < need) { return NAVCTL_E_BUFFER; }
+    const uint32_t K = t->cfg.K;
+    buf[0] = (uint8_t)'N';
+    buf[1] = (uint8_t)'V';
+    buf[2] = (uint8_t)'M';
+    buf[3] = (uint8_t)'F';
+    put_u(&buf[4], MFAC_STATE_VERSION, 2u);
+    buf[6] = (uint8_t)sizeof(navctl_real_t);
+    buf[7] = (uint8_t)t->cfg.law;
+    put_u(&buf[8], K, 4u);
+    put_u(&buf[12], (uint64_t)t->n - 1u, 4u);
+    size_t off = STATE_HEADER;
+    for (unsigned i = 0u; i < STATE_NPARAM; ++i) {
+        put_real(&buf[off], *param_ptr(&t->cfg, i));
+        off += sizeof(navctl_real_t);
+    }
+    for (uint32_t k = 1u; k <= K; ++k) {
+        put_real(&buf[off], t->uf_prev[k]);
+        off += sizeof(navctl_real_t);
+    }
+    for (uint32_t k = 2u; k <= K + 1u; ++k) {
+        put_real(&buf[off], t->e_prev[k]);
+        off += sizeof(navctl_real_t);
+    }
+    put_u(&buf[off], crc32_ieee(buf, off), 4u);
+    *len = need;
+    return NAVCTL_OK;
+}
+
+navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len)
+{
+    if (t == NULL || buf == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->k != 1u) { return NAVCTL_E_STATE; }
+    if (len < STATE_HEADER + 4u || buf[0] != (uint8_t)'N' || buf[1] != (uint8_t)'V' ||
+        buf[2] != (uint8_t)'M' || buf[3] != (uint8_t)'F' || get_u(&buf[4], 2u) != MFAC_STATE_VERSION) {
+        return NAVCTL_E_CORRUPT;
+    }
+    if (crc32_ieee(buf, len - 4u) != (uint32_t)get_u(&buf[len - 4u], 4u)) { return NAVCTL_E_CORRUPT; }
+    if (buf[6] != (uint8_t)sizeof(navctl_real_t)) { return NAVCTL_E_MISMATCH; }
+    const uint64_t K = get_u(&buf[8], 4u);
+    const uint64_t done = get_u(&buf[12], 4u);
+    if (K < 2u || K > MFAC_K_CAPACITY ||
+        len != STATE_HEADER + (STATE_NPARAM + 2u * (size_t)K) * sizeof(navctl_real_t) + 4u ||
+        done < 1u || done >= 0xFFFFFFFFu) {
+        return NAVCTL_E_CORRUPT;
+    }
+    if (buf[7] != (uint8_t)t->cfg.law || K != t->cfg.K) { return NAVCTL_E_MISMATCH; }
+    size_t off = STATE_HEADER;
+    for (unsigned i = 0u; i < STATE_NPARAM; ++i) {
+        real_pun_t a, b;
+        a.r = get_real(&buf[off]);
+        b.r = *param_ptr(&t->cfg, i);
+        if (a.u != b.u) { return NAVCTL_E_MISMATCH; }
+        off += sizeof(navctl_real_t);
+    }
+    for (size_t i = off; i < len - 4u; i += sizeof(navctl_real_t)) {
+        if (!is_finite(get_real(&buf[i]))) { return NAVCTL_E_CORRUPT; }
+    }
+    /* valid: commit */
+    clear_memory(t);
+    for (uint32_t k = 1u; k <= (uint32_t)K; ++k) {
+        t->uf_prev[k] = get_real(&buf[off]);
+        off += sizeof(navctl_real_t);
+    }
+    for (uint32_t k = 2u; k <= (uint32_t)K + 1u; ++k) {
+        t->e_prev[k] = get_real(&buf[off]);
+        off += sizeof(navctl_real_t);
+    }
+    t->n = (uint32_t)done + 1u;
+    start_iteration(t);
+    return NAVCTL_OK;
+}

@@ -88,6 +88,26 @@ navctl_status_t mfac_last_metrics(const mfac_t *t, navctl_real_t *mse, navctl_re
 navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
                            navctl_real_t *mse, navctl_real_t *max_abs_e);
 
+/* ---- learned state: the ILC memory, saved at an iteration boundary and loaded at a restart --
+ * Format (little-endian, version 1): "NVMF", u16 version, u8 sizeof(real), u8 law, u32 K,
+ * u32 iterations done, the 8 real parameters (eta rho lambda mu alpha beta phi1 eps),
+ * uf_prev[1..K], e_prev[2..K+1], then a CRC-32 (IEEE) of everything before it. */
+#define MFAC_STATE_VERSION 1u
+
+/* Bytes mfac_save_state writes for t's configuration (0 if t is NULL or not configured). */
+size_t mfac_state_size(const mfac_t *t);
+
+/* Writes the learned state to buf (cap bytes) and its length to *len. Valid at an iteration
+ * boundary (k = 1) after at least one iteration: NAVCTL_E_STATE otherwise; NAVCTL_E_BUFFER if
+ * cap is too small. */
+navctl_status_t mfac_save_state(const mfac_t *t, uint8_t *buf, size_t cap, size_t *len);
+
+/* Loads a learned state into a configured tracker at an iteration boundary: the next
+ * iteration continues as if the saved run had gone on. NAVCTL_E_CORRUPT (magic, version,
+ * length, checksum, non-finite values), NAVCTL_E_MISMATCH (other real type, law, K or
+ * parameters than t's configuration), NAVCTL_E_STATE (mid-iteration); t unchanged on error. */
+navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len);
+
 /* Iterations completed so far (0 before the first mfac_end_iteration). */
 uint32_t mfac_iterations_done(const mfac_t *t);
 

@@ -48,6 +48,8 @@ const char *navctl_status_str(navctl_status_t s)
     case NAVCTL_E_CAPACITY: return "more items than the compile-time capacity";
     case NAVCTL_E_RANGE: return "input out of range";
     case NAVCTL_E_BUFFER: return "buffer too small or malformed";
+    case NAVCTL_E_CORRUPT: return "saved data is corrupt (magic, version, size or checksum)";
+    case NAVCTL_E_MISMATCH: return "saved data was made with another configuration or real type";
     case NAVCTL_E_P_LAW: return "invalid parameter law (conventional|exponential)";
     case NAVCTL_E_P_ETA: return "invalid parameter eta (must be finite and > 0)";
     case NAVCTL_E_P_RHO: return "invalid parameter rho (must be finite and > 0)";

@@ -83,6 +83,8 @@ typedef enum {
     NAVCTL_E_CAPACITY = 5,  /* more items than the compile-time capacity */
     NAVCTL_E_RANGE = 6,     /* an input is out of its valid range */
     NAVCTL_E_BUFFER = 7,    /* a caller buffer is too small or malformed */
+    NAVCTL_E_CORRUPT = 8,   /* saved data: bad magic, version, size or checksum */
+    NAVCTL_E_MISMATCH = 9,  /* saved data was made with another configuration or type */
 
     /* tracker parameters (mfac_config_t) */
     NAVCTL_E_P_LAW = 100,

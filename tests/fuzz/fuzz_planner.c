@@ -14,7 +14,7 @@ static navctl_real_t SRC[APF_SOURCE_CAPACITY + 8][3];
 
 static int known_status(navctl_status_t s)
 {
-    return s == NAVCTL_OK || (s >= NAVCTL_E_NULL && s <= NAVCTL_E_BUFFER) ||
+    return s == NAVCTL_OK || (s >= NAVCTL_E_NULL && s <= NAVCTL_E_MISMATCH) ||
            (s >= NAVCTL_E_P_METHOD && s <= NAVCTL_E_P_GOAL);
 }
 

@@ -12,7 +12,7 @@ static mfac_t T, SNAP;
 
 static int known_status(navctl_status_t s)
 {
-    return s == NAVCTL_OK || (s >= NAVCTL_E_NULL && s <= NAVCTL_E_BUFFER) ||
+    return s == NAVCTL_OK || (s >= NAVCTL_E_NULL && s <= NAVCTL_E_MISMATCH) ||
            (s >= NAVCTL_E_P_LAW && s <= NAVCTL_E_P_K);
 }
 

@@ -1,0 +1,147 @@
+/* test_mfac_state.c - the tracker's learned state: save, load, refusal of bad data. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "mfac.h"
+#include "tracking_plant.h"
+
+static mfac_t A, B, SNAP;
+static uint8_t BUF[MFAC_K_CAPACITY * 2u * sizeof(navctl_real_t) + 256u];
+static double MSE_ONE[100], MSE_SPLIT[100];
+
+static const tracking_plant_t PAPER = { PLANT_AK_PAPER, 0.0, PLANT_MODEL_PAPER };
+
+/* Runs `iters` iterations of the SPEC 2.3 experiment on t, storing each MSE in mse[]. */
+static void run(mfac_t *t, int iters, double *mse)
+{
+    for (int n = 0; n < iters; ++n) {
+        double y = 0.0, u, mx;
+        for (unsigned k = 1; k <= t->cfg.K; ++k) {
+            assert_int_equal(mfac_step(t, y, tracking_plant_yd_next(k), &u), NAVCTL_OK);
+            y = tracking_plant_step(&PAPER, k, y, u);
+        }
+        assert_int_equal(mfac_end_iteration(t, y), NAVCTL_OK);
+        assert_int_equal(mfac_last_metrics(t, &mse[n], &mx), NAVCTL_OK);
+    }
+}
+
+static mfac_config_t cfg(mfac_law_t law)
+{
+    mfac_config_t c;
+    mfac_config_default(&c);
+    c.law = law;
+    return c;
+}
+
+static void test_save_restart_equals_one_run(void **st)
+{
+    (void)st;
+    for (int law = 0; law < 2; ++law) {
+        mfac_config_t c = cfg((mfac_law_t)law);
+        assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+        run(&A, 100, MSE_ONE);
+        assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+        run(&A, 50, MSE_SPLIT);
+        size_t len = 0;
+        assert_int_equal(mfac_save_state(&A, BUF, sizeof BUF, &len), NAVCTL_OK);
+        assert_int_equal(len, mfac_state_size(&A));
+        /* a fresh tracker (a restarted node) loads it and runs the other 50 */
+        memset(&B, 0xA5, sizeof B);
+        assert_int_equal(mfac_configure(&B, &c), NAVCTL_OK);
+        assert_int_equal(mfac_load_state(&B, BUF, len), NAVCTL_OK);
+        assert_int_equal(mfac_iterations_done(&B), 50);
+        run(&B, 50, MSE_SPLIT + 50);
+        assert_memory_equal(MSE_ONE, MSE_SPLIT, sizeof MSE_ONE);
+    }
+}
+
+static size_t saved_after(int iters, mfac_law_t law)
+{
+    mfac_config_t c = cfg(law);
+    c.K = 20;
+    assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+    run(&A, iters, MSE_ONE);
+    size_t len = 0;
+    assert_int_equal(mfac_save_state(&A, BUF, sizeof BUF, &len), NAVCTL_OK);
+    return len;
+}
+
+static void test_every_corrupted_byte_is_refused(void **st)
+{
+    (void)st;
+    const size_t len = saved_after(3, MFAC_LAW_CONVENTIONAL);
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    c.K = 20;
+    assert_int_equal(mfac_configure(&B, &c), NAVCTL_OK);
+    memcpy(&SNAP, &B, sizeof B);
+    for (size_t i = 0; i < len; ++i) {
+        BUF[i] ^= 0x10u;
+        navctl_status_t s = mfac_load_state(&B, BUF, len);
+        assert_true(s == NAVCTL_E_CORRUPT);
+        assert_memory_equal(&B, &SNAP, sizeof B);
+        BUF[i] ^= 0x10u;
+    }
+    for (size_t cut = 0; cut < len; cut += 7) {
+        assert_int_equal(mfac_load_state(&B, BUF, cut), NAVCTL_E_CORRUPT);
+    }
+    assert_int_equal(mfac_load_state(&B, BUF, len), NAVCTL_OK);
+}
+
+static void test_other_configuration_is_a_mismatch(void **st)
+{
+    (void)st;
+    const size_t len = saved_after(2, MFAC_LAW_EXPONENTIAL);
+    mfac_config_t c = cfg(MFAC_LAW_EXPONENTIAL);
+    c.K = 20;
+    mfac_config_t other[4] = { c, c, c, c };
+    other[0].law = MFAC_LAW_CONVENTIONAL;
+    other[1].K = 21;
+    other[2].alpha = 0.5;
+    other[3].beta = nextafter(0.4, 1.0); /* one ulp is a different controller */
+    for (int i = 0; i < 4; ++i) {
+        assert_int_equal(mfac_configure(&B, &other[i]), NAVCTL_OK);
+        memcpy(&SNAP, &B, sizeof B);
+        assert_int_equal(mfac_load_state(&B, BUF, len), NAVCTL_E_MISMATCH);
+        assert_memory_equal(&B, &SNAP, sizeof B);
+    }
+    assert_non_null(strstr(navctl_status_str(NAVCTL_E_MISMATCH), "configuration"));
+}
+
+static void test_save_needs_an_iteration_boundary(void **st)
+{
+    (void)st;
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    c.K = 10;
+    size_t len = 0;
+    assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+    assert_int_equal(mfac_save_state(&A, BUF, sizeof BUF, &len), NAVCTL_E_STATE); /* nothing learned */
+    run(&A, 1, MSE_ONE);
+    double u;
+    assert_int_equal(mfac_step(&A, 0.0, 0.5, &u), NAVCTL_OK);
+    assert_int_equal(mfac_save_state(&A, BUF, sizeof BUF, &len), NAVCTL_E_STATE); /* mid-iteration */
+    assert_int_equal(mfac_load_state(&A, BUF, sizeof BUF), NAVCTL_E_STATE);
+    assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+    run(&A, 1, MSE_ONE);
+    assert_int_equal(mfac_save_state(&A, BUF, mfac_state_size(&A) - 1u, &len), NAVCTL_E_BUFFER);
+    assert_int_equal(mfac_save_state(&A, NULL, sizeof BUF, &len), NAVCTL_E_NULL);
+    assert_int_equal(mfac_save_state(&A, BUF, mfac_state_size(&A), &len), NAVCTL_OK);
+    assert_int_equal(len, 16u + (8u + 2u * 10u) * sizeof(navctl_real_t) + 4u);
+    assert_true(BUF[0] == 'N' && BUF[1] == 'V' && BUF[2] == 'M' && BUF[3] == 'F');
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_save_restart_equals_one_run),
+        cmocka_unit_test(test_every_corrupted_byte_is_refused),
+        cmocka_unit_test(test_other_configuration_is_a_mismatch),
+        cmocka_unit_test(test_save_needs_an_iteration_boundary),
+    };
+    return cmocka_run_group_tests_name("mfac_state", tests, NULL, NULL);
+}
