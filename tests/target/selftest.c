@@ -68,7 +68,6 @@ static void golden(tt_tally_t *t, mfac_law_t law, uint32_t n, double mse)
                                     { 2.0657738515e-02, 4.2932320534e-07 } };
     const int li = law == MFAC_LAW_EXPONENTIAL ? 1 : 0;
     const double want = n == 10u ? g[li][0] : g[li][1];
-    t->checked += 1u;
     if (!(fabs(mse - want) <= 1e-9 * fabs(want) + 1e-15)) {
         t->failed += 1u;
         bm_puts("  MISMATCH SPEC golden MSE at n = ");
@@ -117,8 +116,11 @@ static int run_track(const tt_track_expect_t *e)
     tt_check_int(&c.t, "node resends", 0, (long)g_node.counters.resends, 0);
 #ifndef NAVCTL_REAL_FLOAT
     if (e->K == 500u && e->iterations >= 85u) {
-        golden(&c.t, e->law, 10u, e->mse[9]);
-        golden(&c.t, e->law, 85u, e->mse[84]);
+        const uint32_t before = c.t.failed;
+        golden(&c.t, e->law, 10u, (double)e->mse[9]);
+        golden(&c.t, e->law, 85u, (double)e->mse[84]);
+        bm_puts(c.t.failed == before ? "ok   SPEC golden MSE at n = 10 and 85 (1e-9 relative)\n"
+                                     : "FAIL SPEC golden MSE\n");
     }
 #endif
     bm_puts("tracker ");

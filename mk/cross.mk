@@ -1,0 +1,275 @@
+# mk/cross.mk - cross-compilation for MCU targets and the qemu self-tests (issue 10).
+#   make cross        toolchains (installed when missing), then per target: the core and the loop,
+#                     the self-test image and the benchmark image (.elf under $(BUILD)/cross/)
+#   make test-cross   builds and runs every self-test image under qemu (exit status = verdict)
+#   make size         flash/RAM of the core and the loop per target at the default capacities
+#   make bench-cross  the size / stack / instruction table (tools/bench/cross.py)
+# Targets: m0 (Cortex-M0, microbit), m3 (mps2-an385), m4f (float build, mps2-an386),
+# m7 (double FPU, mps2-an500), rv32imac and rv32imafc (float build; qemu riscv32 virt).
+# Each is built with the toolchain libm ("libm") and, once navctl.h selects firmware/core/nmath
+# with -DNAVCTL_PORTABLE_MATH, with the portable math option ("nmath", bit-identical to the host). Expected values come from
+# host builds of navctl-track and navctl-plan with the same real type and math option.
+
+XB := $(BUILD)/cross
+XPORT := firmware/ports/baremetal
+XTEST := tests/target
+X_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc-riscv64-unknown-elf \
+          picolibc-riscv64-unknown-elf qemu-system-misc
+X_TARGETS := m0 m3 m4f m7 rv32imac rv32imafc
+X_MATHS := libm $(if $(shell grep -ls NAVCTL_PORTABLE_MATH firmware/core/navctl.h),nmath)
+X_TIMEOUT ?= 120
+X_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+X_ITER := 85
+X_SCEN := concave 3D-1
+X_METHODS := conv_vt exp_vt
+X_OPT := -Os -g -ffunction-sections -fdata-sections
+PYTHON_X ?= python3
+
+# ---------------------------------------------------------------- targets
+X_ARM_CC := arm-none-eabi-gcc
+X_RV_CC := riscv64-unknown-elf-gcc
+X_QEMU_OPTS := -nographic -monitor none -serial none -semihosting-config enable=on,target=native
+
+X_m0_CC := $(X_ARM_CC)
+X_m0_CFLAGS := -mcpu=cortex-m0 -mthumb -mfloat-abi=soft
+X_m0_LDFLAGS := $(X_m0_CFLAGS) --specs=nano.specs
+X_m0_BOARD := microbit
+X_m0_ARCH := cortex-m
+X_m0_REAL := double
+# 16 KB of RAM: a smaller tracker (K <= 300), VT list, CAN queue and source buffer.
+X_m0_CAP := -DMFAC_K_CAPACITY=300u -DPM_VT_CAPACITY=32u -DCAN_LOOPBACK_DEPTH=4u -DTT_SOURCE_BUF=24u
+X_m0_BENCHCAP := -DMFAC_K_CAPACITY=200u -DPM_VT_CAPACITY=32u -DCAN_LOOPBACK_DEPTH=4u
+X_m0_K := 300
+X_m0_QEMU := qemu-system-arm -M microbit
+
+X_m3_CC := $(X_ARM_CC)
+X_m3_CFLAGS := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+X_m3_LDFLAGS := $(X_m3_CFLAGS) --specs=nano.specs
+X_m3_BOARD := mps2-an385
+X_m3_ARCH := cortex-m
+X_m3_REAL := double
+X_m3_QEMU := qemu-system-arm -M mps2-an385
+
+X_m4f_CC := $(X_ARM_CC)
+X_m4f_CFLAGS := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+X_m4f_LDFLAGS := $(X_m4f_CFLAGS) --specs=nano.specs
+X_m4f_BOARD := mps2-an386
+X_m4f_ARCH := cortex-m
+X_m4f_REAL := float
+X_m4f_QEMU := qemu-system-arm -M mps2-an386
+
+X_m7_CC := $(X_ARM_CC)
+X_m7_CFLAGS := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+X_m7_LDFLAGS := $(X_m7_CFLAGS) --specs=nano.specs
+X_m7_BOARD := mps2-an500
+X_m7_ARCH := cortex-m
+X_m7_REAL := double
+X_m7_QEMU := qemu-system-arm -M mps2-an500
+
+# RISC-V: csr instructions need _zicsr to compile; the multilib is chosen without it at link.
+X_rv32imac_CC := $(X_RV_CC)
+X_rv32imac_CFLAGS := -march=rv32imac_zicsr -mabi=ilp32 -mcmodel=medany --specs=picolibc.specs
+X_rv32imac_LDFLAGS := -march=rv32imac -mabi=ilp32 -mcmodel=medany --specs=picolibc.specs
+X_rv32imac_BOARD := riscv32-virt
+X_rv32imac_ARCH := riscv32
+X_rv32imac_REAL := double
+X_rv32imac_QEMU := qemu-system-riscv32 -M virt -bios none
+
+X_rv32imafc_CC := $(X_RV_CC)
+X_rv32imafc_CFLAGS := -march=rv32imafc_zicsr -mabi=ilp32f -mcmodel=medany --specs=picolibc.specs
+X_rv32imafc_LDFLAGS := -march=rv32imafc -mabi=ilp32f -mcmodel=medany --specs=picolibc.specs
+X_rv32imafc_BOARD := riscv32-virt
+X_rv32imafc_ARCH := riscv32
+X_rv32imafc_REAL := float
+X_rv32imafc_QEMU := qemu-system-riscv32 -M virt -bios none
+
+X_REALDEF_double :=
+X_REALDEF_float := -DNAVCTL_REAL_FLOAT
+X_MATHDEF_libm :=
+X_MATHDEF_nmath := -DNAVCTL_PORTABLE_MATH
+# the plant twin and the reference also use the portable functions with that option
+X_PLANTDEF_libm :=
+X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
+
+X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST)
+
+# ---------------------------------------------------------------- sources
+X_CORE_SRC := $(wildcard firmware/core/*.c)
+X_LOOP_SRC := $(wildcard firmware/loop/*.c)
+X_PORT_SRC := $(wildcard $(XPORT)/*.c)
+X_PLANT_SRC := sil/plants/tracking_plant.c
+X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
+X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
+X_SIZE_SRC := $(XTEST)/sizes.c
+X_SCEN_C := $(foreach s,$(X_SCEN),$(XB)/gen/scen_$(subst -,_,$(s)).c)
+
+# ---------------------------------------------------------------- set-up
+.PHONY: cross test-cross size bench-cross cross-tools cross-clean
+
+cross-tools:
+	@bash tools/setup_apt.sh $(X_PKGS)
+
+# ---------------------------------------------------------------- host references
+# $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
+X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c
+X_HOST_PLAN_SRC := firmware/ports/linux/plan_main.c firmware/ports/linux/cli.c \
+                   firmware/ports/linux/json.c firmware/ports/linux/scenario.c
+
+define X_HOST_RULES
+$(XB)/host-$(1)-$(2)/obj/firmware/core/%.o: firmware/core/%.c
+	@mkdir -p $$(@D)
+	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+
+$(XB)/host-$(1)-$(2)/obj/sil/%.o: sil/%.c
+	@mkdir -p $$(@D)
+	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(X_PLANTDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+
+$(XB)/host-$(1)-$(2)/obj/firmware/ports/%.o: firmware/ports/%.c
+	@mkdir -p $$(@D)
+	$$(CC) $$(CSTD) -O2 -g $$(LINUX_DEFS) $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+
+$(XB)/host-$(1)-$(2)/bin/navctl-track: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_TRACK_SRC) $$(X_PLANT_SRC) $$(X_CORE_SRC))
+	@mkdir -p $$(@D)
+	$$(CC) $$^ -lm -o $$@
+
+$(XB)/host-$(1)-$(2)/bin/navctl-plan: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_PLAN_SRC) $$(X_CORE_SRC))
+	@mkdir -p $$(@D)
+	$$(CC) $$^ -lm -o $$@
+endef
+$(foreach r,double float,$(foreach m,libm nmath,$(eval $(call X_HOST_RULES,$(r),$(m)))))
+
+# Reference outputs: $(XB)/ref/<real>-<math>-K<K>/...
+define X_REF_RULES
+$(XB)/ref/$(1)-$(2)-K$(3)/track-%.csv: $(XB)/host-$(1)-$(2)/bin/navctl-track
+	@mkdir -p $$(@D)
+	$$< --law $$* --K $(3) --iterations $(X_ITER) --quiet --csv $$@ >/dev/null
+
+$(XB)/ref/$(1)-$(2)-K$(3)/plan-concave-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/concave.json
+	@mkdir -p $$(@D)
+	$$< sil/scenarios/concave.json --method $$* --json $$@ >/dev/null
+
+$(XB)/ref/$(1)-$(2)-K$(3)/plan-3D-1-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/3D-1.json
+	@mkdir -p $$(@D)
+	$$< sil/scenarios/3D-1.json --method $$* --json $$@ >/dev/null
+endef
+$(foreach r,double float,$(foreach m,libm nmath,$(foreach k,300 500,$(eval $(call X_REF_RULES,$(r),$(m),$(k))))))
+
+# Scenario data as C, from the JSON files.
+$(XB)/gen/scen_%.c: $(XTEST)/gen_scenario.py
+	@mkdir -p $(@D)
+	$(PYTHON_X) $(XTEST)/gen_scenario.py sil/scenarios/$(subst _,-,$*).json $@
+$(XB)/gen/scen_concave.c: sil/scenarios/concave.json
+$(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
+
+# ---------------------------------------------------------------- per target and math option
+# $(1) target, $(2) math option, $(3) real type, $(4) K of the experiment
+define X_TARGET_RULES
+X_D_$(1)_$(2) := $(XB)/$(1)/$(2)
+X_CF_$(1)_$(2) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MATHDEF_$(2)) \
+                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XB)/$(1)/$(2)/gen \
+                  -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+X_REF_$(1)_$(2) := $(XB)/ref/$(3)-$(2)-K$(4)
+
+$(XB)/$(1)/$(2)/obj/sil/%.o: sil/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(X_PLANTDEF_$(2)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/$(2)/obj/%.o: %.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/$(2)/gen/expected.c: $(XTEST)/gen_expected.py \
+    $$(foreach l,conventional exponential,$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
+    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
+	@mkdir -p $$(@D)
+	$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
+	    --K $(4) --iterations $(X_ITER) \
+	    $$(foreach l,conventional exponential,--track $$(l)=$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
+	    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),--plan $$(s):$$(m)=$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
+
+$(XB)/$(1)/$(2)/obj/gen/%.o: $(XB)/$(1)/$(2)/gen/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+
+X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+    $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
+
+$(XB)/$(1)/$(2)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)) $$(call obj,$(XB)/$(1)/$(2),$$(X_SELF_SRC)) \
+    $(XB)/$(1)/$(2)/obj/gen/expected.o $$(foreach s,$(X_SCEN),$(XB)/$(1)/$(2)/obj/gen/scen_$$(subst -,_,$$(s)).o) \
+    $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
+	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
+	    $$(filter %.o,$$^) -lm -o $$@
+
+$(XB)/$(1)/$(2)/selftest.pass: $(XB)/$(1)/$(2)/selftest.elf $(XTEST)/qemu_run.sh
+	@bash $(XTEST)/qemu_run.sh $(X_TIMEOUT) $(XB)/$(1)/$(2)/selftest.log $$(X_$(1)_QEMU) $(X_QEMU_OPTS) -kernel $$<
+	@touch $$@
+endef
+$(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(eval $(call X_TARGET_RULES,$(t),$(m),$(X_$(t)_REAL),$(or $(X_$(t)_K),500)))))
+
+# ---------------------------------------------------------------- benchmark and size builds
+# $(XB)/<target>/bench/: the benchmark image (bench.c) with the portable math when present;
+# $(XB)/<target>/size/: core and loop at the default capacities (also -fstack-usage and
+# -fcallgraph-info for the static stack figure).
+X_BMATH := $(lastword $(X_MATHS))
+# the size figure counts nmath.o only when the portable math is selected
+X_SIZE_CORE_SRC := $(if $(filter nmath,$(X_BMATH)),$(X_CORE_SRC),$(filter-out firmware/core/nmath.c,$(X_CORE_SRC)))
+define X_BENCH_RULES
+X_BCF_$(1) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
+              $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+
+$(XB)/$(1)/bench/obj/sil/%.o: sil/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_BCF_$(1)) $$(X_PLANTDEF_$(X_BMATH)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/bench/obj/%.o: %.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_BCF_$(1)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+    $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c \
+    $$(X_PLANT_SRC) $$(X_BENCH_SRC)) $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
+	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
+	    $$(filter %.o,$$^) -lm -o $$@
+
+$(XB)/$(1)/size/obj/%.o: %.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
+	    $(X_INC) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
+
+X_SIZE_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC) $$(X_SIZE_SRC))
+endef
+$(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
+
+X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf))
+X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
+X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
+
+# The table reads this file to know the targets, boards and qemu commands.
+$(XB)/targets.json: mk/cross.mk
+	@mkdir -p $(@D)
+	@printf '{\n' > $@.tmp
+	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s"},\n' \
+	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(X_MATHS)" "$(X_BMATH)" >> $@.tmp;)
+	@printf '  "_": {}\n}\n' >> $@.tmp
+	@mv $@.tmp $@
+
+cross: cross-tools
+	@$(MAKE) --no-print-directory -j$(X_JOBS) $(X_SELFTESTS) $(X_BENCHES) $(X_SIZE_OBJS) $(XB)/targets.json
+
+test-cross: cross
+	@bash $(XTEST)/run_all.sh $(X_TIMEOUT) $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),"$(t)/$(m)|$(XB)/$(t)/$(m)|$(X_$(t)_QEMU) $(X_QEMU_OPTS)"))
+
+size: cross
+	@$(PYTHON_X) tools/bench/cross.py --cross $(XB) --size-only
+
+bench-cross: cross
+	@$(PYTHON_X) tools/bench/cross.py --cross $(XB)
+
+cross-clean:
+	rm -rf $(XB)

@@ -1,0 +1,215 @@
+"""Size, stack and instruction table of the MCU targets (issue 10; built by `make cross`).
+
+Per target (mk/cross.mk writes their list to $(BUILD)/cross/targets.json):
+- flash = text + data and RAM = data + bss of the core and loop objects compiled at the
+  default capacities ($(BUILD)/cross/<target>/size/obj), and the size of the caller-owned
+  state (node_t with its tracker, apf_t, pm_t, a full source buffer) from sizes.o;
+- stack of one step: painted (the benchmark image fills the free stack with a pattern, makes
+  one call, finds the deepest changed word) beside the static figure, the deepest call chain
+  of -fstack-usage frames from -fcallgraph-info (library calls such as libm not included);
+- instructions per tracker step (mfac_step, both laws, K = 500 or the image's smaller K) and per
+  planner step (apf_step, exp_vt in 3D, 16 and 256 sources) from the benchmark image under
+  qemu -icount shift=0: one instruction is one virtual nanosecond, so the board's tick counter
+  gives instructions = ticks * 1e9 / f (RISC-V: minstret, exact).
+
+`run(bin_dir)` is the hook of tools/bench/run.py (bin_dir = $(BUILD)/host/bin).
+"""
+import argparse
+import json
+import pathlib
+import re
+import shlex
+import subprocess
+import sys
+
+BUDGET_FLASH_M4F = 16 * 1024
+BUDGET_STACK = 1024
+BUDGET_TRACK_M4F = 1000
+STEP_FUNCS = ("mfac_step", "node_step", "apf_step")
+
+
+def _tool(cc: str, name: str) -> str:
+    return cc[: -len("gcc")] + name if cc.endswith("gcc") else name
+
+
+def _sizes(tool: str, objs: list) -> tuple:
+    """Berkeley size of the objects: (text, data, bss) summed."""
+    out = subprocess.run([tool] + [str(o) for o in objs], check=True, capture_output=True,
+                         text=True).stdout.splitlines()
+    t = d = b = 0
+    for ln in out[1:]:
+        f = ln.split()
+        t, d, b = t + int(f[0]), d + int(f[1]), b + int(f[2])
+    return t, d, b
+
+
+def _state_sizes(nm: str, obj: pathlib.Path) -> dict:
+    out = subprocess.run([nm, "-S", str(obj)], check=True, capture_output=True,
+                         text=True).stdout.splitlines()
+    res = {}
+    for ln in out:
+        f = ln.split()
+        if len(f) == 4 and f[3].startswith("navctl_sizeof_"):
+            res[f[3][len("navctl_sizeof_"):]] = int(f[1], 16)
+    return res
+
+
+_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+_EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+_BYTES = re.compile(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)")
+
+
+def _static_stack(ci_files: list) -> dict:
+    """Deepest chain of stack frames from each step function (-fcallgraph-info=su)."""
+    frame, calls, dynamic = {}, {}, set()
+    for ci in ci_files:
+        for m in _NODE.finditer(ci.read_text()):
+            b = _BYTES.search(m.group(2))
+            if b:
+                frame[m.group(1)] = int(b.group(1))
+                if b.group(2) != "static":
+                    dynamic.add(m.group(1))
+        for m in _EDGE.finditer(ci.read_text()):
+            calls.setdefault(m.group(1), set()).add(m.group(2))
+    memo = {}
+
+    def worst(f, seen):
+        if f in memo:
+            return memo[f]
+        if f not in frame or f in seen:  # library function (or recursion): not counted
+            return 0, f not in frame
+        best, lib = 0, False
+        for c in calls.get(f, ()):
+            w, l2 = worst(c, seen | {f})
+            lib = lib or l2
+            best = max(best, w)
+        memo[f] = (frame[f] + best, lib)
+        return memo[f]
+
+    return {f: worst(f, frozenset()) for f in STEP_FUNCS if f in frame}
+
+
+def _run_bench(target: dict, elf: pathlib.Path, timeout: int = 600) -> dict:
+    cmd = shlex.split(target["qemu"]) + ["-icount", "shift=0", "-kernel", str(elf)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if p.returncode != 0:
+        raise RuntimeError(f"{elf}: exit {p.returncode}: {p.stdout[-400:]}{p.stderr[-400:]}")
+    res = {"bench": {}, "stack": {}, "size": {}}
+    scale = 1.0
+    for ln in (p.stdout + p.stderr).splitlines():  # qemu writes semihosting output to stderr
+        f = ln.split()
+        if not f or f[0].startswith("#"):
+            continue
+        if f[0] == "CLOCK":
+            scale = 1.0 if f[1] == "instret" else 1e9 / float(f[2])
+            res["clock"] = f[1]
+        elif f[0] == "BENCH":
+            res["bench"][f[1]] = float(f[2]) * scale / float(f[3])
+        elif f[0] == "STACK":
+            res["stack"][f[1]] = int(f[2])
+        elif f[0] == "SIZE":
+            res["size"][f[1]] = int(f[2])
+    return res
+
+
+def _mark(ok: bool) -> str:
+    return "" if ok else " (over budget)"
+
+
+def table(cross: pathlib.Path, size_only: bool = False) -> int:
+    tj = cross / "targets.json"
+    if not tj.exists():
+        print(f"## MCU targets: {tj} missing; run `make cross` first")
+        return 1
+    targets = {k: v for k, v in json.loads(tj.read_text()).items() if k != "_"}
+    over = 0
+    rows, irows = [], []
+    for name, t in targets.items():
+        d = cross / name / "size" / "obj"
+        objs = sorted((d / "firmware" / "core").glob("*.o")) + sorted((d / "firmware" / "loop").glob("*.o"))
+        text, data, bss = _sizes(_tool(t["cc"], "size"), objs)
+        st = _state_sizes(_tool(t["cc"], "nm"), d / "tests" / "target" / "sizes.o")
+        ss = _static_stack(sorted(d.glob("firmware/**/*.ci")))
+        flash = text + data
+        if name == "m4f" and flash >= BUDGET_FLASH_M4F:
+            over += 1
+        row = {"name": name, "t": t, "flash": flash, "ram": data + bss, "state": st, "ss": ss}
+        if not size_only:
+            b = _run_bench(t, cross / name / "bench" / "bench.elf")
+            row["b"] = b
+            worst_paint = max(b["stack"].values())
+            if worst_paint >= BUDGET_STACK:
+                over += 1
+            if name == "m4f" and max(b["bench"]["tracker_conventional"],
+                                     b["bench"]["tracker_exponential"]) >= BUDGET_TRACK_M4F:
+                over += 1
+        rows.append(row)
+
+    math = next(iter(targets.values()))["bench_math"] if targets else "libm"
+    print("## MCU targets: size and stack (core + loop, default capacities; -Os; "
+          f"math: {math})")
+    print()
+    print("| target | board | real | flash text+data (B) | RAM data+bss (B) | node_t (B) | "
+          "apf_t + pm_t (B) | 256 sources (B) | stack/step painted (B) | stack static chain (B) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        st, ss = r["state"], r["ss"]
+        budget = f" / {BUDGET_FLASH_M4F}" if r["name"] == "m4f" else ""
+        static = ", ".join(f"{f.split('_')[0]} {v[0]}{'+lib' if v[1] else ''}" for f, v in ss.items())
+        if "b" in r:
+            s = r["b"]["stack"]
+            paint = (f"{max(s.values())} / {BUDGET_STACK}{_mark(max(s.values()) < BUDGET_STACK)}"
+                     f" (mfac {max(s.get('mfac_step_conventional', 0), s.get('mfac_step_exponential', 0))},"
+                     f" node {s.get('node_step', 0)}, apf {s.get('apf_step_256', 0)})")
+        else:
+            paint = "(make bench-cross)"
+        print(f"| {r['name']} | {r['t']['board']} | {r['t']['real']} | {r['flash']}{budget}"
+              f"{_mark(not (r['name'] == 'm4f' and r['flash'] >= BUDGET_FLASH_M4F))} | {r['ram']} | "
+              f"{st.get('node_t', 0)} | {st.get('apf_t', 0) + st.get('pm_t', 0)} | "
+              f"{st.get('apf_sources', 0)} | {paint} | {static} |")
+    print()
+    print("flash/RAM: the core and loop objects only (libm, libc and the port come on top); "
+          "node_t holds the tracker (MFAC_K_CAPACITY 1024). Painted stack: deepest of one "
+          "mfac_step, one node_step (a state in, a command out) and one apf_step with 256 "
+          "sources. Static chain: deepest sum of -fstack-usage frames below each step function "
+          "(+lib: calls into libm/libc not counted).")
+    if size_only:
+        return 1 if over else 0
+    print()
+    print("## MCU targets: instructions per step (qemu -icount shift=0)")
+    print()
+    print("| target | real | tracker conventional | tracker exponential | planner 16 sources | "
+          "planner 256 sources | counter |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        b = r["b"]["bench"]
+        tb = f" / {BUDGET_TRACK_M4F}" if r["name"] == "m4f" else ""
+        tc, te = b["tracker_conventional"], b["tracker_exponential"]
+        print(f"| {r['name']} | {r['t']['real']} | {tc:.0f}{tb}{_mark(not (tb and tc >= BUDGET_TRACK_M4F))} | "
+              f"{te:.0f}{tb}{_mark(not (tb and te >= BUDGET_TRACK_M4F))} | {b['planner_16']:.0f} | "
+              f"{b['planner_256']:.0f} | {r['b'].get('clock', '?')} (K {r['b']['size'].get('K', '?')}) |")
+    print()
+    print("tracker: mfac_step per step (the experiment loop with the controller minus the same "
+          "loop replaying its commands; mfac_end_iteration excluded). planner: apf_step, "
+          "exp_vt, 3D, every source within Po. ticks: SysTick (Cortex-M) at the board's clock, "
+          "1 instruction = 1 ns under -icount shift=0; instret: minstret (RISC-V).")
+    print(f"budgets: {'all met' if over == 0 else f'{over} over budget'}")
+    return 1 if over else 0
+
+
+def run(bin_dir: pathlib.Path) -> None:
+    """tools/bench/run.py hook: prints the table for $(BUILD) = bin_dir/../.."""
+    cross = pathlib.Path(bin_dir).resolve().parent.parent / "cross"
+    table(cross)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cross", type=pathlib.Path, default=pathlib.Path("build/cross"))
+    ap.add_argument("--size-only", action="store_true")
+    a = ap.parse_args()
+    return table(a.cross, a.size_only)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
