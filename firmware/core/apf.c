@@ -20,22 +20,28 @@ static navctl_real_t rmax(navctl_real_t a, navctl_real_t b)
 static navctl_real_t norm_n(int dim, const navctl_real_t *v)
 {
     navctl_real_t s = v[0] * v[0] + v[1] * v[1];
-    if (dim == 3) s = s + v[2] * v[2];
+    if (dim == 3) {
+        s = s + v[2] * v[2];
+    }
     return NV_SQRT(s);
 }
 
 /* |a - b| over dim values. */
 static navctl_real_t dist_n(int dim, const navctl_real_t *a, const navctl_real_t *b)
 {
-    navctl_real_t d[3] = {a[0] - b[0], a[1] - b[1], 0};
-    if (dim == 3) d[2] = a[2] - b[2];
+    navctl_real_t d[3] = {a[0] - b[0], a[1] - b[1], NV_R(0.0)};
+    if (dim == 3) {
+        d[2] = a[2] - b[2];
+    }
     return norm_n(dim, d);
 }
 
 static bool finite_n(int dim, const navctl_real_t *v)
 {
     for (int i = 0; i < dim; i++) {
-        if (!NV_ISFINITE(v[i])) return false;
+        if (!NV_ISFINITE(v[i])) {
+            return false;
+        }
     }
     return true;
 }
@@ -43,7 +49,9 @@ static bool finite_n(int dim, const navctl_real_t *v)
 static bool all_finite(int dim, const navctl_real_t (*src)[3], size_t n)
 {
     for (size_t k = 0; k < n; k++) {
-        if (!finite_n(dim, src[k])) return false;
+        if (!finite_n(dim, src[k])) {
+            return false;
+        }
     }
     return true;
 }
@@ -55,7 +63,9 @@ static bool uses_vt(apf_method_t m)
 
 void apf_config_default(apf_config_t *cfg)
 {
-    if (cfg == NULL) return;
+    if (cfg == NULL) {
+        return;
+    }
     cfg->method = APF_GNRON;
     cfg->dim = 2;
     cfg->kappa = NV_R(15.0);
@@ -78,40 +88,80 @@ void apf_config_default(apf_config_t *cfg)
 /* finite and > 0 */
 static bool pos(navctl_real_t x)
 {
-    return NV_ISFINITE(x) && x > 0;
+    return NV_ISFINITE(x) && x > NV_R(0.0);
 }
 
 /* finite and >= 0 */
 static bool nonneg(navctl_real_t x)
 {
-    return NV_ISFINITE(x) && x >= 0;
+    return NV_ISFINITE(x) && x >= NV_R(0.0);
 }
 
 navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
 {
-    if (cfg == NULL) return NAVCTL_E_NULL;
+    if (cfg == NULL) {
+        return NAVCTL_E_NULL;
+    }
     if (cfg->method != APF_TRADITIONAL && cfg->method != APF_GNRON &&
-        cfg->method != APF_CONV_VT && cfg->method != APF_EXP_VT) return NAVCTL_E_P_METHOD;
-    if (cfg->dim != 2 && cfg->dim != 3) return NAVCTL_E_P_DIM;
-    if (!pos(cfg->kappa)) return NAVCTL_E_P_KAPPA;
-    if (!nonneg(cfg->beta)) return NAVCTL_E_P_APF_BETA;
-    if (!pos(cfg->Po)) return NAVCTL_E_P_PO;
-    if (!pos(cfg->step)) return NAVCTL_E_P_STEP;
-    if (cfg->J < 1 || cfg->J > APF_J_MAX) return NAVCTL_E_P_J;
-    if (!pos(cfg->alpha)) return NAVCTL_E_P_APF_ALPHA;
-    if (!isnan(cfg->d) && !pos(cfg->d)) return NAVCTL_E_P_D;
-    if (!nonneg(cfg->n)) return NAVCTL_E_P_N;
-    if (!pos(cfg->lm_ratio)) return NAVCTL_E_P_LM_RATIO;
-    if (!(NV_ISFINITE(cfg->lm_cos) && cfg->lm_cos >= -1 && cfg->lm_cos <= 1)) return NAVCTL_E_P_LM_COS;
-    if (cfg->vt_side != APF_SIDE_CCW && cfg->vt_side != APF_SIDE_CW) return NAVCTL_E_P_VT_SIDE;
-    if (!NV_ISFINITE(cfg->vt_turn_deg)) return NAVCTL_E_P_VT_TURN_DEG;
-    if (!pos(cfg->vt_timeout)) return NAVCTL_E_P_VT_TIMEOUT;
-    if (!isnan(cfg->goal_tol) && !pos(cfg->goal_tol)) return NAVCTL_E_P_GOAL_TOL;
-    if (!(NV_ISFINITE(cfg->turn_deg) && cfg->turn_deg > 0 && cfg->turn_deg < 180)) return NAVCTL_E_P_TURN_DEG;
+        cfg->method != APF_CONV_VT && cfg->method != APF_EXP_VT) {
+        return NAVCTL_E_P_METHOD;
+    }
+    if (cfg->dim != 2 && cfg->dim != 3) {
+        return NAVCTL_E_P_DIM;
+    }
+    if (!pos(cfg->kappa)) {
+        return NAVCTL_E_P_KAPPA;
+    }
+    if (!nonneg(cfg->beta)) {
+        return NAVCTL_E_P_APF_BETA;
+    }
+    if (!pos(cfg->Po)) {
+        return NAVCTL_E_P_PO;
+    }
+    if (!pos(cfg->step)) {
+        return NAVCTL_E_P_STEP;
+    }
+    if (cfg->J < 1 || cfg->J > APF_J_MAX) {
+        return NAVCTL_E_P_J;
+    }
+    if (!pos(cfg->alpha)) {
+        return NAVCTL_E_P_APF_ALPHA;
+    }
+    if ((isnan(cfg->d) == 0) && !pos(cfg->d)) {
+        return NAVCTL_E_P_D;
+    }
+    if (!nonneg(cfg->n)) {
+        return NAVCTL_E_P_N;
+    }
+    if (!pos(cfg->lm_ratio)) {
+        return NAVCTL_E_P_LM_RATIO;
+    }
+    if (!(NV_ISFINITE(cfg->lm_cos) && cfg->lm_cos >= NV_R(-1.0) && cfg->lm_cos <= NV_R(1.0))) {
+        return NAVCTL_E_P_LM_COS;
+    }
+    if (cfg->vt_side != APF_SIDE_CCW && cfg->vt_side != APF_SIDE_CW) {
+        return NAVCTL_E_P_VT_SIDE;
+    }
+    if (!NV_ISFINITE(cfg->vt_turn_deg)) {
+        return NAVCTL_E_P_VT_TURN_DEG;
+    }
+    if (!pos(cfg->vt_timeout)) {
+        return NAVCTL_E_P_VT_TIMEOUT;
+    }
+    if ((isnan(cfg->goal_tol) == 0) && !pos(cfg->goal_tol)) {
+        return NAVCTL_E_P_GOAL_TOL;
+    }
+    if (!(NV_ISFINITE(cfg->turn_deg) && cfg->turn_deg > NV_R(0.0) && cfg->turn_deg < NV_R(180.0))) {
+        return NAVCTL_E_P_TURN_DEG;
+    }
     if (resolved != NULL) {
         *resolved = *cfg;
-        if (isnan(resolved->d)) resolved->d = cfg->Po;
-        if (isnan(resolved->goal_tol)) resolved->goal_tol = cfg->step;
+        if (isnan(resolved->d) != 0) {
+            resolved->d = cfg->Po;
+        }
+        if (isnan(resolved->goal_tol) != 0) {
+            resolved->goal_tol = cfg->step;
+        }
     }
     return NAVCTL_OK;
 }
@@ -119,7 +169,9 @@ navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
 /* Clears the run state (not the task). */
 static void run_clear(apf_t *p)
 {
-    for (int i = 0; i < 3; i++) p->G[i] = 0;
+    for (int i = 0; i < 3; i++) {
+        p->G[i] = NV_R(0.0);
+    }
     p->lifetime = 0;
     p->j = 0;
     p->n_vt = 0;
@@ -130,14 +182,18 @@ static void run_clear(apf_t *p)
 
 navctl_status_t apf_configure(apf_t *p, const apf_config_t *cfg)
 {
-    if (p == NULL || cfg == NULL) return NAVCTL_E_NULL;
+    if (p == NULL || cfg == NULL) {
+        return NAVCTL_E_NULL;
+    }
     apf_config_t r;
     navctl_status_t st = apf_validate(cfg, &r);
-    if (st != NAVCTL_OK) return st;
+    if (st != NAVCTL_OK) {
+        return st;
+    }
     p->cfg = r;
     for (int i = 0; i < 3; i++) {
-        p->start[i] = 0;
-        p->goal[i] = 0;
+        p->start[i] = NV_R(0.0);
+        p->goal[i] = NV_R(0.0);
     }
     run_clear(p);
     p->configured = true;
@@ -147,14 +203,22 @@ navctl_status_t apf_configure(apf_t *p, const apf_config_t *cfg)
 
 navctl_status_t apf_set_task(apf_t *p, const navctl_real_t *start, const navctl_real_t *goal)
 {
-    if (p == NULL || start == NULL || goal == NULL) return NAVCTL_E_NULL;
-    if (!p->configured) return NAVCTL_E_STATE;
+    if (p == NULL || start == NULL || goal == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    if (!p->configured) {
+        return NAVCTL_E_STATE;
+    }
     int dim = p->cfg.dim;
-    if (!finite_n(dim, start)) return NAVCTL_E_P_START;
-    if (!finite_n(dim, goal)) return NAVCTL_E_P_GOAL;
+    if (!finite_n(dim, start)) {
+        return NAVCTL_E_P_START;
+    }
+    if (!finite_n(dim, goal)) {
+        return NAVCTL_E_P_GOAL;
+    }
     for (int i = 0; i < 3; i++) {
-        p->start[i] = (i < dim) ? start[i] : 0;
-        p->goal[i] = (i < dim) ? goal[i] : 0;
+        p->start[i] = (i < dim) ? start[i] : NV_R(0.0);
+        p->goal[i] = (i < dim) ? goal[i] : NV_R(0.0);
     }
     run_clear(p);
     p->has_task = true;
@@ -163,8 +227,12 @@ navctl_status_t apf_set_task(apf_t *p, const navctl_real_t *start, const navctl_
 
 navctl_status_t apf_reset(apf_t *p)
 {
-    if (p == NULL) return NAVCTL_E_NULL;
-    if (!p->configured || !p->has_task) return NAVCTL_E_STATE;
+    if (p == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    if (!p->configured || !p->has_task) {
+        return NAVCTL_E_STATE;
+    }
     run_clear(p);
     return NAVCTL_OK;
 }
@@ -175,21 +243,33 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
                        navctl_real_t F[3])
 {
     int dim = c->dim;
-    navctl_real_t D[3] = {X[0] - T[0], X[1] - T[1], 0};
-    if (dim == 3) D[2] = X[2] - T[2];
+    navctl_real_t D[3] = {X[0] - T[0], X[1] - T[1], NV_R(0.0)};
+    if (dim == 3) {
+        D[2] = X[2] - T[2];
+    }
     if (c->method == APF_TRADITIONAL) {
-        for (int i = 0; i < 3; i++) F[i] = -c->kappa * D[i];
-        if (dim == 2) F[2] = 0;
+        for (int i = 0; i < 3; i++) {
+            F[i] = -c->kappa * D[i];
+        }
+        if (dim == 2) {
+            F[2] = NV_R(0.0);
+        }
         return;
     }
     navctl_real_t r = norm_n(dim, D);
     if (r <= c->d) {
-        for (int i = 0; i < 3; i++) F[i] = -c->kappa * D[i];
+        for (int i = 0; i < 3; i++) {
+            F[i] = -c->kappa * D[i];
+        }
     } else {
         navctl_real_t k = -c->d * c->kappa;
-        for (int i = 0; i < 3; i++) F[i] = (k * D[i]) / r;
+        for (int i = 0; i < 3; i++) {
+            F[i] = (k * D[i]) / r;
+        }
     }
-    if (dim == 2) F[2] = 0;
+    if (dim == 2) {
+        F[2] = NV_R(0.0);
+    }
 }
 
 /* Repulsion loop bodies (SPEC "Forces"). One loop per (method family, dim, second term) so
@@ -197,7 +277,8 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
  * test is finite (X is finite and rho <= Po bounds X - O); if any source fails it, all are
  * checked for finiteness after the loop (keeps the hot loop free of that work). */
 #define APF_REP_HEAD2                                                                          \
-    navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1];                                    \
+    navctl_real_t d0 = x0 - src[k][0];                                                         \
+    navctl_real_t d1 = x1 - src[k][1];                                                         \
     navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1);                                            \
     if (!(rho <= Po)) {                                                                        \
         skipped = true;                                                                        \
@@ -207,7 +288,9 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
     navctl_real_t w = NV_R(1.0) / rho - inv_Po;
 
 #define APF_REP_HEAD3                                                                          \
-    navctl_real_t d0 = x0 - src[k][0], d1 = x1 - src[k][1], d2 = x2 - src[k][2];               \
+    navctl_real_t d0 = x0 - src[k][0];                                                         \
+    navctl_real_t d1 = x1 - src[k][1];                                                         \
+    navctl_real_t d2 = x2 - src[k][2];                                                         \
     navctl_real_t rho = NV_SQRT(d0 * d0 + d1 * d1 + d2 * d2);                                  \
     if (!(rho <= Po)) {                                                                        \
         skipped = true;                                                                        \
@@ -225,8 +308,12 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
     const navctl_real_t Po = c->Po;
     const navctl_real_t inv_Po = NV_R(1.0) / Po;
     const navctl_real_t beta = c->beta;
-    const navctl_real_t x0 = X[0], x1 = X[1], x2 = (c->dim == 3) ? X[2] : 0;
-    navctl_real_t f0 = 0, f1 = 0, f2 = 0;
+    const navctl_real_t x0 = X[0];
+    const navctl_real_t x1 = X[1];
+    const navctl_real_t x2 = (c->dim == 3) ? X[2] : NV_R(0.0);
+    navctl_real_t f0 = NV_R(0.0);
+    navctl_real_t f1 = NV_R(0.0);
+    navctl_real_t f2 = NV_R(0.0);
     bool skipped = false;
 
     if (c->method == APF_TRADITIONAL) {
@@ -246,17 +333,23 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
                 f2 = f2 + (m1 * d2) / rho;
             }
         }
-        if (skipped && !all_finite(c->dim, src, n)) return false;
-        F[0] = f0; F[1] = f1; F[2] = f2;
+        if (skipped && !all_finite(c->dim, src, n)) {
+            return false;
+        }
+        F[0] = f0;
+        F[1] = f1;
+        F[2] = f2;
         return true;
     }
 
     /* gnron and the virtual-target methods */
     const navctl_real_t pg_n = NV_POW(rho_g, c->n);
-    const bool second = rho_g > 0;
-    const navctl_real_t pg_n1 = second ? NV_POW(rho_g, c->n - NV_R(1.0)) : 0;
+    const bool second = rho_g > NV_R(0.0);
+    const navctl_real_t pg_n1 = second ? NV_POW(rho_g, c->n - NV_R(1.0)) : NV_R(0.0);
     const navctl_real_t hb = (NV_R(0.5) * c->n) * beta;
-    const navctl_real_t g0 = gd[0], g1 = gd[1], g2 = gd[2];
+    const navctl_real_t g0 = gd[0];
+    const navctl_real_t g1 = gd[1];
+    const navctl_real_t g2 = gd[2];
     if (c->dim == 2 && second) {
         for (size_t k = 0; k < n; k++) {
             APF_REP_HEAD2
@@ -295,8 +388,12 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
             f2 = f2 + (m1 * d2) / rho;
         }
     }
-    if (skipped && !all_finite(c->dim, src, n)) return false;
-    F[0] = f0; F[1] = f1; F[2] = f2;
+    if (skipped && !all_finite(c->dim, src, n)) {
+        return false;
+    }
+    F[0] = f0;
+    F[1] = f1;
+    F[2] = f2;
     return true;
 }
 
@@ -304,10 +401,15 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
 static bool local_minimum(const apf_config_t *c, const navctl_real_t Fa[3], const navctl_real_t Fr[3])
 {
     int dim = c->dim;
-    navctl_real_t na = norm_n(dim, Fa), nr = norm_n(dim, Fr);
-    if (na == 0 || nr == 0) return false;
+    navctl_real_t na = norm_n(dim, Fa);
+    navctl_real_t nr = norm_n(dim, Fr);
+    if (na == NV_R(0.0) || nr == NV_R(0.0)) {
+        return false;
+    }
     navctl_real_t dot = Fa[0] * Fr[0] + Fa[1] * Fr[1];
-    if (dim == 3) dot = dot + Fa[2] * Fr[2];
+    if (dim == 3) {
+        dot = dot + Fa[2] * Fr[2];
+    }
     bool mag = NV_FABS(na - nr) / na < c->lm_ratio;
     bool opp = dot / (na * nr) <= c->lm_cos;
     return mag && opp;
@@ -318,43 +420,63 @@ static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], n
 {
     int dim = c->dim;
     navctl_real_t na = norm_n(dim, Fa);
-    navctl_real_t a[3] = {Fa[0] / na, Fa[1] / na, 0};
-    if (dim == 3) a[2] = Fa[2] / na;
+    navctl_real_t a[3] = {Fa[0] / na, Fa[1] / na, NV_R(0.0)};
+    if (dim == 3) {
+        a[2] = Fa[2] / na;
+    }
     navctl_real_t perp[3];
     if (dim == 2) {
-        perp[0] = -a[1]; perp[1] = a[0]; perp[2] = 0;
+        perp[0] = -a[1];
+        perp[1] = a[0];
+        perp[2] = NV_R(0.0);
     } else {
-        navctl_real_t h[3] = {-a[1], a[0], 0};
+        navctl_real_t h[3] = {-a[1], a[0], NV_R(0.0)};
         navctl_real_t hn = norm_n(3, h);
         if (hn <= APF_DIR_EPS) {
-            perp[0] = 1; perp[1] = 0; perp[2] = 0;
+            perp[0] = NV_R(1.0);
+            perp[1] = NV_R(0.0);
+            perp[2] = NV_R(0.0);
         } else {
-            for (int i = 0; i < 3; i++) perp[i] = h[i] / hn;
+            for (int i = 0; i < 3; i++) {
+                perp[i] = h[i] / hn;
+            }
         }
     }
     if (c->vt_side == APF_SIDE_CW) {
-        for (int i = 0; i < 3; i++) perp[i] = -perp[i];
+        for (int i = 0; i < 3; i++) {
+            perp[i] = -perp[i];
+        }
     }
-    if (c->vt_turn_deg == 90) {
-        for (int i = 0; i < 3; i++) e[i] = perp[i];
+    if (c->vt_turn_deg == NV_R(90.0)) {
+        for (int i = 0; i < 3; i++) {
+            e[i] = perp[i];
+        }
         return;
     }
     navctl_real_t t = (c->vt_turn_deg * NAVCTL_PI) / NV_R(180.0);
-    navctl_real_t ct = NV_COS(t), stt = NV_SIN(t);
+    navctl_real_t ct = NV_COS(t);
+    navctl_real_t stt = NV_SIN(t);
     navctl_real_t v[3];
-    for (int i = 0; i < 3; i++) v[i] = ct * a[i] + stt * perp[i];
+    for (int i = 0; i < 3; i++) {
+        v[i] = ct * a[i] + stt * perp[i];
+    }
     navctl_real_t vn = norm_n(dim, v);
-    for (int i = 0; i < 3; i++) e[i] = v[i] / vn;
-    if (dim == 2) e[2] = 0;
+    for (int i = 0; i < 3; i++) {
+        e[i] = v[i] / vn;
+    }
+    if (dim == 2) {
+        e[2] = NV_R(0.0);
+    }
 }
 
 /* Virtual target at X along e: 3.3.3 (conv_vt) or 3.3.6 (exp_vt). */
 static void virtual_target(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t e[3],
                            navctl_real_t G[3])
 {
-    G[2] = 0;
-    for (int i = 0; i < c->dim; i++) {
-        if (c->method == APF_EXP_VT) {
+    for (int i = 0; i < 3; i++) {
+        if (i >= c->dim) {
+            G[i] = NV_R(0.0);
+        } else if (c->method == APF_EXP_VT) {
             G[i] = X[i] + ((c->Po * e[i]) * NV_EXP(NV_ATAN(NAVCTL_PI * NV_FABS(X[i])))) * c->alpha;
         } else {
             G[i] = X[i] + c->Po * e[i];
@@ -369,40 +491,61 @@ static long vt_lifetime(const apf_config_t *c, const navctl_real_t *X, const nav
     navctl_real_t gx = dist_n(c->dim, G, X);
     navctl_real_t v = NV_CEIL((c->vt_timeout * gx) / c->step - APF_LIFETIME_GUARD);
     navctl_real_t cap = (navctl_real_t)c->J + NV_R(1.0);
-    if (!(v < cap)) return c->J + 1;
-    if (v < 0) return 0;
+    if (!(v < cap)) {
+        return c->J + 1;
+    }
+    if (v < NV_R(0.0)) {
+        return 0;
+    }
     return (long)v;
 }
 
 navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (*sources)[3],
                          size_t n_sources, apf_step_out_t *out)
 {
-    if (p == NULL || X == NULL || out == NULL) return NAVCTL_E_NULL;
-    if (n_sources > 0 && sources == NULL) return NAVCTL_E_NULL;
-    if (!p->configured || !p->has_task || p->finished) return NAVCTL_E_STATE;
-    if (n_sources > APF_SOURCE_CAPACITY) return NAVCTL_E_CAPACITY;
+    if (p == NULL || X == NULL || out == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    if (n_sources > 0u && sources == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    if (!p->configured || !p->has_task || p->finished) {
+        return NAVCTL_E_STATE;
+    }
+    if (n_sources > APF_SOURCE_CAPACITY) {
+        return NAVCTL_E_CAPACITY;
+    }
     const apf_config_t *c = &p->cfg;
     const int dim = c->dim;
-    if (!finite_n(dim, X)) return NAVCTL_E_NONFINITE;
+    if (dim != 2 && dim != 3) {
+        return NAVCTL_E_STATE; /* apf_configure validated dim: the state is corrupted */
+    }
+    if (!finite_n(dim, X)) {
+        return NAVCTL_E_NONFINITE;
+    }
     /* the sources are checked for finiteness by the repulsion loop (O(1) extra per source
      * that fails the rho <= Po test), or here when the plan ends without a pass */
 
     apf_step_out_t o;
     for (int i = 0; i < 3; i++) {
-        o.next[i] = (i < dim) ? X[i] : 0;
-        o.vt[i] = 0;
-        o.F[i] = 0;
+        o.next[i] = (i < dim) ? X[i] : NV_R(0.0);
+        o.vt[i] = NV_R(0.0);
+        o.F[i] = NV_R(0.0);
     }
     o.vt_created = false;
     o.vt_active = false;
     o.j = p->j;
 
     /* goal test (inside the loop and after it: the same test) */
-    navctl_real_t Dg[3] = {X[0] - p->goal[0], X[1] - p->goal[1], 0};
-    if (dim == 3) Dg[2] = X[2] - p->goal[2];
+    navctl_real_t Dg[3] = {X[0] - p->goal[0], X[1] - p->goal[1], NV_R(0.0)};
+    if (dim == 3) {
+        Dg[2] = X[2] - p->goal[2];
+    }
     navctl_real_t rho_g = norm_n(dim, Dg);
     if (rho_g <= c->goal_tol || p->j >= c->J) {
-        if (!all_finite(dim, sources, n_sources)) return NAVCTL_E_NONFINITE;
+        if (!all_finite(dim, sources, n_sources)) {
+            return NAVCTL_E_NONFINITE;
+        }
         o.status = (rho_g <= c->goal_tol) ? APF_REACHED : APF_MAX_STEPS;
         p->finished = true;
         p->status = o.status;
@@ -411,17 +554,23 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     }
     const long j = p->j + 1;
 
-    navctl_real_t gd[3] = {p->goal[0] - X[0], p->goal[1] - X[1], 0};
-    if (dim == 3) gd[2] = p->goal[2] - X[2];
+    navctl_real_t gd[3] = {p->goal[0] - X[0], p->goal[1] - X[1], NV_R(0.0)};
+    if (dim == 3) {
+        gd[2] = p->goal[2] - X[2];
+    }
     navctl_real_t Frep[3];
-    if (!repulsion(c, X, sources, n_sources, rho_g, gd, Frep)) return NAVCTL_E_NONFINITE;
+    if (!repulsion(c, X, sources, n_sources, rho_g, gd, Frep)) {
+        return NAVCTL_E_NONFINITE;
+    }
 
     bool g_active = p->g_active;
     navctl_real_t G[3] = {p->G[0], p->G[1], p->G[2]};
     long lifetime = p->lifetime;
-    if (g_active && (dist_n(dim, X, G) <= c->step || lifetime <= 0)) g_active = false;
+    if (g_active && (dist_n(dim, X, G) <= c->step || lifetime <= 0)) {
+        g_active = false;
+    }
 
-    navctl_real_t Fatt[3] = {0, 0, 0};
+    navctl_real_t Fatt[3] = {NV_R(0.0), NV_R(0.0), NV_R(0.0)};
     if (!g_active) {
         attraction(c, X, p->goal, Fatt);
         if (uses_vt(c->method) && local_minimum(c, Fatt, Frep)) {
@@ -437,16 +586,22 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
         attraction(c, X, G, Fatt);
         lifetime -= 1;
         o.vt_active = true;
-        for (int i = 0; i < dim; i++) o.vt[i] = G[i];
+        for (int i = 0; i < dim; i++) {
+            o.vt[i] = G[i];
+        }
     }
 
-    navctl_real_t F[3] = {Fatt[0] + Frep[0], Fatt[1] + Frep[1], 0};
-    if (dim == 3) F[2] = Fatt[2] + Frep[2];
+    navctl_real_t F[3] = {Fatt[0] + Frep[0], Fatt[1] + Frep[1], NV_R(0.0)};
+    if (dim == 3) {
+        F[2] = Fatt[2] + Frep[2];
+    }
     navctl_real_t nF = norm_n(dim, F);
     o.j = j;
-    for (int i = 0; i < 3; i++) o.F[i] = F[i];
+    for (int i = 0; i < 3; i++) {
+        o.F[i] = F[i];
+    }
 
-    bool stuck = !(nF > 0) || !NV_ISFINITE(nF) || !finite_n(dim, F);
+    bool stuck = !(nF > NV_R(0.0)) || !NV_ISFINITE(nF) || !finite_n(dim, F);
     if (stuck) {
         o.status = APF_STUCK;
     } else {
@@ -468,25 +623,34 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
                 o.next[i] = X[i] + (c->step * Fs[i]) / nFs;
             }
         }
-        if (!finite_n(dim, o.next)) return NAVCTL_E_NUMERIC;
+        if (!finite_n(dim, o.next)) {
+            return NAVCTL_E_NUMERIC;
+        }
         o.status = APF_MOVING;
     }
 
     /* commit */
     p->j = j;
     p->g_active = g_active;
-    for (int i = 0; i < 3; i++) p->G[i] = g_active ? G[i] : 0;
+    for (int i = 0; i < 3; i++) {
+        p->G[i] = g_active ? G[i] : NV_R(0.0);
+    }
     p->lifetime = g_active ? lifetime : 0;
-    if (o.vt_created) p->n_vt += 1;
+    if (o.vt_created) {
+        p->n_vt += 1;
+    }
     p->status = o.status;
-    if (stuck) p->finished = true;
+    if (stuck) {
+        p->finished = true;
+    }
     *out = o;
     return NAVCTL_OK;
 }
 
 void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl_real_t src[3])
 {
-    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t dx = X[0] - c->cx;
+    navctl_real_t dy = X[1] - c->cy;
     navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
     navctl_real_t z = X[2];
     navctl_real_t zc = (z < c->z0) ? c->z0 : ((z > c->z1) ? c->z1 : z);
@@ -502,8 +666,9 @@ void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl
         src[2] = zc;
         return;
     }
-    navctl_real_t nx = 1, ny = 0;
-    if (q != 0) {
+    navctl_real_t nx = NV_R(1.0);
+    navctl_real_t ny = NV_R(0.0);
+    if (q != NV_R(0.0)) {
         nx = dx / q;
         ny = dy / q;
     }
@@ -515,19 +680,24 @@ void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl
 
 bool apf_cylinder_inside(const apf_cylinder_t *c, const navctl_real_t *X)
 {
-    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t dx = X[0] - c->cx;
+    navctl_real_t dy = X[1] - c->cy;
     navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
     return q <= c->r && c->z0 <= X[2] && X[2] <= c->z1;
 }
 
 navctl_real_t apf_cylinder_clearance(const apf_cylinder_t *c, const navctl_real_t *X)
 {
-    navctl_real_t dx = X[0] - c->cx, dy = X[1] - c->cy;
+    navctl_real_t dx = X[0] - c->cx;
+    navctl_real_t dy = X[1] - c->cy;
     navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
     navctl_real_t dr = q - c->r;
     navctl_real_t dz = rmax(c->z0 - X[2], X[2] - c->z1);
-    if (dr <= 0 && dz <= 0) return rmax(dr, dz);
-    navctl_real_t pr = rmax(dr, 0), pz = rmax(dz, 0);
+    if (dr <= NV_R(0.0) && dz <= NV_R(0.0)) {
+        return rmax(dr, dz);
+    }
+    navctl_real_t pr = rmax(dr, NV_R(0.0));
+    navctl_real_t pz = rmax(dz, NV_R(0.0));
     return NV_SQRT(pr * pr + pz * pz);
 }
 
@@ -540,17 +710,24 @@ bool apf_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *point
                      size_t n_points, const apf_cylinder_t *cyls, size_t n_cyls,
                      size_t *bad_index)
 {
-    int dn = (dim == 3) ? 3 : 2;
+    int dn = 2;
+    if (dim == 3) {
+        dn = 3;
+    }
     for (size_t k = 0; k < n_points; k++) {
-        if (!(apf_point_clearance(dn, X, points + k * (size_t)dn) > APF_ENDPOINT_EPS)) {
-            if (bad_index != NULL) *bad_index = k;
+        if (!(apf_point_clearance(dn, X, &points[k * (size_t)dn]) > APF_ENDPOINT_EPS)) {
+            if (bad_index != NULL) {
+                *bad_index = k;
+            }
             return false;
         }
     }
     if (dn == 3) {
         for (size_t k = 0; k < n_cyls; k++) {
             if (apf_cylinder_inside(&cyls[k], X)) {
-                if (bad_index != NULL) *bad_index = n_points + k;
+                if (bad_index != NULL) {
+                    *bad_index = n_points + k;
+                }
                 return false;
             }
         }

@@ -153,7 +153,11 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
 
 /* Cylinder: vertical solid of radius r around (cx, cy) from z0 to z1 (z0 <= z1, r > 0). */
 typedef struct {
-    navctl_real_t cx, cy, r, z0, z1;
+    navctl_real_t cx;
+    navctl_real_t cy;
+    navctl_real_t r;
+    navctl_real_t z0;
+    navctl_real_t z1;
 } apf_cylinder_t;
 
 /* Writes to src the cylinder's source point seen from X (3 values), as in SPEC: nearest
