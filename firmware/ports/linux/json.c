@@ -270,7 +270,7 @@ static bool push_item(json_value_t *v, json_value_t *item, char *key, size_t *ca
 {
     if (v->n == *cap) {
         size_t nc = *cap ? *cap * 2 : 4;
-        json_value_t **ni = realloc(v->items, nc * sizeof *ni);
+        json_value_t **ni = realloc(v->items, nc * sizeof(json_value_t *));
         if (ni == NULL) return false;
         v->items = ni;
         if (v->type == JSON_OBJECT) {

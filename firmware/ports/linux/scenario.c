@@ -26,12 +26,12 @@ static bool fail(char *err, size_t errlen, const char *fmt, ...)
 typedef enum { K_REAL, K_J, K_SIDE } kind_t;
 typedef struct {
     const char *name;
-    kind_t kind;
     size_t off;  /* offset of the field in apf_config_t */
+    kind_t kind;
     bool required;
 } pkey_t;
 
-#define PK(n, k, f, r) {n, k, offsetof(apf_config_t, f), r}
+#define PK(n, k, f, r) {.name = (n), .off = offsetof(apf_config_t, f), .kind = (k), .required = (r)}
 static const pkey_t PKEYS[] = {
     PK("kappa", K_REAL, kappa, true),
     PK("beta", K_REAL, beta, true),
