@@ -11,13 +11,13 @@
 #include <math.h>
 
 /* Largest of a and b; returns a when they compare equal (as Python's max(a, b)). */
-static navctl_real_t rmax(navctl_real_t a, navctl_real_t b)
+static navctl_real_t apf_rmax(navctl_real_t a, navctl_real_t b)
 {
     return (b > a) ? b : a;
 }
 
 /* sqrt of the sequential sum of squares of v[0..dim-1]. */
-static navctl_real_t norm_n(int dim, const navctl_real_t *v)
+static navctl_real_t apf_norm_n(int dim, const navctl_real_t *v)
 {
     navctl_real_t s = v[0] * v[0] + v[1] * v[1];
     if (dim == 3) {
@@ -27,16 +27,16 @@ static navctl_real_t norm_n(int dim, const navctl_real_t *v)
 }
 
 /* |a - b| over dim values. */
-static navctl_real_t dist_n(int dim, const navctl_real_t *a, const navctl_real_t *b)
+static navctl_real_t apf_dist_n(int dim, const navctl_real_t *a, const navctl_real_t *b)
 {
     navctl_real_t d[3] = {a[0] - b[0], a[1] - b[1], NV_R(0.0)};
     if (dim == 3) {
         d[2] = a[2] - b[2];
     }
-    return norm_n(dim, d);
+    return apf_norm_n(dim, d);
 }
 
-static bool finite_n(int dim, const navctl_real_t *v)
+static bool apf_finite_n(int dim, const navctl_real_t *v)
 {
     for (int i = 0; i < dim; i++) {
         if (!NV_ISFINITE(v[i])) {
@@ -46,17 +46,17 @@ static bool finite_n(int dim, const navctl_real_t *v)
     return true;
 }
 
-static bool all_finite(int dim, const navctl_real_t (*src)[3], size_t n)
+static bool apf_all_finite(int dim, const navctl_real_t (*src)[3], size_t n)
 {
     for (size_t k = 0; k < n; k++) {
-        if (!finite_n(dim, src[k])) {
+        if (!apf_finite_n(dim, src[k])) {
             return false;
         }
     }
     return true;
 }
 
-static bool uses_vt(apf_method_t m)
+static bool apf_uses_vt(apf_method_t m)
 {
     return m == APF_CONV_VT || m == APF_EXP_VT;
 }
@@ -86,13 +86,13 @@ void apf_config_default(apf_config_t *cfg)
 }
 
 /* finite and > 0 */
-static bool pos(navctl_real_t x)
+static bool apf_pos(navctl_real_t x)
 {
     return NV_ISFINITE(x) && x > NV_R(0.0);
 }
 
 /* finite and >= 0 */
-static bool nonneg(navctl_real_t x)
+static bool apf_nonneg(navctl_real_t x)
 {
     return NV_ISFINITE(x) && x >= NV_R(0.0);
 }
@@ -109,31 +109,31 @@ navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
     if (cfg->dim != 2 && cfg->dim != 3) {
         return NAVCTL_E_P_DIM;
     }
-    if (!pos(cfg->kappa)) {
+    if (!apf_pos(cfg->kappa)) {
         return NAVCTL_E_P_KAPPA;
     }
-    if (!nonneg(cfg->beta)) {
+    if (!apf_nonneg(cfg->beta)) {
         return NAVCTL_E_P_APF_BETA;
     }
-    if (!pos(cfg->Po)) {
+    if (!apf_pos(cfg->Po)) {
         return NAVCTL_E_P_PO;
     }
-    if (!pos(cfg->step)) {
+    if (!apf_pos(cfg->step)) {
         return NAVCTL_E_P_STEP;
     }
     if (cfg->J < 1 || cfg->J > APF_J_MAX) {
         return NAVCTL_E_P_J;
     }
-    if (!pos(cfg->alpha)) {
+    if (!apf_pos(cfg->alpha)) {
         return NAVCTL_E_P_APF_ALPHA;
     }
-    if ((isnan(cfg->d) == 0) && !pos(cfg->d)) {
+    if ((isnan(cfg->d) == 0) && !apf_pos(cfg->d)) {
         return NAVCTL_E_P_D;
     }
-    if (!nonneg(cfg->n)) {
+    if (!apf_nonneg(cfg->n)) {
         return NAVCTL_E_P_N;
     }
-    if (!pos(cfg->lm_ratio)) {
+    if (!apf_pos(cfg->lm_ratio)) {
         return NAVCTL_E_P_LM_RATIO;
     }
     if (!(NV_ISFINITE(cfg->lm_cos) && cfg->lm_cos >= NV_R(-1.0) && cfg->lm_cos <= NV_R(1.0))) {
@@ -145,10 +145,10 @@ navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
     if (!NV_ISFINITE(cfg->vt_turn_deg)) {
         return NAVCTL_E_P_VT_TURN_DEG;
     }
-    if (!pos(cfg->vt_timeout)) {
+    if (!apf_pos(cfg->vt_timeout)) {
         return NAVCTL_E_P_VT_TIMEOUT;
     }
-    if ((isnan(cfg->goal_tol) == 0) && !pos(cfg->goal_tol)) {
+    if ((isnan(cfg->goal_tol) == 0) && !apf_pos(cfg->goal_tol)) {
         return NAVCTL_E_P_GOAL_TOL;
     }
     if (!(NV_ISFINITE(cfg->turn_deg) && cfg->turn_deg > NV_R(0.0) && cfg->turn_deg < NV_R(180.0))) {
@@ -167,7 +167,7 @@ navctl_status_t apf_validate(const apf_config_t *cfg, apf_config_t *resolved)
 }
 
 /* Clears the run state (not the task). */
-static void run_clear(apf_t *p)
+static void apf_run_clear(apf_t *p)
 {
     for (int i = 0; i < 3; i++) {
         p->G[i] = NV_R(0.0);
@@ -195,7 +195,7 @@ navctl_status_t apf_configure(apf_t *p, const apf_config_t *cfg)
         p->start[i] = NV_R(0.0);
         p->goal[i] = NV_R(0.0);
     }
-    run_clear(p);
+    apf_run_clear(p);
     p->configured = true;
     p->has_task = false;
     return NAVCTL_OK;
@@ -210,17 +210,17 @@ navctl_status_t apf_set_task(apf_t *p, const navctl_real_t *start, const navctl_
         return NAVCTL_E_STATE;
     }
     int dim = p->cfg.dim;
-    if (!finite_n(dim, start)) {
+    if (!apf_finite_n(dim, start)) {
         return NAVCTL_E_P_START;
     }
-    if (!finite_n(dim, goal)) {
+    if (!apf_finite_n(dim, goal)) {
         return NAVCTL_E_P_GOAL;
     }
     for (int i = 0; i < 3; i++) {
         p->start[i] = (i < dim) ? start[i] : NV_R(0.0);
         p->goal[i] = (i < dim) ? goal[i] : NV_R(0.0);
     }
-    run_clear(p);
+    apf_run_clear(p);
     p->has_task = true;
     return NAVCTL_OK;
 }
@@ -233,13 +233,13 @@ navctl_status_t apf_reset(apf_t *p)
     if (!p->configured || !p->has_task) {
         return NAVCTL_E_STATE;
     }
-    run_clear(p);
+    apf_run_clear(p);
     return NAVCTL_OK;
 }
 
 /* Attraction at X toward target T (SPEC "Forces"): traditional -kappa*D; the other methods
  * -kappa*D inside d, else ((-d*kappa)*D)/r. */
-static void attraction(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t *T,
+static void apf_attraction(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t *T,
                        navctl_real_t F[3])
 {
     int dim = c->dim;
@@ -256,7 +256,7 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
         }
         return;
     }
-    navctl_real_t r = norm_n(dim, D);
+    navctl_real_t r = apf_norm_n(dim, D);
     if (r <= c->d) {
         for (int i = 0; i < 3; i++) {
             F[i] = -c->kappa * D[i];
@@ -284,7 +284,7 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
         skipped = true;                                                                        \
         continue;                                                                              \
     }                                                                                          \
-    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = rmax(rho, APF_RHO_MIN) */              \
+    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = apf_rmax(rho, APF_RHO_MIN) */              \
     navctl_real_t w = NV_R(1.0) / rho - inv_Po;
 
 #define APF_REP_HEAD3                                                                          \
@@ -296,12 +296,12 @@ static void attraction(const apf_config_t *c, const navctl_real_t *X, const navc
         skipped = true;                                                                        \
         continue;                                                                              \
     }                                                                                          \
-    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = rmax(rho, APF_RHO_MIN) */              \
+    rho = (rho > APF_RHO_MIN) ? rho : APF_RHO_MIN; /* = apf_rmax(rho, APF_RHO_MIN) */              \
     navctl_real_t w = NV_R(1.0) / rho - inv_Po;
 
 /* Whole repulsion at X from the sources (SPEC "Forces"); rho_g = |X - Xg|, gd = Xg - X.
  * Returns false (F untouched) if a source is not finite. */
-static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
+static bool apf_repulsion(const apf_config_t *c, const navctl_real_t *X,
                       const navctl_real_t (*src)[3], size_t n, navctl_real_t rho_g,
                       const navctl_real_t gd[3], navctl_real_t F[3])
 {
@@ -333,7 +333,7 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
                 f2 = f2 + (m1 * d2) / rho;
             }
         }
-        if (skipped && !all_finite(c->dim, src, n)) {
+        if (skipped && !apf_all_finite(c->dim, src, n)) {
             return false;
         }
         F[0] = f0;
@@ -388,7 +388,7 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
             f2 = f2 + (m1 * d2) / rho;
         }
     }
-    if (skipped && !all_finite(c->dim, src, n)) {
+    if (skipped && !apf_all_finite(c->dim, src, n)) {
         return false;
     }
     F[0] = f0;
@@ -398,11 +398,11 @@ static bool repulsion(const apf_config_t *c, const navctl_real_t *X,
 }
 
 /* Local-minimum test 3.3.2 (SPEC reading): magnitudes within lm_ratio and forces opposed. */
-static bool local_minimum(const apf_config_t *c, const navctl_real_t Fa[3], const navctl_real_t Fr[3])
+static bool apf_local_minimum(const apf_config_t *c, const navctl_real_t Fa[3], const navctl_real_t Fr[3])
 {
     int dim = c->dim;
-    navctl_real_t na = norm_n(dim, Fa);
-    navctl_real_t nr = norm_n(dim, Fr);
+    navctl_real_t na = apf_norm_n(dim, Fa);
+    navctl_real_t nr = apf_norm_n(dim, Fr);
     if (na == NV_R(0.0) || nr == NV_R(0.0)) {
         return false;
     }
@@ -416,10 +416,10 @@ static bool local_minimum(const apf_config_t *c, const navctl_real_t Fa[3], cons
 }
 
 /* Escape direction e (unit) from the attraction Fa (non-zero). */
-static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], navctl_real_t e[3])
+static void apf_escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], navctl_real_t e[3])
 {
     int dim = c->dim;
-    navctl_real_t na = norm_n(dim, Fa);
+    navctl_real_t na = apf_norm_n(dim, Fa);
     navctl_real_t a[3] = {Fa[0] / na, Fa[1] / na, NV_R(0.0)};
     if (dim == 3) {
         a[2] = Fa[2] / na;
@@ -431,7 +431,7 @@ static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], n
         perp[2] = NV_R(0.0);
     } else {
         navctl_real_t h[3] = {-a[1], a[0], NV_R(0.0)};
-        navctl_real_t hn = norm_n(3, h);
+        navctl_real_t hn = apf_norm_n(3, h);
         if (hn <= APF_DIR_EPS) {
             perp[0] = NV_R(1.0);
             perp[1] = NV_R(0.0);
@@ -460,7 +460,7 @@ static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], n
     for (int i = 0; i < 3; i++) {
         v[i] = ct * a[i] + stt * perp[i];
     }
-    navctl_real_t vn = norm_n(dim, v);
+    navctl_real_t vn = apf_norm_n(dim, v);
     for (int i = 0; i < 3; i++) {
         e[i] = v[i] / vn;
     }
@@ -470,7 +470,7 @@ static void escape_direction(const apf_config_t *c, const navctl_real_t Fa[3], n
 }
 
 /* Virtual target at X along e: 3.3.3 (conv_vt) or 3.3.6 (exp_vt). */
-static void virtual_target(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t e[3],
+static void apf_virtual_target(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t e[3],
                            navctl_real_t G[3])
 {
     for (int i = 0; i < 3; i++) {
@@ -486,9 +486,9 @@ static void virtual_target(const apf_config_t *c, const navctl_real_t *X, const 
 
 /* Lifetime ceil(vt_timeout*|G - X|/l - guard), capped at J + 1 (a cap that is never reached
  * within one plan; it also catches NaN). */
-static long vt_lifetime(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t G[3])
+static long apf_vt_lifetime(const apf_config_t *c, const navctl_real_t *X, const navctl_real_t G[3])
 {
-    navctl_real_t gx = dist_n(c->dim, G, X);
+    navctl_real_t gx = apf_dist_n(c->dim, G, X);
     navctl_real_t v = NV_CEIL((c->vt_timeout * gx) / c->step - APF_LIFETIME_GUARD);
     navctl_real_t cap = (navctl_real_t)c->J + NV_R(1.0);
     if (!(v < cap)) {
@@ -520,7 +520,7 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     if (dim != 2 && dim != 3) {
         return NAVCTL_E_STATE; /* apf_configure validated dim: the state is corrupted */
     }
-    if (!finite_n(dim, X)) {
+    if (!apf_finite_n(dim, X)) {
         return NAVCTL_E_NONFINITE;
     }
     /* the sources are checked for finiteness by the repulsion loop (O(1) extra per source
@@ -541,9 +541,9 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     if (dim == 3) {
         Dg[2] = X[2] - p->goal[2];
     }
-    navctl_real_t rho_g = norm_n(dim, Dg);
+    navctl_real_t rho_g = apf_norm_n(dim, Dg);
     if (rho_g <= c->goal_tol || p->j >= c->J) {
-        if (!all_finite(dim, sources, n_sources)) {
+        if (!apf_all_finite(dim, sources, n_sources)) {
             return NAVCTL_E_NONFINITE;
         }
         o.status = (rho_g <= c->goal_tol) ? APF_REACHED : APF_MAX_STEPS;
@@ -559,31 +559,31 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
         gd[2] = p->goal[2] - X[2];
     }
     navctl_real_t Frep[3];
-    if (!repulsion(c, X, sources, n_sources, rho_g, gd, Frep)) {
+    if (!apf_repulsion(c, X, sources, n_sources, rho_g, gd, Frep)) {
         return NAVCTL_E_NONFINITE;
     }
 
     bool g_active = p->g_active;
     navctl_real_t G[3] = {p->G[0], p->G[1], p->G[2]};
     long lifetime = p->lifetime;
-    if (g_active && (dist_n(dim, X, G) <= c->step || lifetime <= 0)) {
+    if (g_active && (apf_dist_n(dim, X, G) <= c->step || lifetime <= 0)) {
         g_active = false;
     }
 
     navctl_real_t Fatt[3] = {NV_R(0.0), NV_R(0.0), NV_R(0.0)};
     if (!g_active) {
-        attraction(c, X, p->goal, Fatt);
-        if (uses_vt(c->method) && local_minimum(c, Fatt, Frep)) {
+        apf_attraction(c, X, p->goal, Fatt);
+        if (apf_uses_vt(c->method) && apf_local_minimum(c, Fatt, Frep)) {
             navctl_real_t e[3];
-            escape_direction(c, Fatt, e);
-            virtual_target(c, X, e, G);
-            lifetime = vt_lifetime(c, X, G);
+            apf_escape_direction(c, Fatt, e);
+            apf_virtual_target(c, X, e, G);
+            lifetime = apf_vt_lifetime(c, X, G);
             g_active = true;
             o.vt_created = true;
         }
     }
     if (g_active) {
-        attraction(c, X, G, Fatt);
+        apf_attraction(c, X, G, Fatt);
         lifetime -= 1;
         o.vt_active = true;
         for (int i = 0; i < dim; i++) {
@@ -595,13 +595,13 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     if (dim == 3) {
         F[2] = Fatt[2] + Frep[2];
     }
-    navctl_real_t nF = norm_n(dim, F);
+    navctl_real_t nF = apf_norm_n(dim, F);
     o.j = j;
     for (int i = 0; i < 3; i++) {
         o.F[i] = F[i];
     }
 
-    bool stuck = !(nF > NV_R(0.0)) || !NV_ISFINITE(nF) || !finite_n(dim, F);
+    bool stuck = !(nF > NV_R(0.0)) || !NV_ISFINITE(nF) || !apf_finite_n(dim, F);
     if (stuck) {
         o.status = APF_STUCK;
     } else {
@@ -618,12 +618,12 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
                 if (NV_FABS(F[i]) > big) { big = NV_FABS(F[i]); }
             }
             navctl_real_t Fs[3] = {F[0] / big, F[1] / big, dim == 3 ? F[2] / big : NV_R(0.0)};
-            const navctl_real_t nFs = norm_n(dim, Fs);
+            const navctl_real_t nFs = apf_norm_n(dim, Fs);
             for (int i = 0; i < dim; i++) {
                 o.next[i] = X[i] + (c->step * Fs[i]) / nFs;
             }
         }
-        if (!finite_n(dim, o.next)) {
+        if (!apf_finite_n(dim, o.next)) {
             return NAVCTL_E_NUMERIC;
         }
         o.status = APF_MOVING;
@@ -672,7 +672,7 @@ void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl
         nx = dx / q;
         ny = dy / q;
     }
-    navctl_real_t m = rmax(c->r - q, APF_CYL_INSIDE_MIN);
+    navctl_real_t m = apf_rmax(c->r - q, APF_CYL_INSIDE_MIN);
     src[0] = X[0] - m * nx;
     src[1] = X[1] - m * ny;
     src[2] = X[2]; /* n_out has no z component */
@@ -692,18 +692,18 @@ navctl_real_t apf_cylinder_clearance(const apf_cylinder_t *c, const navctl_real_
     navctl_real_t dy = X[1] - c->cy;
     navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
     navctl_real_t dr = q - c->r;
-    navctl_real_t dz = rmax(c->z0 - X[2], X[2] - c->z1);
+    navctl_real_t dz = apf_rmax(c->z0 - X[2], X[2] - c->z1);
     if (dr <= NV_R(0.0) && dz <= NV_R(0.0)) {
-        return rmax(dr, dz);
+        return apf_rmax(dr, dz);
     }
-    navctl_real_t pr = rmax(dr, NV_R(0.0));
-    navctl_real_t pz = rmax(dz, NV_R(0.0));
+    navctl_real_t pr = apf_rmax(dr, NV_R(0.0));
+    navctl_real_t pz = apf_rmax(dz, NV_R(0.0));
     return NV_SQRT(pr * pr + pz * pz);
 }
 
 navctl_real_t apf_point_clearance(int dim, const navctl_real_t *X, const navctl_real_t *P)
 {
-    return dist_n(dim == 3 ? 3 : 2, X, P);
+    return apf_dist_n(dim == 3 ? 3 : 2, X, P);
 }
 
 bool apf_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
