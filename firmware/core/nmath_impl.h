@@ -186,6 +186,7 @@ NM_T NM_PUB(nm_pow)(NM_T x, NM_T y)
     }
     if (xneg && yc == 0) return (NM_T)NAN;
     const NM_T sign = (xneg && yc == 1) ? NM_C(-1.0) : NM_C(1.0);
+    if (ax == NM_C(1.0)) return sign; /* x = -1, integer y (ln = 0: no two_prod of a huge y) */
     NM_T lh, ll, zh, zl;
     NM_S(log_dd)(ax, &lh, &ll);
     const NM_T zp = y * lh;
