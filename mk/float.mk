@@ -79,3 +79,7 @@ test-variants: variants venv
 	@$(HOST)/bin/bench_nmath --sweep $(NM_SWEEP_N)
 	@echo "== portable math vs libm: tracker experiment and planner scenarios"
 	NAVCTL_BUILD=$(abspath $(BUILD)) $(PY) -m pytest -q -p no:cacheprovider tests/variants/check_variants.py
+
+# make bench runs tools/bench/nmath.py (module tools.bench.nmath): it needs the variants' step
+# drivers and bench_nmath
+bench: $(NM_ALL_BINS)

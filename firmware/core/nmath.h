@@ -14,6 +14,8 @@
 #ifndef NAVCTL_NMATH_H
 #define NAVCTL_NMATH_H
 
+#include <stdint.h>
+
 /* e^x. Overflow gives +Inf (x > ~709.78 / 88.72), underflow a subnormal or +0; exp(NaN) = NaN,
  * exp(-Inf) = +0, exp(+Inf) = +Inf. */
 double nm_exp(double x);
@@ -43,8 +45,20 @@ float nm_acosf(float x);
 double nm_ceil(double x);
 float nm_ceilf(float x);
 
-/* |x| (clears the sign bit, also of NaN and -0). */
-double nm_fabs(double x);
-float nm_fabsf(float x);
+/* |x| (clears the sign bit, also of NaN and -0). Inline: as cheap as the compiler's fabs. */
+static inline double nm_fabs(double x)
+{
+    union { double f; uint64_t u; } p; /* C11 6.5.2.3: reading another member reinterprets */
+    p.f = x;
+    p.u &= ~(UINT64_C(1) << 63);
+    return p.f;
+}
+static inline float nm_fabsf(float x)
+{
+    union { float f; uint32_t u; } p;
+    p.f = x;
+    p.u &= ~(UINT32_C(1) << 31);
+    return p.f;
+}
 
 #endif /* NAVCTL_NMATH_H */

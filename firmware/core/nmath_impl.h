@@ -17,6 +17,9 @@ typedef union { NM_T f; NM_U u; } NM_S(pun_t); /* C11 6.5.2.3: reads reinterpret
 static NM_U NM_S(to_bits)(NM_T x) { NM_S(pun_t) p; p.f = x; return p.u; }
 static NM_T NM_S(from_bits)(NM_U u) { NM_S(pun_t) p; p.u = u; return p.f; }
 
+/* |x| (sign bit cleared). */
+static NM_T NM_S(fabs_)(NM_T x) { return NM_S(from_bits)(NM_S(to_bits)(x) & ~((NM_U)1 << (NM_MANT + NM_EXPBITS))); }
+
 /* 2^e for e in the normal exponent range (exact). */
 static NM_T NM_S(pow2)(int e) { return NM_S(from_bits)((NM_U)(e + NM_BIAS) << NM_MANT); }
 
@@ -171,7 +174,7 @@ NM_T NM_PUB(nm_pow)(NM_T x, NM_T y)
     if (y == NM_C(0.0)) return NM_C(1.0);
     if (x == NM_C(1.0)) return NM_C(1.0);
     if (x != x || y != y) return x + y;
-    const NM_T ax = NM_PUB(nm_fabs)(x), ay = NM_PUB(nm_fabs)(y);
+    const NM_T ax = NM_S(fabs_)(x), ay = NM_S(fabs_)(y);
     const NM_T inf = (NM_T)INFINITY;
     if (ay == inf) {
         if (ax == NM_C(1.0)) return NM_C(1.0);
@@ -242,7 +245,7 @@ static void NM_S(atan_dd)(NM_T a, NM_T *h, NM_T *l)
 NM_T NM_PUB(nm_atan)(NM_T x)
 {
     if (x != x) return x + x;
-    const NM_T a = NM_PUB(nm_fabs)(x);
+    const NM_T a = NM_S(fabs_)(x);
     if (a < NM_ATAN_TINY) return x; /* +-0, subnormals, tiny */
     NM_T r;
     if (a > NM_ATAN_HUGE) {
@@ -360,7 +363,7 @@ static NM_T NM_S(cos_k)(NM_T rh, NM_T rl)
 NM_T NM_PUB(nm_sin)(NM_T x)
 {
     if (x != x) return x + x;
-    const NM_T a = NM_PUB(nm_fabs)(x);
+    const NM_T a = NM_S(fabs_)(x);
     if (a == (NM_T)INFINITY) return (NM_T)NAN;
     if (a < NM_SIN_TINY) return x; /* +-0, subnormals: sin x = x (1 - x^2/6) rounds to x */
     NM_T rh, rl, r;
@@ -376,7 +379,7 @@ NM_T NM_PUB(nm_sin)(NM_T x)
 NM_T NM_PUB(nm_cos)(NM_T x)
 {
     if (x != x) return x + x;
-    const NM_T a = NM_PUB(nm_fabs)(x);
+    const NM_T a = NM_S(fabs_)(x);
     if (a == (NM_T)INFINITY) return (NM_T)NAN;
     if (a < NM_COS_TINY) return NM_C(1.0);
     NM_T rh, rl;
@@ -415,7 +418,7 @@ NM_T NM_PUB(nm_acos)(NM_T x)
     return NM_C(2.0) * (h + l);
 }
 
-/* ------------------------------------------------------------------ ceil, fabs */
+/* ------------------------------------------------------------------ ceil (fabs: nmath.h) */
 
 NM_T NM_PUB(nm_ceil)(NM_T x)
 {
@@ -432,11 +435,6 @@ NM_T NM_PUB(nm_ceil)(NM_T x)
     if ((u & frac) == 0u) return x;
     const NM_T t = NM_S(from_bits)(u & ~frac); /* truncated toward zero */
     return x > NM_C(0.0) ? t + NM_C(1.0) : t;
-}
-
-NM_T NM_PUB(nm_fabs)(NM_T x)
-{
-    return NM_S(from_bits)(NM_S(to_bits)(x) & ~((NM_U)1 << (NM_MANT + NM_EXPBITS)));
 }
 
 #undef NM_LEN
