@@ -137,6 +137,7 @@ test: setup
 	@$(MAKE) --no-print-directory check-core
 	@$(MAKE) --no-print-directory test-unit
 	@$(MAKE) --no-print-directory test-asan
+	@$(MAKE) --no-print-directory test-variants
 	@$(MAKE) --no-print-directory test-fuzz-replay
 	@$(MAKE) --no-print-directory test-py
 
