@@ -10,7 +10,9 @@ import argparse
 import hashlib
 import json
 import math
+import os
 import pathlib
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -27,7 +29,11 @@ TRACKER_KEYS = {
     "diverge_limit": (float, 1e6),
 }
 PLANT_KEYS = {"a_k": (str, "paper"), "plant": (str, "paper")}
-RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms": (int, 5000)}
+RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms": (int, 5000),
+            # real-time mode (period_us 0 = lockstep) and learned-state files ("" = none)
+            "period_us": (int, 0), "rt_priority": (int, 0), "cpu": (int, -1),
+            "save_state": (str, ""), "load_state": (str, "")}
+RUN_RANGES = {"period_us": (0, 10000000), "rt_priority": (0, 99), "cpu": (-1, 1023)}
 INFO_KEYS = {"name": str, "description": str}
 ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **RUN_KEYS}
 
@@ -64,6 +70,8 @@ def _check_value(key: str, value):
             raise ExperimentError(str(exc)) from None
     if key in ("resend_ms", "timeout_ms") and not 1 <= value <= 3600000:
         raise ExperimentError(f"{key} must be in 1..3600000")
+    if key in RUN_RANGES and not RUN_RANGES[key][0] <= value <= RUN_RANGES[key][1]:
+        raise ExperimentError(f"{key} must be in {RUN_RANGES[key][0]}..{RUN_RANGES[key][1]}")
     return value
 
 
@@ -121,6 +129,15 @@ def node_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: s
              "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]),
              "--experiment-id", exp_id, "--lcm-url", url, "--log", str(run_dir / "node.lcmlog"),
              "--quiet"]
+    if exp.get("period_us"):
+        argv += ["--period-us", str(exp["period_us"]), "--rt-report", str(run_dir / "realtime.json")]
+        if exp.get("rt_priority"):
+            argv += ["--rt-priority", str(exp["rt_priority"])]
+        if exp.get("cpu", -1) >= 0:
+            argv += ["--cpu", str(exp["cpu"])]
+    for key in ("save_state", "load_state"):
+        if exp.get(key):
+            argv += [f"--{key.replace('_', '-')}", str(pathlib.Path(exp[key]).resolve())]
     return argv
 
 
@@ -232,13 +249,19 @@ def _json_num(x):
 
 # ------------------------------------------------------------------ one run
 def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.Path] = None,
-                   url: str = lcm_bus.DEFAULT_URL, quiet: bool = True) -> dict:
+                   url: str = lcm_bus.DEFAULT_URL, quiet: bool = True,
+                   node_prefix: Optional[List[str]] = None) -> dict:
     """Runs one tracking experiment (an `effective()` dict) through the SIL into run_dir;
-    returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
+    returns the metrics written to run_dir/metrics.json (exit_code = the node's). node_prefix
+    (default: $NAVCTL_NODE_PREFIX split like a shell) runs the node under a wrapper, e.g.
+    valgrind or `env LD_PRELOAD=...`."""
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid", "plant.ready"):
+    if node_prefix is None:
+        node_prefix = shlex.split(os.environ.get("NAVCTL_NODE_PREFIX", ""))
+    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid", "plant.ready",
+                 "realtime.json"):
         (run_dir / name).unlink(missing_ok=True)
     exp_id = experiment_id(exp)
     (run_dir / "config.json").write_text(json.dumps({**exp, "experiment_id": exp_id}, indent=1) + "\n")
@@ -248,7 +271,7 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
             {"name": "plant", "argv": plant_argv(bin_dir, exp, run_dir, exp_id, url),
              "stdout": str(run_dir / "plant.out"), "stderr": str(run_dir / "plant.err"),
              "ready_file": str(run_dir / "plant.ready")},
-            {"name": "node", "argv": node_argv(bin_dir, exp, run_dir, exp_id, url),
+            {"name": "node", "argv": list(node_prefix) + node_argv(bin_dir, exp, run_dir, exp_id, url),
              "stdout": str(run_dir / "node.out"), "stderr": str(run_dir / "node.err")},
         ],
     }
@@ -290,6 +313,11 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
         "plant_impl": exp["plant_impl"], "wall_time_s": wall,
         "steps_per_s": steps / wall if wall > 0 else None, "config": exp,
     }
+    if (run_dir / "realtime.json").is_file():
+        try:
+            metrics["realtime"] = json.loads((run_dir / "realtime.json").read_text())
+        except ValueError:
+            metrics["realtime"] = None
     if error:
         metrics["error"] = error
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
@@ -318,6 +346,12 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
     ap.add_argument("--resend-ms", dest="resend_ms", type=int)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
+    ap.add_argument("--period-us", dest="period_us", type=int,
+                    help="real-time mode: the node acts every N us on absolute deadlines")
+    ap.add_argument("--rt-priority", dest="rt_priority", type=int, help="SCHED_FIFO priority (1..99)")
+    ap.add_argument("--cpu", dest="cpu", type=int, help="pin the node to this CPU")
+    ap.add_argument("--save-state", dest="save_state", help="save the learned state at the end")
+    ap.add_argument("--load-state", dest="load_state", help="start from a saved learned state")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--csv", help="also write iteration,mse,max_abs_e (as navctl-track --csv)")
     ap.add_argument("--quiet", action="store_true", help="print only the summary line")

@@ -331,6 +331,32 @@ bool lcm_port_interrupted(void)
     return g_interrupted != 0;
 }
 
+int lcm_port_pump_now(void *ctx)
+{
+    (void)ctx;
+    if (g_port.lcm == NULL) return -1;
+    int n = 0;
+    while (g_port.count < RING_CAP && !g_port.error) {
+        struct pollfd pfd;
+        pfd.fd = lcm_get_fileno(g_port.lcm);
+        pfd.events = POLLIN;
+        pfd.revents = 0;
+        const int r = poll(&pfd, 1, 0);
+        if (r < 0 && errno == EINTR) return n; /* the next wait reports an interruption */
+        if (r < 0 || (r > 0 && (pfd.revents & (POLLERR | POLLNVAL)))) {
+            fprintf(stderr, "%s: polling the LCM socket failed\n", g_port.prog);
+            return -1;
+        }
+        if (r == 0) break;
+        if (lcm_handle(g_port.lcm) != 0) {
+            fprintf(stderr, "%s: lcm_handle failed\n", g_port.prog);
+            return -1;
+        }
+        n += 1;
+    }
+    return n;
+}
+
 lcm_port_stats_t lcm_port_stats(void)
 {
     return g_port.stats;

@@ -29,6 +29,10 @@ void lcm_port_transport(node_transport_t *tp);
 /* True once SIGINT or SIGTERM arrived (the port then reports a transport error to the loop). */
 bool lcm_port_interrupted(void);
 
+/* Real-time mode: decodes every message already waiting on the LCM socket into the input
+ * queue without blocking (ctx unused). Returns how many, or -1 on an error (reported). */
+int lcm_port_pump_now(void *ctx);
+
 /* Port statistics so far. */
 lcm_port_stats_t lcm_port_stats(void);
 

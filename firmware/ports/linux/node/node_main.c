@@ -14,8 +14,10 @@
 #include "lcm_port.h"
 #include "mfac.h"
 #include "node.h"
+#include "node_ext.h"
 
 static node_t g_node; /* ~33 kB: static storage, owned by this port */
+static node_ext_t g_ext; /* real-time mode and learned-state options (node_ext.h) */
 
 typedef struct {
     const char *url;
@@ -52,6 +54,7 @@ static void usage(FILE *f)
         "exit status: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost,\n"
         "             5 transport error or interrupted, 6 configuration mismatch\n",
         MFAC_K_CAPACITY, NAVCTL_DEFAULT_LCM_URL, NAVCTL_TRACK_CONFIG_TAG);
+    node_ext_usage(f);
 }
 
 static int bad(const char *msg, const char *arg)
@@ -129,6 +132,7 @@ int main(int argc, char **argv)
     cfg.resend_us = 200000;
     cfg.timeout_us = 5000000;
     node_opts_t o = { NULL, NULL, "", 0, { 0 } };
+    node_ext_init(&g_ext);
 
     struct { const char *name; navctl_real_t *dst; } reals[] = {
         { "--alpha", &cfg.tracker.alpha }, { "--eta", &cfg.tracker.eta },
@@ -193,6 +197,8 @@ int main(int argc, char **argv)
             if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
                 return bad("invalid --experiment-id (at most 128 characters, no ; = or newline)", v);
             o.experiment_id = v;
+        } else if ((r = node_ext_opt(argc, argv, &i, &g_ext)) != 0) {
+            if (r < 0) return NODE_EXIT_USAGE;
         } else {
             return bad("unknown option", argv[i]);
         }
@@ -215,6 +221,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
         return NODE_EXIT_USAGE;
     }
+    const int ext_rc = node_ext_prepare(&g_ext, &g_node); /* learned state: before the loop */
+    if (ext_rc != 0) return ext_rc;
 
     if (!lcm_port_open("navctl-node", o.url, o.log_path)) {
         lcm_port_close();
@@ -222,6 +230,7 @@ int main(int argc, char **argv)
     }
     node_transport_t tp;
     lcm_port_transport(&tp);
+    node_ext_transport(&g_ext, &tp, lcm_port_pump_now); /* real-time mode wraps it */
     int code = node_run(&g_node, &tp, on_event, &o);
     if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
     const lcm_port_stats_t ps = lcm_port_stats();
@@ -229,6 +238,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
         if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
     }
+    code = node_ext_finish(&g_ext, &g_node, code); /* real-time report, --save-state */
 
     const node_counters_t *c = &g_node.counters;
     printf("status %s law %s alpha %.17g iterations_done %" PRIu32 " final_mse %.17g hash %016"
