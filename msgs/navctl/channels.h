@@ -10,6 +10,9 @@
 #define NAVCTL_CH_TRACK_CMD "NAVCTL_TRACK_CMD"     /* tracker_command_t, node -> plant */
 #define NAVCTL_CH_TRACK_STATE "NAVCTL_TRACK_STATE" /* tracker_state_t, plant -> node */
 #define NAVCTL_CH_NODE_STATUS "NAVCTL_NODE_STATUS" /* node_status_t, node -> anyone */
+#define NAVCTL_CH_PLAN_CMD "NAVCTL_PLAN_CMD"       /* planner_command_t, node -> plant */
+#define NAVCTL_CH_PLAN_STATE "NAVCTL_PLAN_STATE"   /* planner_state_t, plant (robot) -> node */
+#define NAVCTL_CH_PLAN_RESULT "NAVCTL_PLAN_RESULT" /* planner_result_t, node -> anyone */
 
 /* Default LCM URL: multicast with TTL 0. Use it only inside a private network namespace
  * (python -m sil ... creates one); the programs refuse udpm when other interfaces exist. */
@@ -17,5 +20,8 @@
 
 /* Version tag of the tracking configuration text that both ends hash (FNV-1a 64). */
 #define NAVCTL_TRACK_CONFIG_TAG "navctl.track/1"
+
+/* Version tag of the planner configuration text (FNV-1a 64), see navctl-node --help. */
+#define NAVCTL_PLAN_CONFIG_TAG "navctl.plan/1"
 
 #endif
