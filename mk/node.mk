@@ -1,4 +1,4 @@
-# mk/node.mk - the node (navctl-node), the C twin of the LCM tracking plant
+# mk/node.mk - the node (navctl-node: tracking and planner modes), the C twin of the LCM tracking plant
 # (navctl-tracking-plant) and the LCM codecs generated from msgs/navctl/*.lcm (lcm-gen, at
 # build time, into $(BUILD)/gen/lcm; nothing generated is committed or edited).
 # LCM comes from the venv's PyPI wheel (lcm==1.5.3): headers, liblcm.a and lcm-gen live in its
@@ -55,7 +55,10 @@ $(HOST)/obj/sil/plants/lcm/%.o: sil/plants/lcm/%.c | $(LCM_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
 
-$(NODE_BIN): $(NODE_OBJ) $(HOST)/obj/firmware/ports/linux/cli.o $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
+# The planner mode reads its task with the scenario loader (json.o, scenario.o).
+NODE_PORT_OBJ := $(call obj,$(HOST),firmware/ports/linux/cli.c firmware/ports/linux/json.c \
+                 firmware/ports/linux/scenario.c)
+$(NODE_BIN): $(NODE_OBJ) $(NODE_PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 

@@ -15,12 +15,16 @@
 
 #include "channels.h"
 #include "navctl_node_status_t.h"
+#include "navctl_planner_command_t.h"
+#include "navctl_planner_result_t.h"
+#include "navctl_planner_state_t.h"
 #include "navctl_run_control_t.h"
 #include "navctl_tracker_command_t.h"
 #include "navctl_tracker_state_t.h"
 
 #define RING_CAP 64u          /* inputs decoded by one lcm_handle before the loop takes them */
-#define TX_BUF_BYTES 512u     /* larger than every encoded message (checked at encode time) */
+#define PLAN_RING_CAP 16u     /* planner inputs (a state is about 6 kB) */
+#define TX_BUF_BYTES 2048u    /* larger than every encoded message (checked at encode time) */
 
 static struct {
     const char *prog;
@@ -28,6 +32,10 @@ static struct {
     lcm_eventlog_t *log;
     node_msg_t ring[RING_CAP];
     uint32_t head, count;
+    bool plan;                 /* planner mode: inputs go to plan_ring */
+    node_plan_in_t plan_ring[PLAN_RING_CAP];
+    uint32_t plan_head, plan_count;
+    node_plan_in_t plan_in;    /* the input handed out by the last plan wait */
     bool error;                /* a log write failed inside the receive handler */
     lcm_port_stats_t stats;
 } g_port;
@@ -116,27 +124,86 @@ static void push_input(const node_msg_t *m)
     g_port.count += 1u;
 }
 
+/* Decodes a run_control_t of exactly its size into *out; false if malformed. */
+static bool decode_run(const lcm_recv_buf_t *rb, node_run_msg_t *out)
+{
+    navctl_run_control_t r;
+    const int n = navctl_run_control_t_decode(rb->data, 0, (int)rb->data_size, &r);
+    if (!(n >= 0 && (uint32_t)n == rb->data_size && r.kind >= NODE_RUN_START && r.kind <= NODE_RUN_STOP))
+        return false;
+    out->seq = (uint32_t)r.seq;
+    out->t_us = r.t_us;
+    out->kind = (node_run_kind_t)r.kind;
+    out->config_hash = (uint64_t)r.config_hash;
+    out->iteration = (uint32_t)r.iteration;
+    out->K = (uint32_t)r.K;
+    out->code = r.code;
+    out->mse = (navctl_real_t)r.mse;
+    out->max_abs_e = (navctl_real_t)r.max_abs_e;
+    return true;
+}
+
 static void on_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
 {
     (void)user;
     if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
-    navctl_run_control_t r;
     node_msg_t m;
-    m.kind = NODE_MSG_MALFORMED;
-    const int n = navctl_run_control_t_decode(rb->data, 0, (int)rb->data_size, &r);
-    if (n >= 0 && (uint32_t)n == rb->data_size && r.kind >= NODE_RUN_START && r.kind <= NODE_RUN_STOP) {
-        m.kind = NODE_MSG_RUN;
-        m.u.run.seq = (uint32_t)r.seq;
-        m.u.run.t_us = r.t_us;
-        m.u.run.kind = (node_run_kind_t)r.kind;
-        m.u.run.config_hash = (uint64_t)r.config_hash;
-        m.u.run.iteration = (uint32_t)r.iteration;
-        m.u.run.K = (uint32_t)r.K;
-        m.u.run.code = r.code;
-        m.u.run.mse = (navctl_real_t)r.mse;
-        m.u.run.max_abs_e = (navctl_real_t)r.max_abs_e;
-    }
+    m.kind = decode_run(rb, &m.u.run) ? NODE_MSG_RUN : NODE_MSG_MALFORMED;
     push_input(&m);
+}
+
+/* ---------------------------------------------------------------- planner mode inputs */
+
+/* The next free slot of the planner ring, or NULL (then counted as dropped). */
+static node_plan_in_t *plan_slot(void)
+{
+    if (g_port.plan_count >= PLAN_RING_CAP) {
+        g_port.stats.rx_dropped += 1u;
+        return NULL;
+    }
+    node_plan_in_t *m = &g_port.plan_ring[(g_port.plan_head + g_port.plan_count) % PLAN_RING_CAP];
+    g_port.plan_count += 1u;
+    return m;
+}
+
+static void on_plan_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
+    node_plan_in_t *m = plan_slot();
+    if (m == NULL) return;
+    m->kind = decode_run(rb, &m->u.run) ? NODE_PLAN_MSG_RUN : NODE_PLAN_MSG_MALFORMED;
+}
+
+static navctl_planner_state_t g_rx_state; /* decode buffer (6 kB: off the stack) */
+
+static void on_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
+    node_plan_in_t *m = plan_slot();
+    if (m == NULL) return;
+    navctl_planner_state_t *s = &g_rx_state;
+    m->kind = NODE_PLAN_MSG_MALFORMED;
+    const int n = navctl_planner_state_t_decode(rb->data, 0, (int)rb->data_size, s);
+    if (!(n >= 0 && (uint32_t)n == rb->data_size && s->j >= 0 && s->n_sources >= 0 &&
+          (s->dim == 2 || s->dim == 3) && (s->collision == 0 || s->collision == 1)))
+        return;
+    node_plan_state_t *d = &m->u.state;
+    d->seq = (uint32_t)s->seq;
+    d->t_us = s->t_us;
+    d->j = (uint32_t)s->j;
+    d->dim = s->dim;
+    for (int i = 0; i < 3; i++) d->position[i] = (navctl_real_t)s->position[i];
+    d->clearance = (navctl_real_t)s->clearance;
+    d->goal_clearance = (navctl_real_t)s->goal_clearance;
+    d->collision = s->collision != 0;
+    d->n_sources = (uint32_t)s->n_sources;
+    const uint32_t rows = d->n_sources < APF_SOURCE_CAPACITY ? d->n_sources : APF_SOURCE_CAPACITY;
+    for (uint32_t k = 0u; k < rows; k++) {
+        for (int i = 0; i < 3; i++) d->sources[k][i] = (navctl_real_t)s->sources[k][i];
+    }
+    m->kind = NODE_PLAN_MSG_STATE;
 }
 
 static void on_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
@@ -159,9 +226,10 @@ static void on_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
     push_input(&m);
 }
 
-bool lcm_port_open(const char *prog, const char *url, const char *log_path)
+static bool port_open(const char *prog, const char *url, const char *log_path, bool plan)
 {
     g_port.prog = prog;
+    g_port.plan = plan;
     if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
     if (!lcm_port_network_ok(prog, url)) return false;
     struct sigaction sa;
@@ -183,8 +251,12 @@ bool lcm_port_open(const char *prog, const char *url, const char *log_path)
         lcm_port_close();
         return false;
     }
-    if (lcm_subscribe(g_port.lcm, NAVCTL_CH_RUN_PLANT, on_run, NULL) == NULL ||
-        lcm_subscribe(g_port.lcm, NAVCTL_CH_TRACK_STATE, on_state, NULL) == NULL) {
+    const bool sub_ok = plan
+        ? (lcm_subscribe(g_port.lcm, NAVCTL_CH_RUN_PLANT, on_plan_run, NULL) != NULL &&
+           lcm_subscribe(g_port.lcm, NAVCTL_CH_PLAN_STATE, on_plan_state, NULL) != NULL)
+        : (lcm_subscribe(g_port.lcm, NAVCTL_CH_RUN_PLANT, on_run, NULL) != NULL &&
+           lcm_subscribe(g_port.lcm, NAVCTL_CH_TRACK_STATE, on_state, NULL) != NULL);
+    if (!sub_ok) {
         fprintf(stderr, "%s: lcm_subscribe failed\n", prog);
         lcm_port_close();
         return false;
@@ -192,25 +264,59 @@ bool lcm_port_open(const char *prog, const char *url, const char *log_path)
     return true;
 }
 
+bool lcm_port_open(const char *prog, const char *url, const char *log_path)
+{
+    return port_open(prog, url, log_path, false);
+}
+
+bool lcm_port_open_plan(const char *prog, const char *url, const char *log_path)
+{
+    return port_open(prog, url, log_path, true);
+}
+
+static int encode_run(const node_run_msg_t *m)
+{
+    navctl_run_control_t r;
+    r.seq = (int32_t)m->seq;
+    r.t_us = m->t_us;
+    r.kind = (int8_t)m->kind;
+    r.config_hash = (int64_t)m->config_hash;
+    r.iteration = (int32_t)m->iteration;
+    r.K = (int32_t)m->K;
+    r.code = m->code;
+    r.mse = (double)m->mse;
+    r.max_abs_e = (double)m->max_abs_e;
+    return navctl_run_control_t_encode(g_tx, 0, (int)sizeof g_tx, &r);
+}
+
+static int encode_status(const node_status_msg_t *s)
+{
+    navctl_node_status_t st;
+    st.seq = (int32_t)s->seq;
+    st.t_us = s->t_us;
+    st.state = (int8_t)s->phase;
+    st.iteration = (int32_t)s->iteration;
+    st.k = (int32_t)s->k;
+    st.exit_code = s->exit_code;
+    st.rx = (int32_t)s->counters.rx;
+    st.tx = (int32_t)s->counters.tx;
+    st.resends = (int32_t)s->counters.resends;
+    st.duplicates = (int32_t)s->counters.duplicates;
+    st.stale = (int32_t)s->counters.stale;
+    st.unexpected = (int32_t)s->counters.unexpected;
+    st.malformed = (int32_t)s->counters.malformed;
+    st.timeouts = (int32_t)s->counters.timeouts;
+    return navctl_node_status_t_encode(g_tx, 0, (int)sizeof g_tx, &st);
+}
+
 /* Encodes m into g_tx; returns the channel (NULL if m has no wire form) and *len. */
 static const char *encode(const node_msg_t *m, int *len)
 {
     *len = -1;
     switch (m->kind) {
-    case NODE_MSG_RUN: {
-        navctl_run_control_t r;
-        r.seq = (int32_t)m->u.run.seq;
-        r.t_us = m->u.run.t_us;
-        r.kind = (int8_t)m->u.run.kind;
-        r.config_hash = (int64_t)m->u.run.config_hash;
-        r.iteration = (int32_t)m->u.run.iteration;
-        r.K = (int32_t)m->u.run.K;
-        r.code = m->u.run.code;
-        r.mse = (double)m->u.run.mse;
-        r.max_abs_e = (double)m->u.run.max_abs_e;
-        *len = navctl_run_control_t_encode(g_tx, 0, (int)sizeof g_tx, &r);
+    case NODE_MSG_RUN:
+        *len = encode_run(&m->u.run);
         return NAVCTL_CH_RUN_NODE;
-    }
     case NODE_MSG_TRACK_CMD: {
         navctl_tracker_command_t c;
         c.seq = (int32_t)m->u.cmd.seq;
@@ -222,42 +328,90 @@ static const char *encode(const node_msg_t *m, int *len)
         *len = navctl_tracker_command_t_encode(g_tx, 0, (int)sizeof g_tx, &c);
         return NAVCTL_CH_TRACK_CMD;
     }
-    case NODE_MSG_STATUS: {
-        const node_status_msg_t *s = &m->u.status;
-        navctl_node_status_t st;
-        st.seq = (int32_t)s->seq;
-        st.t_us = s->t_us;
-        st.state = (int8_t)s->phase;
-        st.iteration = (int32_t)s->iteration;
-        st.k = (int32_t)s->k;
-        st.exit_code = s->exit_code;
-        st.rx = (int32_t)s->counters.rx;
-        st.tx = (int32_t)s->counters.tx;
-        st.resends = (int32_t)s->counters.resends;
-        st.duplicates = (int32_t)s->counters.duplicates;
-        st.stale = (int32_t)s->counters.stale;
-        st.unexpected = (int32_t)s->counters.unexpected;
-        st.malformed = (int32_t)s->counters.malformed;
-        st.timeouts = (int32_t)s->counters.timeouts;
-        *len = navctl_node_status_t_encode(g_tx, 0, (int)sizeof g_tx, &st);
+    case NODE_MSG_STATUS:
+        *len = encode_status(&m->u.status);
         return NAVCTL_CH_NODE_STATUS;
-    }
     default:
         return NULL;
     }
 }
 
-static int port_send(void *ctx, const node_msg_t *m)
+static int32_t clamp_i32(long v)
 {
-    (void)ctx;
-    if (g_port.lcm == NULL) return -1;
-    int len;
-    const char *ch = encode(m, &len);
+    return v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : (int32_t)v);
+}
+
+static int encode_result(const node_plan_result_t *r)
+{
+    navctl_planner_result_t o;
+    memset(&o, 0, sizeof o);
+    o.seq = (int32_t)r->seq;
+    o.t_us = r->t_us;
+    o.exit_code = r->exit_code;
+    o.status = r->finished ? (int8_t)r->status : NAVCTL_PLANNER_RESULT_T_PLAN_UNFINISHED;
+    o.planner_error = (int32_t)r->planner_error;
+    o.iterations = clamp_i32(r->metrics.iterations);
+    o.n_points = clamp_i32((long)r->metrics.n_points);
+    o.length = (double)r->metrics.length;
+    o.min_dist = (double)r->metrics.min_clear;
+    o.turn_deg = (double)r->turn_deg;
+    o.turns = clamp_i32(r->metrics.turns);
+    for (int i = 0; i < 5; i++) o.turns_by_deg[i] = clamp_i32(r->metrics.turns_fixed[i]);
+    o.Q = (double)r->metrics.Q;
+    o.n_vt = clamp_i32(r->metrics.n_vt);
+    const size_t nst = r->metrics.n_vt_stored < 256u ? r->metrics.n_vt_stored : 256u;
+    o.n_vt_stored = (int32_t)nst;
+    for (size_t i = 0; i < nst; i++) o.vt_steps[i] = clamp_i32(r->vt_steps[i]);
+    o.collisions = (int32_t)r->collisions;
+    o.first_collision_j = clamp_i32(r->first_collision_j);
+    return navctl_planner_result_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
+}
+
+/* Encodes a planner-mode output m into g_tx (as encode). */
+static const char *encode_plan(const node_plan_msg_t *m, int *len)
+{
+    *len = -1;
+    switch (m->kind) {
+    case NODE_PLAN_MSG_RUN:
+        *len = encode_run(&m->u.run);
+        return NAVCTL_CH_RUN_NODE;
+    case NODE_PLAN_MSG_CMD: {
+        const node_plan_cmd_t *c = &m->u.cmd;
+        navctl_planner_command_t o;
+        o.seq = (int32_t)c->seq;
+        o.t_us = c->t_us;
+        o.j = (int32_t)c->j;
+        o.dim = (int8_t)c->dim;
+        for (int i = 0; i < 3; i++) {
+            o.next[i] = (double)c->next[i];
+            o.vt[i] = (double)c->vt[i];
+        }
+        o.status = (int8_t)c->status;
+        o.vt_active = c->vt_active ? 1 : 0;
+        o.vt_created = c->vt_created ? 1 : 0;
+        *len = navctl_planner_command_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
+        return NAVCTL_CH_PLAN_CMD;
+    }
+    case NODE_PLAN_MSG_STATUS:
+        *len = encode_status(&m->u.status);
+        return NAVCTL_CH_NODE_STATUS;
+    case NODE_PLAN_MSG_RESULT:
+        *len = encode_result(&m->u.result);
+        return NAVCTL_CH_PLAN_RESULT;
+    default:
+        return NULL;
+    }
+}
+
+/* Publishes and logs the len bytes of g_tx on ch. */
+static int publish_tx(const char *ch, int len)
+{
     if (ch == NULL) return 0; /* nothing to put on the wire */
     if (len < 0) {
         fprintf(stderr, "%s: encoding a message failed\n", g_port.prog);
         return -1;
     }
+    if (g_port.lcm == NULL) return -1;
     if (lcm_publish(g_port.lcm, ch, g_tx, (unsigned)len) != 0) {
         fprintf(stderr, "%s: lcm_publish on %s failed\n", g_port.prog, ch);
         return -1;
@@ -267,6 +421,60 @@ static int port_send(void *ctx, const node_msg_t *m)
         return -1;
     }
     return 0;
+}
+
+static int port_send(void *ctx, const node_msg_t *m)
+{
+    (void)ctx;
+    if (g_port.lcm == NULL) return -1;
+    int len;
+    const char *ch = encode(m, &len);
+    return publish_tx(ch, len);
+}
+
+static int port_plan_send(void *ctx, const node_plan_msg_t *m)
+{
+    (void)ctx;
+    if (g_port.lcm == NULL) return -1;
+    int len;
+    const char *ch = encode_plan(m, &len);
+    return publish_tx(ch, len);
+}
+
+/* Waits for LCM input until deadline_us and dispatches one message: 1 handled, 0 deadline
+ * (or interrupted by a signal: the caller checks), -1 error (reported). */
+static int pump(int64_t deadline_us)
+{
+    if (g_port.error) {
+        fprintf(stderr, "%s: writing the event log failed\n", g_port.prog);
+        return -1;
+    }
+    if (g_interrupted) return -1;
+    const int64_t now = lcm_port_now_us();
+    if (now >= deadline_us) return 0;
+    const int64_t rem_us = deadline_us - now;
+    const int64_t ms64 = (rem_us + 999) / 1000; /* round up: never wake before the deadline */
+    const int ms = ms64 > 60000 ? 60000 : (int)ms64;
+    struct pollfd pfd;
+    pfd.fd = lcm_get_fileno(g_port.lcm);
+    pfd.events = POLLIN;
+    pfd.revents = 0;
+    const int r = poll(&pfd, 1, ms);
+    if (r < 0) {
+        if (errno == EINTR) return 2; /* look again (g_interrupted decides) */
+        fprintf(stderr, "%s: poll: %s\n", g_port.prog, strerror(errno));
+        return -1;
+    }
+    if (r == 0) return 2; /* the caller re-checks the deadline */
+    if (pfd.revents & (POLLERR | POLLNVAL)) {
+        fprintf(stderr, "%s: the LCM socket reported an error\n", g_port.prog);
+        return -1;
+    }
+    if (lcm_handle(g_port.lcm) != 0) {
+        fprintf(stderr, "%s: lcm_handle failed\n", g_port.prog);
+        return -1;
+    }
+    return 1;
 }
 
 static int port_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
@@ -284,31 +492,29 @@ static int port_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
             g_port.count -= 1u;
             return 1;
         }
-        if (g_interrupted) return -1;
-        const int64_t now = lcm_port_now_us();
-        if (now >= deadline_us) return 0;
-        const int64_t rem_us = deadline_us - now;
-        const int64_t ms64 = (rem_us + 999) / 1000; /* round up: never wake before the deadline */
-        const int ms = ms64 > 60000 ? 60000 : (int)ms64;
-        struct pollfd pfd;
-        pfd.fd = lcm_get_fileno(g_port.lcm);
-        pfd.events = POLLIN;
-        pfd.revents = 0;
-        const int r = poll(&pfd, 1, ms);
-        if (r < 0) {
-            if (errno == EINTR) continue;
-            fprintf(stderr, "%s: poll: %s\n", g_port.prog, strerror(errno));
+        const int r = pump(deadline_us);
+        if (r <= 0) return r;
+    }
+}
+
+static int port_plan_wait(void *ctx, int64_t deadline_us, const node_plan_in_t **in)
+{
+    (void)ctx;
+    *in = NULL;
+    for (;;) {
+        if (g_port.error) {
+            fprintf(stderr, "%s: writing the event log failed\n", g_port.prog);
             return -1;
         }
-        if (r == 0) continue;
-        if (pfd.revents & (POLLERR | POLLNVAL)) {
-            fprintf(stderr, "%s: the LCM socket reported an error\n", g_port.prog);
-            return -1;
+        if (g_port.plan_count > 0u) {
+            g_port.plan_in = g_port.plan_ring[g_port.plan_head];
+            g_port.plan_head = (g_port.plan_head + 1u) % PLAN_RING_CAP;
+            g_port.plan_count -= 1u;
+            *in = &g_port.plan_in;
+            return 1;
         }
-        if (lcm_handle(g_port.lcm) != 0) {
-            fprintf(stderr, "%s: lcm_handle failed\n", g_port.prog);
-            return -1;
-        }
+        const int r = pump(deadline_us);
+        if (r <= 0) return r;
     }
 }
 
@@ -323,6 +529,14 @@ void lcm_port_transport(node_transport_t *tp)
     tp->ctx = NULL;
     tp->send = port_send;
     tp->wait = port_wait;
+    tp->now_us = port_now;
+}
+
+void lcm_port_plan_transport(node_plan_transport_t *tp)
+{
+    tp->ctx = NULL;
+    tp->send = port_plan_send;
+    tp->wait = port_plan_wait;
     tp->now_us = port_now;
 }
 

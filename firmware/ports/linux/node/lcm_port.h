@@ -10,6 +10,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "node_plan.h"
 #include "transport.h"
 
 /* Port statistics that the loop does not see. */
@@ -25,6 +26,13 @@ bool lcm_port_open(const char *prog, const char *url, const char *log_path);
 
 /* Fills *tp with the port's transport functions (valid after lcm_port_open). */
 void lcm_port_transport(node_transport_t *tp);
+
+/* As lcm_port_open for the planner mode: subscribes to the robot plant's channels
+ * (NAVCTL_RUN_PLANT, NAVCTL_PLAN_STATE) instead of the tracking plant's. */
+bool lcm_port_open_plan(const char *prog, const char *url, const char *log_path);
+
+/* Fills *tp with the planner-mode transport functions (valid after lcm_port_open_plan). */
+void lcm_port_plan_transport(node_plan_transport_t *tp);
 
 /* True once SIGINT or SIGTERM arrived (the port then reports a transport error to the loop). */
 bool lcm_port_interrupted(void);

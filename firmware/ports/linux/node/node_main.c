@@ -1,6 +1,7 @@
 /*
  * node_main.c - navctl-node: the firmware as its own process. Runs the tracker (firmware/core)
- * in the lockstep loop (firmware/loop/node) against a plant process over LCM (lcm_port).
+ * in the lockstep loop (firmware/loop/node) against a plant process over LCM (lcm_port);
+ * `--mode plan` runs the planner instead (node_plan_mode.c, exit 0 reached, 1 not reached).
  * Exit: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost, 5 transport error
  * (or interrupted), 6 configuration mismatch.
  */
@@ -14,6 +15,7 @@
 #include "lcm_port.h"
 #include "mfac.h"
 #include "node.h"
+#include "node_plan_mode.h"
 #include "node_ext.h"
 
 static node_t g_node; /* ~33 kB: static storage, owned by this port */
@@ -30,8 +32,10 @@ typedef struct {
 static void usage(FILE *f)
 {
     fprintf(f,
-        "usage: navctl-node [options]   (options in any order; --name=value also works)\n"
-        "Runs the ILC-MFAC tracker as a node in lockstep with a plant process over LCM.\n"
+        "usage: navctl-node [--mode track] [options]   (options in any order; --name=value also works)\n"
+        "       navctl-node --mode plan --task FILE --method M [options]   (see --mode plan --help)\n"
+        "Runs the ILC-MFAC tracker (or, with --mode plan, the APF planner) as a node in lockstep\n"
+        "with a plant process over LCM.\n"
         "tracker (same as navctl-track):\n"
         "  --law conventional|exponential   control law (default conventional)\n"
         "  --alpha A --eta E --rho R --lambda L --mu M --beta B --phi1 P --eps X\n"
@@ -49,6 +53,7 @@ static void usage(FILE *f)
         "                                   (default empty; the plant must be given the same)\n"
         "  --seq0 N                         first sequence number, 0..4294967295 (default 1)\n"
         "  --quiet                          print only the summary lines\n"
+        "  --mode track|plan                what the node runs (default track)\n"
         "  --help, --version\n"
         "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\".\n"
         "exit status: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost,\n"
@@ -120,8 +125,25 @@ static const char *status_word(int code)
     }
 }
 
+/* The value of --mode among the arguments ("track" when absent); NULL if its value is missing. */
+static const char *find_mode(int argc, char **argv)
+{
+    const char *mode = "track";
+    for (int i = 1; i < argc; ++i) {
+        const char *v = NULL;
+        const int r = cli_opt(argc, argv, &i, "--mode", &v);
+        if (r < 0) return NULL;
+        if (r > 0) mode = v;
+    }
+    return mode;
+}
+
 int main(int argc, char **argv)
 {
+    const char *mode = find_mode(argc, argv);
+    if (mode == NULL) return bad("missing value for", "--mode");
+    if (strcmp(mode, "plan") == 0) return node_plan_main(argc, argv);
+    if (strcmp(mode, "track") != 0) return bad("invalid --mode (track|plan)", mode);
     node_config_t cfg;
     mfac_config_default(&cfg.tracker);
     cfg.mode = NODE_MODE_TRACK;
@@ -147,6 +169,7 @@ int main(int argc, char **argv)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
         if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
+        if ((r = cli_opt(argc, argv, &i, "--mode", &v)) != 0) continue; /* track (checked above) */
         int matched = 0;
         for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
             r = cli_opt(argc, argv, &i, reals[j].name, &v);
