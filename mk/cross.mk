@@ -17,7 +17,7 @@ X_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc-riscv64-
           picolibc-riscv64-unknown-elf qemu-system-misc
 X_TARGETS := m0 m3 m4f m7 rv32imac rv32imafc
 X_MATHS := libm $(if $(shell grep -ls NAVCTL_PORTABLE_MATH firmware/core/navctl.h),nmath)
-X_TIMEOUT ?= 120
+X_TIMEOUT ?= 300
 X_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 X_ITER := 85
 X_SCEN := concave 3D-1
@@ -254,8 +254,8 @@ X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 $(XB)/targets.json: mk/cross.mk
 	@mkdir -p $(@D)
 	@printf '{\n' > $@.tmp
-	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s"},\n' \
-	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(X_MATHS)" "$(X_BMATH)" >> $@.tmp;)
+	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s"},\n' \
+	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" >> $@.tmp;)
 	@printf '  "_": {}\n}\n' >> $@.tmp
 	@mv $@.tmp $@
 

@@ -43,6 +43,7 @@ typedef struct {
     const tt_track_expect_t *e;
     tt_tally_t t;
     uint32_t seen;
+    double mse10, mse85; /* this image's MSE at n = 10 and 85 */
 } track_ctx_t;
 
 static void on_event(void *ctx, const node_t *nd, node_event_t ev)
@@ -51,6 +52,8 @@ static void on_event(void *ctx, const node_t *nd, node_event_t ev)
     if (ev != NODE_EV_ITERATION_END) return;
     const uint32_t n = nd->iterations_done;
     c->seen = n;
+    if (n == 10u) c->mse10 = (double)nd->last_mse;
+    if (n == 85u) c->mse85 = (double)nd->last_mse;
     if (n >= 1u && n <= c->e->iterations) {
         /* e = yd - y is a difference of values of size ~0.5: a deviation in it is relative
          * to that scale (floor 1), and e*e deviates by 2|e| times as much (floor 2 max|e|). */
@@ -117,8 +120,8 @@ static int run_track(const tt_track_expect_t *e)
 #ifndef NAVCTL_REAL_FLOAT
     if (e->K == 500u && e->iterations >= 85u) {
         const uint32_t before = c.t.failed;
-        golden(&c.t, e->law, 10u, (double)e->mse[9]);
-        golden(&c.t, e->law, 85u, (double)e->mse[84]);
+        golden(&c.t, e->law, 10u, c.mse10);
+        golden(&c.t, e->law, 85u, c.mse85);
         bm_puts(c.t.failed == before ? "ok   SPEC golden MSE at n = 10 and 85 (1e-9 relative)\n"
                                      : "FAIL SPEC golden MSE\n");
     }
