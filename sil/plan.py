@@ -1,0 +1,343 @@
+"""python -m sil plan SCENARIO.json --method M [--set NAME=VALUE]... [--out DIR] [--plant-impl python]
+
+A planner scenario through the SIL: navctl-node --mode plan (the firmware's planner) and the
+robot plant (sil/plants/robot.py) exchange LCM messages in lockstep inside a private network
+namespace. The node is given only the task (planner parameters, start, goal: task.json in the
+run folder); the plant holds the world (the scenario's obstacles) and senses the sources.
+SCENARIO is a file or the name of a public scenario (sil/scenarios/NAME.json). The run folder
+DIR (created if missing; default: a new temporary folder) receives node.lcmlog, plant.lcmlog,
+metrics.json (navctl-plan's JSON keys, from the node's own metrics, plus the SIL's), summary.txt,
+task.json, config.json and the processes' output. Exit: 0 reached, 1 not reached (stuck or
+max_steps), 2 bad file or option (or a planner error), 4 plant lost, 5 transport error,
+6 configuration mismatch (sil/README.md)."""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Optional
+
+from sil import scenario as scenario_mod
+from sil.transport import lcm_bus, netns
+
+STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
+          5: "transport_error", 6: "config_mismatch"}
+PLANT_IMPLS = ("python",)
+SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / "scenarios"
+
+
+class PlanError(ValueError):
+    """A bad scenario file or option (exit code 2)."""
+
+
+def scenario_path(name_or_path) -> pathlib.Path:
+    """A scenario file: the path itself if it exists, else sil/scenarios/NAME.json."""
+    p = pathlib.Path(name_or_path)
+    if p.is_file():
+        return p.resolve()
+    q = SCENARIO_DIR / f"{name_or_path}.json"
+    if q.is_file():
+        return q
+    return p  # the loader reports "cannot read file"
+
+
+def _overrides(sets) -> dict:
+    out = {}
+    for s in sets or ():
+        if "=" not in s:
+            raise PlanError(f"--set wants NAME=VALUE, not {s!r}")
+        k, v = s.split("=", 1)
+        out[k] = v
+    return out
+
+
+def load(path, method: str, overrides: Optional[dict] = None):
+    """The validated scenario (sil.scenario.load); PlanError naming the field."""
+    if method not in scenario_mod.METHODS:
+        raise PlanError(f"--method: unknown method {method!r} (traditional|gnron|conv_vt|exp_vt)")
+    try:
+        return scenario_mod.load(path, method, overrides)
+    except scenario_mod.ScenarioError as exc:
+        raise PlanError(f"{path}: {exc}") from None
+
+
+def task_of(scn) -> dict:
+    """The node's task: the scenario without its obstacles (resolved planner keys)."""
+    planner = {k: v for k, v in scn.planner.items() if k != "method"}
+    return {"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
+            "planner": planner}
+
+
+def experiment_id(scn, sense_radius: float) -> str:
+    """16 hex digits identifying the run's world and task (floats by their exact repr)."""
+    canon = json.dumps({"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
+                        "points": scn.points, "cylinders": scn.cylinders,
+                        "planner": scn.planner, "sense_radius": sense_radius},
+                       sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+
+def _json_num(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _launch(run_dir: pathlib.Path, procs: list) -> tuple:
+    """Runs procs (plant first) in a private namespace through lcm_bus.launch; returns
+    (node exit code, plant exit code, error text or None)."""
+    spec = {"dir": str(run_dir), "primary": "node", "grace_s": 3.0, "procs": procs}
+    (run_dir / "launch.json").write_text(json.dumps(spec, indent=1) + "\n")
+    node_rc, plant_rc, error = None, None, None
+    try:
+        cmd = netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
+                          str(run_dir / "launch.json")])
+        p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        try:
+            out, err = p.communicate()
+        except KeyboardInterrupt:
+            p.terminate()
+            out, err = p.communicate()
+        if (run_dir / "exit.json").is_file():
+            rcs = json.loads((run_dir / "exit.json").read_text())
+            node_rc, plant_rc = rcs.get("node"), rcs.get("plant")
+        else:
+            error = (err or out or "").strip() or f"the namespace launcher exited {p.returncode}"
+            node_rc = 5
+    except netns.NetnsUnavailable as exc:
+        error = str(exc)
+        node_rc = 5
+    return node_rc, plant_rc, error
+
+
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str) -> dict:
+    """The run from the node's log: the node's reported metrics (planner_result_t), the path
+    (positions the plant reported, the goal when reached), and the same metrics recomputed in
+    Python (tools/pathmetrics.py) from the logged path and clearances."""
+    from sil import ROOT
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from tools.logs import read_plan_log
+    from tools.pathmetrics import path_metrics
+    log = run_dir / "node.lcmlog"
+    if not log.is_file():
+        return {"log": None, "python": None}
+    lg = read_plan_log(log, bin_dir, goal=scn.goal)
+    py = None
+    try:
+        py = path_metrics(lg["path_list"], lg["clearance_list"], scn.planner["turn_deg"],
+                          lg["iterations"], lg["vt_steps"])
+    except ValueError:
+        py = None
+    return {"log": lg, "python": py}
+
+
+KEYS_NUM = ("length", "min_dist", "Q")
+KEYS_INT = ("iterations", "turns", "n_vt")
+
+
+def _agree(node: dict, py: dict) -> bool:
+    """Node and Python metrics equal bit for bit (floats compared by their hex form)."""
+    def fx(v):
+        return float(v).hex()
+    if any(fx(node[k]) != fx(py[k]) for k in KEYS_NUM):
+        return False
+    if any(int(node[k]) != int(py[k]) for k in KEYS_INT):
+        return False
+    return node["turns_by_deg"] == py["turns_by_deg"] and list(node["vt_steps"]) == list(py["vt_steps"])
+
+
+def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=None,
+                 overrides: Optional[dict] = None, plant_impl: str = "python",
+                 resend_ms: int = 200, timeout_ms: int = 5000,
+                 sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL) -> dict:
+    """Runs one validated scenario (sil.scenario.load with method) through the SIL into run_dir;
+    returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
+    if plant_impl not in PLANT_IMPLS:
+        raise PlanError(f"--plant-impl {plant_impl!r}: only python is available for the planner")
+    bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
+    run_dir = pathlib.Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
+                 "plant.ready", "metrics.json"):
+        (run_dir / name).unlink(missing_ok=True)
+    radius = scn.planner["Po"] if sense_radius is None else float(sense_radius)
+    exp_id = experiment_id(scn, radius)
+    overrides = dict(overrides or {})
+    (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
+    config = {"scenario": scn.name, "scenario_file": str(scen_path), "method": method,
+              "overrides": {k: str(v) for k, v in overrides.items()}, "planner": scn.planner,
+              "sense_radius": radius, "plant_impl": plant_impl, "resend_ms": resend_ms,
+              "timeout_ms": timeout_ms, "experiment_id": exp_id}
+    (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
+    node = [str(bin_dir / "navctl-node"), "--mode", "plan", "--task", str(run_dir / "task.json"),
+            "--method", method, "--experiment-id", exp_id, "--lcm-url", url,
+            "--log", str(run_dir / "node.lcmlog"), "--resend-ms", str(resend_ms),
+            "--timeout-ms", str(timeout_ms), "--quiet"]
+    plant = [sys.executable, "-m", "sil.plants.robot", str(scen_path), "--experiment-id", exp_id,
+             "--sense-radius", repr(radius), "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
+             "--timeout-ms", str(2 * timeout_ms + 1000), "--ready-file", str(run_dir / "plant.ready"),
+             "--bin", str(bin_dir)]
+    for k, v in overrides.items():
+        plant += ["--set", f"{k}={v}"]
+    procs = [
+        {"name": "plant", "argv": plant, "stdout": str(run_dir / "plant.out"),
+         "stderr": str(run_dir / "plant.err"), "ready_file": str(run_dir / "plant.ready")},
+        {"name": "node", "argv": node, "stdout": str(run_dir / "node.out"),
+         "stderr": str(run_dir / "node.err")},
+    ]
+    t0 = time.monotonic()
+    node_rc, plant_rc, error = _launch(run_dir, procs)
+    wall = time.monotonic() - t0
+    an = analyse(run_dir, bin_dir, scn, method)
+    lg, py = an["log"], an["python"]
+    node_res = lg["result"] if lg else None
+    base = node_res if node_res is not None else py
+    status = STATUS.get(node_rc, "error")
+    if node_rc in (0, 1) and node_res is not None:
+        status = node_res["status"]
+    metrics = {"scenario": scn.name, "method": method, "status": status}
+    for k in ("iterations", "length", "min_dist", "turn_deg", "turns", "turns_by_deg", "Q",
+              "n_vt", "vt_steps"):
+        if k == "turn_deg":
+            metrics[k] = scn.planner["turn_deg"]
+        elif base is not None:
+            metrics[k] = _json_num(base[k])
+        else:
+            metrics[k] = None
+    metrics["path"] = [[_json_num(v) for v in p] for p in (lg["path_list"] if lg else [])]
+    steps = lg["iterations"] if lg else 0
+    metrics.update({
+        "exit_code": node_rc, "plant_exit_code": plant_rc,
+        "node_metrics": node_res is not None,
+        "python_metrics_agree": (_agree(node_res, py) if node_res is not None and py is not None
+                                 else None),
+        "vt_positions": lg["vt_positions"].tolist() if lg else [],
+        "collisions": node_res["collisions"] if node_res else None,
+        "first_collision_j": node_res["first_collision_j"] if node_res else None,
+        "safe_commands": lg["safe_commands"] if lg else [],
+        "counters": lg["counters"] if lg else None,
+        "messages": lg["messages"] if lg else None,
+        "config_hash": lg["config_hash"] if lg else None, "experiment_id": exp_id,
+        "plant_impl": plant_impl, "wall_time_s": wall,
+        "steps_per_s": steps / wall if wall > 0 else None, "config": config,
+    })
+    if node_res is not None and node_res["planner_error"]:
+        metrics["planner_error"] = node_res["planner_error"]
+    if error:
+        metrics["error"] = error
+    elif node_rc not in (0, 1):
+        err = (run_dir / "node.err")
+        text = err.read_text().strip() if err.is_file() else ""
+        if text:
+            metrics["error"] = text.splitlines()[-1]
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    md = metrics["min_dist"]
+    summary = (f"status {status} scenario {scn.name} method {method} iterations "
+               f"{metrics['iterations']} length {metrics['length']!r} min_dist {md!r} turns "
+               f"{metrics['turns']} Q {metrics['Q']!r} n_vt {metrics['n_vt']} plant {plant_impl} "
+               f"exit {node_rc} run {run_dir}")
+    (run_dir / "summary.txt").write_text(summary + "\n")
+    metrics_out = dict(metrics)
+    metrics_out["summary"] = summary
+    return metrics_out
+
+
+def run_plan(scenario_path_or_name, method: str, run_dir, bin_dir=None,
+             overrides: Optional[dict] = None) -> dict:
+    """One planner run through the SIL (for the reproduction runner): loads and validates the
+    scenario (PlanError on a bad file or option), runs node and robot plant in a private
+    namespace into run_dir, returns the metrics dict written to run_dir/metrics.json."""
+    path = scenario_path(scenario_path_or_name)
+    ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
+    scn = load(path, method, ov)
+    m = run_scenario(scn, path, method, run_dir, bin_dir, ov)
+    m.pop("summary", None)
+    return m
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m sil plan", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenario", help="scenario JSON file or public scenario name")
+    ap.add_argument("--method", required=True, help="traditional|gnron|conv_vt|exp_vt")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="override a planner key of the file (repeatable; as navctl-plan)")
+    ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
+    ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
+    ap.add_argument("--sense-radius", dest="sense_radius", type=float,
+                    help="the robot's sensing radius (default: the planner's Po)")
+    ap.add_argument("--resend-ms", dest="resend_ms", type=int, default=200)
+    ap.add_argument("--timeout-ms", dest="timeout_ms", type=int, default=5000)
+    ap.add_argument("--json", help="also write navctl-plan's JSON (the metrics.json keys of "
+                    "navctl-plan only) to FILE ('-' = stdout)")
+    ap.add_argument("--quiet", action="store_true", help="print only the summary line")
+    ap.add_argument("--bin", help="folder of the host programs (default $NAVCTL_BIN or build/host/bin)")
+    return ap
+
+
+PLAN_KEYS = ("scenario", "method", "status", "iterations", "length", "min_dist", "turn_deg",
+             "turns", "turns_by_deg", "Q", "n_vt", "vt_steps", "path")
+
+
+def main(argv: list) -> int:
+    ap = _parser()
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:
+        return 0 if exc.code == 0 else 2
+    try:
+        if args.plant_impl not in PLANT_IMPLS:
+            raise PlanError(f"--plant-impl {args.plant_impl!r}: only python is available for the planner")
+        for key, v, lo in (("--resend-ms", args.resend_ms, 1), ("--timeout-ms", args.timeout_ms, 1)):
+            if not lo <= v <= 3600000:
+                raise PlanError(f"{key} must be in 1..3600000")
+        if args.sense_radius is not None and not (math.isfinite(args.sense_radius) and args.sense_radius > 0):
+            raise PlanError("--sense-radius must be a finite number > 0")
+        path = scenario_path(args.scenario)
+        overrides = _overrides(args.set)
+        scn = load(path, args.method, overrides)
+    except PlanError as exc:
+        sys.stderr.write(f"sil plan: {exc}\n")
+        return 2
+    bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
+    if not (bin_dir / "navctl-node").is_file() or not (lcm_bus.gen_python_dir(bin_dir) / "navctl").is_dir():
+        sys.stderr.write(f"sil plan: navctl-node or the generated LCM types not built in {bin_dir} "
+                         "(run make)\n")
+        return 2
+    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-"))
+    try:
+        netns.unshare_prefix()
+    except netns.NetnsUnavailable as exc:
+        sys.stderr.write(f"sil plan: {exc}\n")
+        return 5
+    m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
+                     args.resend_ms, args.timeout_ms, args.sense_radius)
+    if m.get("error"):
+        sys.stderr.write(f"sil plan: {m['error']}\n")
+    if m["python_metrics_agree"] is False:
+        sys.stderr.write("sil plan: warning: the metrics recomputed from the log differ from the node's\n")
+    if args.json:
+        text = json.dumps({k: m[k] for k in PLAN_KEYS}, indent=1) + "\n"
+        if args.json == "-":
+            sys.stdout.write(text)
+        else:
+            pathlib.Path(args.json).write_text(text)
+    if not args.quiet and args.json != "-":
+        print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over LCM)")
+        print(f"  length {m['length']}  min_dist {m['min_dist']}  turns(>{m['turn_deg']:g} deg) "
+              f"{m['turns']}  Q {m['Q']}  virtual targets {m['n_vt']}")
+    if args.json != "-":
+        print(m["summary"])
+    return int(m["exit_code"]) if m["exit_code"] is not None else 5
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

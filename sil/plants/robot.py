@@ -1,0 +1,348 @@
+"""The robot plant of the planner SIL: a robot in a scenario's world that moves to the commanded
+position and senses the obstacle sources around it, as an LCM process answering
+`navctl-node --mode plan` (`python -m sil.plants.robot --help`).
+
+World model (SPEC section 2): the sources seen at X are the obstacle points with |X - P| <= R in
+file order, then each cylinder's source point (the nearest surface point outside, an
+outward-pushing point inside; apf_cylinder_source's formulas) with |X - S| <= R in file order;
+R is the sensing radius (default: the planner's Po). Each state carries the true clearance of
+the position (sil.scenario.world_clearance), the goal's clearance and a collision flag
+(clearance < 0). Arithmetic: `math` and plain float operations in the C order, so that the
+node sees the bits navctl-plan computes in-process; numpy is not needed.
+
+Protocol (the same rules as the tracking plant, sil/plants/tracking.py): each request is
+answered once with the request's seq; a request whose seq was just answered gets the stored
+reply again (the robot never moves twice); older seqs are ignored; START is answered with the
+plant's configuration hash. Exit: 0 stopped by the node, 2 bad option or scenario, 4 node lost,
+5 transport error, 6 mismatch.
+"""
+import argparse
+import math
+import struct
+import sys
+import time
+
+from sil import scenario as scenario_mod
+
+# Channel names: the same as msgs/navctl/channels.h
+CH_PLAN_CMD = "NAVCTL_PLAN_CMD"        # planner_command_t, node -> plant
+CH_PLAN_STATE = "NAVCTL_PLAN_STATE"    # planner_state_t, plant -> node
+CH_PLAN_RESULT = "NAVCTL_PLAN_RESULT"  # planner_result_t, node -> anyone
+PLAN_CONFIG_TAG = "navctl.plan/1"
+SOURCE_CAPACITY = 256                  # APF_SOURCE_CAPACITY
+CYL_INSIDE_MIN = 1e-9                  # APF_CYL_INSIDE_MIN
+
+
+def _bits(x: float) -> str:
+    return struct.pack(">d", float(x)).hex()
+
+
+def plan_config_text(dim: int, start, goal, experiment_id: str) -> str:
+    """The configuration text node and plant hash (navctl-node --mode plan builds the same):
+    coordinates as the 16 hex digits of their IEEE-754 bits."""
+    s = ",".join(_bits(v) for v in start[:dim])
+    g = ",".join(_bits(v) for v in goal[:dim])
+    return f"{PLAN_CONFIG_TAG};dim={dim};start={s};goal={g};experiment={experiment_id}"
+
+
+def _rmax(a: float, b: float) -> float:
+    """C's rmax: b if b > a else a."""
+    return b if b > a else a
+
+
+def cylinder_source(c, x):
+    """apf_cylinder_source: the source point of cylinder c = [cx, cy, r, z0, z1] seen from x."""
+    cx, cy, r, z0, z1 = c
+    dx = x[0] - cx
+    dy = x[1] - cy
+    q = math.sqrt(dx * dx + dy * dy)
+    z = x[2]
+    zc = z0 if z < z0 else (z1 if z > z1 else z)
+    inside = q <= r and z0 <= z and z <= z1
+    if not inside:
+        if q > r:
+            return [cx + (r * dx) / q, cy + (r * dy) / q, zc]
+        return [x[0], x[1], zc]
+    nx, ny = 1.0, 0.0
+    if q != 0.0:
+        nx = dx / q
+        ny = dy / q
+    m = _rmax(r - q, CYL_INSIDE_MIN)
+    return [x[0] - m * nx, x[1] - m * ny, x[2]]
+
+
+def sense(scn, x, radius: float):
+    """Sources within radius of x (3 values; [2] = 0 in 2D), SPEC order, each [s0, s1, s2]."""
+    out = []
+    pc = scenario_mod.point_clearance
+    for p in scn.points:
+        if pc(x, p) <= radius:
+            out.append([p[0], p[1], p[2] if len(p) == 3 else 0.0])
+    for c in scn.cylinders:
+        s = cylinder_source(c, x)
+        if pc(x, s) <= radius:
+            out.append(s)
+    return out
+
+
+class Robot:
+    """The robot in its world: position, sensing, clearances."""
+
+    def __init__(self, scn, radius: float):
+        self.scn = scn
+        self.dim = scn.dim
+        self.radius = radius
+        self.start = self._pad(scn.start)
+        self.goal = self._pad(scn.goal)
+        self.goal_clearance = scenario_mod.world_clearance(scn, self.goal)
+        self.x = list(self.start)
+
+    @staticmethod
+    def _pad(v):
+        v = [float(a) for a in v]
+        return v + [0.0] * (3 - len(v))
+
+    def reset(self):
+        self.x = list(self.start)
+
+    def move_to(self, nxt):
+        """Moves to the commanded position (the first dim values; [2] = 0 in 2D)."""
+        self.x = [float(nxt[i]) if i < self.dim else 0.0 for i in range(3)]
+
+    def clearance(self) -> float:
+        return scenario_mod.world_clearance(self.scn, self.x)
+
+    def sources(self):
+        return sense(self.scn, self.x, self.radius)
+
+
+# ------------------------------------------------------------------ the plant process
+class RobotProcess:
+    """The protocol side of the robot plant (transport: sil.transport.lcm_bus.Bus)."""
+
+    def __init__(self, bus, msgs, robot: Robot, experiment_id: str, step_us: int):
+        from sil.transport import lcm_bus as lb
+        self.lb, self.bus, self.m, self.robot = lb, bus, msgs, robot
+        self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
+        self.hash = lb.fnv1a64(self.text)
+        self.step_us = step_us
+        self.have_last = False
+        self.last_seq = 0
+        self.reply = None  # (channel, bytes)
+        self.started = self.mismatch = self.stopped = False
+        self.j = 0
+        self.t_us = 0
+        self.first_sample = True
+        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
+                           moves=0, collisions=0, over_capacity=0)
+        self._run_size = len(msgs.run_control_t().encode())
+        self._cmd_size = len(msgs.planner_command_t().encode())
+        bus.subscribe(lb.CH_RUN_NODE, self.on_run)
+        bus.subscribe(CH_PLAN_CMD, self.on_cmd)
+
+    def _send_reply(self):
+        self.bus.publish(*self.reply)
+        self.counts["tx"] += 1
+
+    def _new_request(self, seq: int) -> bool:
+        if self.have_last and seq == self.last_seq:
+            self.counts["duplicates"] += 1
+            self._send_reply()
+            return False
+        if self.have_last and not self.lb.seq_lt(self.last_seq, seq):
+            self.counts["stale"] += 1
+            return False
+        return True
+
+    def _commit(self, seq: int, channel: str, msg):
+        self.reply = (channel, msg.encode())
+        self.have_last = True
+        self.last_seq = seq
+        self._send_reply()
+
+    def _ack(self, seq: int, code: int):
+        a = self.m.run_control_t()
+        a.seq = self.lb.to_i32(seq)
+        a.t_us = self.t_us
+        a.kind = self.m.run_control_t.ACK
+        a.config_hash = self.lb.to_i64(self.hash)
+        a.iteration = 1
+        a.K = self.robot.dim
+        a.code = code
+        return a
+
+    def _state(self, seq: int):
+        r = self.robot
+        s = self.m.planner_state_t()
+        s.seq = self.lb.to_i32(seq)
+        s.t_us = self.t_us
+        s.j = self.j
+        s.dim = r.dim
+        s.position = list(r.x)
+        s.clearance = r.clearance()
+        s.goal_clearance = r.goal_clearance
+        s.collision = 1 if s.clearance < 0 else 0
+        src = r.sources()
+        s.n_sources = len(src)
+        if len(src) > SOURCE_CAPACITY:
+            self.counts["over_capacity"] += 1
+            src = src[:SOURCE_CAPACITY]
+        s.sources = src + [[0.0, 0.0, 0.0] for _ in range(SOURCE_CAPACITY - len(src))]
+        if s.collision:
+            self.counts["collisions"] += 1
+        return s
+
+    def _advance_clock(self):
+        if self.first_sample:
+            self.first_sample = False
+        else:
+            self.t_us += self.step_us
+
+    def on_run(self, channel, data):
+        self.counts["rx"] += 1
+        R = self.m.run_control_t
+        try:
+            if len(data) != self._run_size:
+                raise ValueError("wrong size")
+            r = R.decode(data)
+        except Exception:  # noqa: BLE001 - anything undecodable is malformed
+            self.counts["malformed"] += 1
+            return
+        seq = r.seq & 0xFFFFFFFF
+        if not self._new_request(seq):
+            return
+        if r.kind == R.START:
+            peer = r.config_hash & 0xFFFFFFFFFFFFFFFF
+            if peer != self.hash:
+                self.mismatch = True
+                sys.stderr.write(f"robot plant: configuration mismatch: node hash {peer:016x}, plant "
+                                 f"hash {self.hash:016x}; the plant hashed \"{self.text}\". Node and "
+                                 "plant must be started with the same dim, start, goal and experiment "
+                                 "id. Stopping.\n")
+            self.started = not self.mismatch
+            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK))
+        elif r.kind == R.BEGIN_ITERATION:
+            if not self.started or r.iteration < 1:
+                self.counts["unexpected"] += 1
+                return
+            self.robot.reset()
+            self.j = 0
+            self._advance_clock()
+            self._commit(seq, CH_PLAN_STATE, self._state(seq))
+        elif r.kind in (R.END_ITERATION, R.STOP):
+            if r.kind == R.END_ITERATION and not self.started:
+                self.counts["unexpected"] += 1
+                return
+            code = R.CODE_MISMATCH if self.mismatch else R.CODE_OK
+            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, code))
+            if r.kind == R.STOP:
+                self.stopped = True
+        else:
+            self.counts["unexpected"] += 1
+
+    def on_cmd(self, channel, data):
+        self.counts["rx"] += 1
+        C = self.m.planner_command_t
+        try:
+            if len(data) != self._cmd_size:
+                raise ValueError("wrong size")
+            c = C.decode(data)
+        except Exception:  # noqa: BLE001
+            self.counts["malformed"] += 1
+            return
+        seq = c.seq & 0xFFFFFFFF
+        if not self._new_request(seq):
+            return
+        if not self.started or c.dim != self.robot.dim or c.j < 0:
+            self.counts["unexpected"] += 1
+            return
+        if c.status == C.STATUS_MOVING:
+            if not all(math.isfinite(v) for v in c.next[:self.robot.dim]):
+                self.counts["unexpected"] += 1
+                return
+            self.robot.move_to(c.next)
+            self.counts["moves"] += 1
+        self.j = c.j  # any other status: hold the position
+        self._advance_clock()
+        self._commit(seq, CH_PLAN_STATE, self._state(seq))
+
+
+def _set_pair(text: str):
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"--set wants NAME=VALUE, not {text!r}")
+    k, v = text.split("=", 1)
+    return k, v
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sil.plants.robot",
+                                 description="The robot plant (SPEC 2 world: points and cylinders) "
+                                 "as an LCM process answering navctl-node --mode plan (run it inside "
+                                 "a private network namespace).")
+    ap.add_argument("scenario", help="scenario JSON file (the world: start, goal, obstacles)")
+    ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE",
+                    help="planner key override (as navctl-plan; Po is the default sensing radius)")
+    ap.add_argument("--sense-radius", type=float, default=None, help="sensing radius (default Po)")
+    ap.add_argument("--experiment-id", default="")
+    ap.add_argument("--step-us", type=int, default=1000, help="simulated time per step, us")
+    ap.add_argument("--lcm-url", default=None)
+    ap.add_argument("--log", default=None, help="the plant's own LCM event log")
+    ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
+    ap.add_argument("--start-timeout-ms", type=int, default=30000)
+    ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
+    ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+    try:
+        args = ap.parse_args(argv)
+        scn = scenario_mod.load(args.scenario, None, dict(args.set))
+        radius = scn.planner["Po"] if args.sense_radius is None else args.sense_radius
+        if not (math.isfinite(radius) and radius > 0) or args.step_us < 1:
+            raise ValueError("--sense-radius must be > 0 and finite, --step-us >= 1")
+    except SystemExit as exc:
+        return 0 if exc.code == 0 else 2
+    except (ValueError, scenario_mod.ScenarioError) as exc:
+        sys.stderr.write(f"robot plant: {args.scenario}: {exc}\n")
+        return 2
+    from sil.transport import lcm_bus, netns
+    url = args.lcm_url or lcm_bus.DEFAULT_URL
+    if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
+        sys.stderr.write("robot plant: refusing LCM udpm outside a private network namespace "
+                         "(run through `python -m sil plan`)\n")
+        return 5
+    import pathlib
+    msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
+    bus = lcm_bus.Bus(url, args.log)
+    proc = RobotProcess(bus, msgs, Robot(scn, radius), args.experiment_id, args.step_us)
+    import signal
+
+    def _stop(_sig, _frame):
+        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
+    signal.signal(signal.SIGTERM, _stop)
+    code = 0
+    if args.ready_file:
+        open(args.ready_file, "w").close()
+    last_rx = time.monotonic()
+    try:
+        while not proc.stopped:
+            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
+            idle = time.monotonic() - last_rx
+            if idle >= limit:
+                sys.stderr.write(f"robot plant: node lost: no request for {limit * 1000:.0f} ms\n")
+                code = 4
+                break
+            before = proc.counts["rx"]
+            bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
+            if proc.counts["rx"] != before:
+                last_rx = time.monotonic()
+    except KeyboardInterrupt:
+        code = 5
+    finally:
+        bus.close()
+    if code == 0 and proc.mismatch:
+        code = 6
+    c = proc.counts
+    sys.stderr.write(f"robot plant: exit {code} " + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
