@@ -103,3 +103,10 @@ can-vm: venv
 
 test-can: all can can-vm
 	NAVCTL_BIN=$(abspath $(HOST)/bin) $(PY) -m pytest -q tests/sil/test_can.py
+
+# navctl-node links the CAN port (for --transport can; see the README's CAN section): the
+# objects are added here, so mk/node.mk's link line ($^) picks them up, and the node's own
+# sources see the CAN headers.
+$(HOST)/bin/navctl-node: $(CAN_OBJ)
+$(HOST)/obj/firmware/ports/linux/node/%.o: CPPFLAGS_COMMON += $(CAN_CPPFLAGS)
+$(HOST)/obj/firmware/ports/linux/node/node_main.o: | $(CAN_GEN_C)

@@ -171,11 +171,14 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None, help="created once the bus is open")
+    ap.add_argument("--runs", type=int, default=1,
+                    help="serve this many node runs in a row (same K and iterations; each starts "
+                    "afresh with its own START), default 1")
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
-        if args.K < 2 or args.iterations < 1 or args.step_us < 1:
-            raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
+        if args.K < 2 or args.iterations < 1 or args.step_us < 1 or args.runs < 1:
+            raise ValueError("K >= 2, iterations >= 1, step-us >= 1, runs >= 1")
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except ValueError as exc:
@@ -186,14 +189,25 @@ def main(argv=None) -> int:
     except Exception as exc:  # python-can raises several types for a missing interface
         sys.stderr.write(f"tracking plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5
-    proc = CanPlant(bus, cb.Codec(), plant, args.K, args.iterations, args.experiment_id,
-                    args.step_us)
+    codec = cb.Codec()
+
+    def new_run():
+        return CanPlant(bus, codec, plant, args.K, args.iterations, args.experiment_id,
+                        args.step_us)
+    proc = new_run()
     if args.ready_file:
         open(args.ready_file, "w").close()
     code = 0
+    runs_done = 0
     last_rx = time.monotonic()
     try:
-        while not proc.stopped:
+        while True:
+            if proc.stopped:
+                runs_done += 1
+                if proc.mismatch or runs_done >= args.runs:
+                    break
+                proc = new_run()
+                last_rx = time.monotonic()
             limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
             idle = time.monotonic() - last_rx
             if idle >= limit:

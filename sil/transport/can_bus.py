@@ -7,7 +7,9 @@ Real values are IEEE doubles, encoded and decoded raw (scaling off), so bits pas
 """
 from __future__ import annotations
 
+import binascii
 import errno
+import struct
 import pathlib
 import time
 from typing import Dict, Iterator, Optional, Tuple
@@ -28,21 +30,10 @@ CRC_OFFSET = 62
 START, ACK, BEGIN_ITERATION, END_ITERATION, STOP = 1, 2, 3, 4, 5
 CODE_OK, CODE_MISMATCH = 0, 6
 
-_CRC_TABLE = []
-for _i in range(256):
-    _c = _i << 8
-    for _ in range(8):
-        _c = ((_c << 1) ^ 0x1021) if _c & 0x8000 else (_c << 1)
-    _CRC_TABLE.append(_c & 0xFFFF)
-
-
 def crc16_ccitt_false(data: bytes) -> int:
     """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor);
-    crc16_ccitt_false(b"123456789") == 0x29B1."""
-    crc = 0xFFFF
-    for b in data:
-        crc = ((crc << 8) & 0xFFFF) ^ _CRC_TABLE[((crc >> 8) ^ b) & 0xFF]
-    return crc
+    crc16_ccitt_false(b"123456789") == 0x29B1 (binascii.crc_hqx is this CRC with init 0xFFFF)."""
+    return binascii.crc_hqx(data, 0xFFFF)
 
 
 class FrameError(ValueError):
@@ -53,10 +44,43 @@ class FrameError(ValueError):
         self.reason = reason
 
 
-class Codec:
-    """Encoder/decoder of the navctl frames from the DBC (cantools)."""
+class _Layout:
+    """A struct format for one message, built from its cantools signals (byte-aligned,
+    little-endian, 8/16/32/64 bits); None-equivalent when the message does not fit that shape."""
 
-    def __init__(self, dbc_path: pathlib.Path = DBC_PATH):
+    _INT = {(8, False): "B", (8, True): "b", (16, False): "H", (16, True): "h",
+            (32, False): "I", (32, True): "i", (64, False): "Q", (64, True): "q"}
+
+    def __init__(self, msg):
+        fields = []
+        for s in msg.signals:
+            if s.byte_order != "little_endian" or s.start % 8 or s.length not in (8, 16, 32, 64):
+                raise ValueError(f"{msg.name}.{s.name}: not a byte-aligned little-endian signal")
+            if s.is_float and s.length != 64:
+                raise ValueError(f"{msg.name}.{s.name}: only doubles are supported")
+            code = "d" if s.is_float else self._INT[(s.length, bool(s.is_signed))]
+            fields.append((s.start // 8, code, s.name, s.is_float))
+        fields.sort()
+        fmt, pos = "<", 0
+        for off, code, _, _ in fields:
+            if off < pos:
+                raise ValueError(f"{msg.name}: overlapping signals")
+            fmt += f"{off - pos}x" if off > pos else ""
+            fmt += code
+            pos = off + struct.calcsize("<" + code)
+        fmt += f"{msg.length - pos}x" if msg.length > pos else ""
+        self.st = struct.Struct(fmt)
+        self.names = [f[2] for f in fields]
+        self.floats = [f[3] for f in fields]
+
+
+class Codec:
+    """Encoder/decoder of the navctl frames of the DBC. The frame layouts come from cantools'
+    reading of the DBC; per frame, `fast` (default) packs with a struct format derived from
+    those signals, checked at start-up to give the same bytes as cantools' own encode/decode;
+    fast=False uses cantools for every frame."""
+
+    def __init__(self, dbc_path: pathlib.Path = DBC_PATH, fast: bool = True):
         import cantools
         self.db = cantools.database.load_file(str(dbc_path), strict=True)
         self.by_id = {m.frame_id: m for m in self.db.messages}
@@ -64,16 +88,33 @@ class Codec:
         for m in self.db.messages:
             if not m.is_fd or m.length != PAYLOAD:
                 raise ValueError(f"{dbc_path}: {m.name} is not a 64-byte CAN FD frame")
+        self.layouts = {}
+        if fast:
+            for m in self.db.messages:
+                lay = _Layout(m)
+                self.layouts[m.name] = lay
+                probe = {n: (0.1 + i if f else i + 1) for i, (n, f) in
+                         enumerate(zip(lay.names, lay.floats))}
+                ref = bytes(m.encode(probe, scaling=False, padding=False, strict=False))
+                if lay.st.pack(*[probe[n] for n in lay.names]) != ref:
+                    raise ValueError(f"{m.name}: struct layout disagrees with cantools")
 
     def encode(self, name: str, fields: Dict[str, object]) -> Tuple[int, bytes]:
         """(id, 64-byte payload with the CRC) of frame `name`; unnamed signals are 0."""
         m = self.by_name[name]
-        data = {}
-        for s in m.signals:
-            v = fields.get(s.name, 0)
-            data[s.name] = float(v) if s.is_float else int(v)
-        data["crc"] = 0
-        raw = bytearray(m.encode(data, scaling=False, padding=False, strict=True))
+        lay = self.layouts.get(name)
+        if lay is not None:
+            vals = [float(fields.get(n, 0)) if f else int(fields.get(n, 0))
+                    for n, f in zip(lay.names, lay.floats)]
+            vals[lay.names.index("crc")] = 0
+            raw = bytearray(lay.st.pack(*vals))
+        else:
+            data = {}
+            for s in m.signals:
+                v = fields.get(s.name, 0)
+                data[s.name] = float(v) if s.is_float else int(v)
+            data["crc"] = 0
+            raw = bytearray(m.encode(data, scaling=False, padding=False, strict=True))
         c = crc16_ccitt_false(bytes(raw[:CRC_OFFSET]))
         raw[CRC_OFFSET] = c & 0xFF
         raw[CRC_OFFSET + 1] = c >> 8
@@ -86,10 +127,15 @@ class Codec:
             raise FrameError("id", f"unknown frame ID 0x{frame_id:X}")
         if len(data) != PAYLOAD:
             raise FrameError("length", f"{m.name}: {len(data)} bytes, expected {PAYLOAD}")
+        data = bytes(data)
         got = data[CRC_OFFSET] | (data[CRC_OFFSET + 1] << 8)
-        if got != crc16_ccitt_false(bytes(data[:CRC_OFFSET])):
+        if got != crc16_ccitt_false(data[:CRC_OFFSET]):
             raise FrameError("crc", f"{m.name}: CRC mismatch")
-        sig = m.decode(bytes(data), decode_choices=False, scaling=False)
+        lay = self.layouts.get(m.name)
+        if lay is not None:
+            sig = dict(zip(lay.names, lay.st.unpack(data)))
+        else:
+            sig = m.decode(data, decode_choices=False, scaling=False)
         if m.name in ("RunNode", "RunPlant") and not START <= sig["kind"] <= STOP:
             raise FrameError("value", f"{m.name}: kind {sig['kind']}")
         if m.name == "TrackCmd" and sig["status"] > 3:
@@ -232,7 +278,6 @@ class CanBus:
 
 def bits(x: float) -> int:
     """The IEEE bits of a double (for bit-for-bit comparisons)."""
-    import struct
     return struct.unpack("<Q", struct.pack("<d", x))[0]
 
 
