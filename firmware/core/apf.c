@@ -516,10 +516,9 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
         return NAVCTL_E_CAPACITY;
     }
     const apf_config_t *c = &p->cfg;
+    /* dim is 2 or 3 (apf_configure); the loops over the local 3-vectors below also test
+     * i < 3 so that the bound is visible where they are indexed */
     const int dim = c->dim;
-    if (dim != 2 && dim != 3) {
-        return NAVCTL_E_STATE; /* apf_configure validated dim: the state is corrupted */
-    }
     if (!apf_finite_n(dim, X)) {
         return NAVCTL_E_NONFINITE;
     }
@@ -586,7 +585,7 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
         apf_attraction(c, X, G, Fatt);
         lifetime -= 1;
         o.vt_active = true;
-        for (int i = 0; i < dim; i++) {
+        for (int i = 0; (i < dim) && (i < 3); i++) {
             o.vt[i] = G[i];
         }
     }
@@ -606,7 +605,7 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
         o.status = APF_STUCK;
     } else {
         if (nF >= APF_NORM_SAFE_MIN) {
-            for (int i = 0; i < dim; i++) {
+            for (int i = 0; (i < dim) && (i < 3); i++) {
                 o.next[i] = X[i] + (c->step * F[i]) / nF;
             }
         } else {
@@ -614,12 +613,12 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
              * would give a step up to ~22 % off length l. Scale F by its largest component
              * first (the direction is unchanged; the bits of every normal case are SPEC's). */
             navctl_real_t big = NV_R(0.0);
-            for (int i = 0; i < dim; i++) {
+            for (int i = 0; (i < dim) && (i < 3); i++) {
                 if (NV_FABS(F[i]) > big) { big = NV_FABS(F[i]); }
             }
             navctl_real_t Fs[3] = {F[0] / big, F[1] / big, dim == 3 ? F[2] / big : NV_R(0.0)};
             const navctl_real_t nFs = apf_norm_n(dim, Fs);
-            for (int i = 0; i < dim; i++) {
+            for (int i = 0; (i < dim) && (i < 3); i++) {
                 o.next[i] = X[i] + (c->step * Fs[i]) / nFs;
             }
         }

@@ -146,8 +146,7 @@ navctl_status_t apf_reset(apf_t *p);
 /* One pass of the plan loop at position X (cfg.dim values) with the sources sensed there
  * (n_sources points of 3 reals each, [2] ignored in 2D; SPEC order). Writes *out.
  * Errors (state unchanged, *out untouched): NAVCTL_E_NULL, NAVCTL_E_STATE (not configured, no
- * task, the plan already finished, or a corrupted state whose cfg.dim is not 2 or 3),
- * NAVCTL_E_CAPACITY (n_sources > APF_SOURCE_CAPACITY),
+ * task, or the plan already finished), NAVCTL_E_CAPACITY (n_sources > APF_SOURCE_CAPACITY),
  * NAVCTL_E_NONFINITE (X or a source), NAVCTL_E_NUMERIC (the move would leave the finite range). */
 navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (*sources)[3],
                          size_t n_sources, apf_step_out_t *out);
