@@ -94,6 +94,8 @@ def parse_ak(s: str):
 class PlantProcess:
     """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
 
+    nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
+
     def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
                  experiment_id: str, step_us: int):
         from sil.transport import lcm_bus as lb
@@ -230,6 +232,8 @@ class PlantProcess:
             return
         self.y = self.plant.step(self.k, self.y, c.u)
         self.k += 1
+        if self.nan_at == (self.n, self.k):
+            self.y = math.nan
         self._advance_clock()
         self._commit(seq, self.lb.CH_TRACK_STATE, self._state(seq))
 
@@ -250,9 +254,19 @@ def main(argv=None) -> int:
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
     ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+    ap.add_argument("--nan-at", default=None, metavar="N:K",
+                    help="fault injection (tests): the state of iteration N, step K carries y = NaN")
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
+        nan_at = None
+        if args.nan_at is not None:
+            try:
+                nan_at = tuple(int(x) for x in args.nan_at.split(":"))
+            except ValueError:
+                nan_at = ()
+            if len(nan_at) != 2 or min(nan_at) < 1:
+                raise ValueError(f"invalid --nan-at {args.nan_at!r} (N:K, both >= 1)")
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
     except SystemExit as exc:
@@ -270,6 +284,7 @@ def main(argv=None) -> int:
     msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
     bus = lcm_bus.Bus(url, args.log)
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
+    proc.nan_at = nan_at
     import signal
 
     def _stop(_sig, _frame):

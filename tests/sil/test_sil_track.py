@@ -164,6 +164,8 @@ def test_hou_diverges_exit_3_with_safe_command(bindir, root, tmp_path):
     assert stops[-1].kind == msgs.run_control_t.STOP and stops[-1].code == 3
     rc, mse, _ = track_csv(bindir, tmp_path, "--a-k", "hou", "--iterations", "10")
     assert rc == 3 and m["mse"] == mse
+    import faultlib as fl  # the log holds every message up to the fault (issue 6)
+    fl.assert_log_complete(out, bindir, 500)
 
 
 def test_plant_killed_is_plant_lost_exit_4(bindir, root, tmp_path):
@@ -187,6 +189,9 @@ def test_plant_killed_is_plant_lost_exit_4(bindir, root, tmp_path):
     assert m["safe_commands"][-1]["u"] == 0.0 and m["safe_commands"][-1]["status"] == 2
     assert m["counters"]["timeouts"] == 1
     assert "plant lost" in stderr
+    import faultlib as fl  # the log holds every message up to the fault (issue 6)
+    assert fl.last_stop(out, bindir).code == 4
+    fl.assert_log_complete(out, bindir, 500, unanswered_tail=3)
 
 
 def test_config_mismatch_stops_both(bindir, root, tmp_path):
@@ -317,3 +322,8 @@ def test_malformed_messages_counted_and_ignored(bindir, tmp_path):
     rc, mse, _ = track_csv(bindir, tmp_path, "--iterations", "10")
     assert res["mse"] == mse
     assert res["counters"]["malformed"] >= 10  # some arrived during the run (all are logged)
+    import faultlib as fl  # ignored: no safe command, nothing lost (issue 6)
+    c = fl.final_counters(tmp_path, bindir)
+    assert c.exit_code == 0 and c.unexpected == 0 and c.timeouts == 0
+    assert fl.safe_commands(tmp_path, bindir) == [] and fl.last_stop(tmp_path, bindir).code == 0
+    fl.assert_log_complete(tmp_path, bindir, exp["K"])

@@ -176,7 +176,11 @@ int main(int argc, char **argv)
             if (r < 0) return bad("missing value for", reals[j].name);
             if (r > 0) {
                 double d;
-                if (!cli_parse_double(v, &d)) return bad("not a finite number", argv[i]);
+                if (!cli_parse_double(v, &d)) {
+                    fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: %s\n",
+                            reals[j].name + 2, v);
+                    return NODE_EXIT_USAGE;
+                }
                 *reals[j].dst = (navctl_real_t)d;
                 matched = 1;
                 break;
