@@ -7,7 +7,9 @@ for o in "$@"; do
     case "$o" in */core/*|*/loop/*) ;; *) echo "check_core: $o is not a core/loop object"; fail=1; continue;; esac
     heap=$(nm -u "$o" | awk '{print $2}' | grep -E '^(malloc|calloc|realloc|free|aligned_alloc|posix_memalign)$' || true)
     if [ -n "$heap" ]; then echo "check_core: $o references the heap: $heap"; fail=1; fi
-    glob=$(nm "$o" | awk '$2 ~ /^[BbDdCcGgSs]$/ {print $3}' || true)
+    # data objects in writable sections (.data, .bss, common); .data.rel.ro holds constant
+    # pointer tables that are read-only after relocation (position-independent builds)
+    glob=$(objdump -t "$o" | awk '$0 ~ / O / { sec = $(NF-2); if ((sec ~ /^\.(t?data|t?bss|sdata|sbss)/ && sec !~ /^\.data\.rel\.ro/) || sec == "*COM*") print $NF }' || true)
     if [ -n "$glob" ]; then echo "check_core: $o has writable globals: $glob"; fail=1; fi
 done
 bad=$(grep -hE '^\s*#\s*include\s*<' firmware/core/*.[ch] firmware/loop/*.[ch] 2>/dev/null \
