@@ -57,7 +57,9 @@ static void explain_mismatch(const char *prog, const char *path, const mfac_t *t
             const uint32_t b = (uint32_t)bits;
             memcpy(&v, &b, sizeof b);
         }
-        if (memcmp(&v, &mine[i], sizeof v) != 0) {
+        uint64_t mine_bits = 0u; /* the same bits the core compares (little-endian host) */
+        memcpy(&mine_bits, &mine[i], sizeof mine[i]);
+        if (bits != mine_bits) {
             fprintf(stderr, "%s: --load-state %s: refused: saved with %s = %.17g, this run uses "
                     "%s = %.17g (a learned state only continues the configuration it was made "
                     "with)\n", prog, path, names[i], (double)v, names[i], (double)mine[i]);

@@ -13,7 +13,7 @@
 #include "mfac.h"
 
 /* Largest learned state this build can hold (K = MFAC_K_CAPACITY), bytes. */
-#define LEARNED_MAX_BYTES (MFAC_K_CAPACITY * 2u * sizeof(navctl_real_t) + 256u)
+#define LEARNED_MAX_BYTES ((size_t)MFAC_K_CAPACITY * 2u * sizeof(navctl_real_t) + 256u)
 
 /* Reads path and loads it into the configured tracker t (before the run). Returns
  * NAVCTL_OK, or the refusal (NAVCTL_E_CORRUPT, NAVCTL_E_MISMATCH naming what differs,
