@@ -38,8 +38,10 @@ def scenario_path(name: str) -> pathlib.Path:
 
 
 # ----------------------------------------------------------------------------- runs
-def track_inproc(law: str, alpha: float, iterations: int, run_dir: pathlib.Path) -> dict:
-    """One tracking run with navctl-track; returns metrics (status, mse, max_abs_e) + traces."""
+def track_inproc(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
+                 plant_impl: str = "c") -> dict:
+    """One tracking run with navctl-track (its plant is the C twin; plant_impl is ignored);
+    returns metrics (status, mse, max_abs_e) + traces."""
     run_dir.mkdir(parents=True, exist_ok=True)
     csv_path, trace_path = run_dir / "iterations.csv", run_dir / "trace.csv"
     p = subprocess.run([str(bin_dir() / "navctl-track"), "--law", law, "--alpha", repr(alpha),
@@ -116,6 +118,8 @@ def main(argv: list) -> int:
     ap.add_argument("--transport", default=None,
                     help="inproc, or a SIL transport (default: lcm when available, else inproc)")
     ap.add_argument("--jobs", type=int, default=2, help="runs in parallel (default 2)")
+    ap.add_argument("--plant-impl", choices=("python", "c"), default="python",
+                    help="tracking plant process over a bus: python (default) or its C twin")
     ap.add_argument("--version", action="version", version=f"sil reproduce {__import__('sil').__version__}")
     args = ap.parse_args(argv)
     runners = available_transports()
@@ -134,14 +138,16 @@ def main(argv: list) -> int:
     jobs = [("track", law, a) for a in alphas for law in LAWS] + \
            [("plan", sc, m) for sc in SCENARIOS for m in METHODS]
     t0 = time.monotonic()
-    results = {"transport": transport, "tracking": {}, "plans": {}, "traces": {}}
+    results = {"transport": transport if transport == "inproc" else
+               f"{transport} (node and plant processes; tracking plant: {args.plant_impl})",
+               "tracking": {}, "plans": {}, "traces": {}}
     done = 0
     errors = []
 
     def submit(pool, job):
         kind, a, b = job
         if kind == "track":
-            return pool.submit(track_run, a, b, iterations, out / f"track-{a}-alpha{b:g}")
+            return pool.submit(track_run, a, b, iterations, out / f"track-{a}-alpha{b:g}", args.plant_impl)
         return pool.submit(plan_run, a, b, out / f"plan-{a}-{b}")
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:

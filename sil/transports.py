@@ -12,10 +12,12 @@ def _bin_dir() -> pathlib.Path:
     return pathlib.Path(lcm_bus.default_bin_dir()).resolve()
 
 
-def track_lcm(law: str, alpha: float, iterations: int, run_dir: pathlib.Path) -> dict:
+def track_lcm(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
+              plant_impl: str = "python") -> dict:
     """One tracking experiment through node and plant processes over LCM."""
     from sil import track
-    exp = track.effective({}, {"law": law, "alpha": alpha, "iterations": iterations})
+    exp = track.effective({}, {"law": law, "alpha": alpha, "iterations": iterations,
+                               "plant_impl": plant_impl})
     m = track.run_experiment(exp, run_dir, _bin_dir())
     if m["exit_code"] not in (0, 3):
         raise RuntimeError(f"node exit {m['exit_code']} ({m['status']}): {m.get('error', '')}".strip())

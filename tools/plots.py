@@ -68,7 +68,7 @@ def mse_curves(curves: Dict[Tuple[str, float], Sequence[float]], path) -> pathli
 
 def path_2d(scenario: dict, paths: Dict[str, dict], path) -> pathlib.Path:
     """2D paths over the obstacle points; paths = {method: {'path': [[x, y]...],
-    'vt_steps': [j...], 'vt_points': optional [[x, y]...]}}."""
+    'vt_steps': [j...], 'vt_positions': optional [[x, y]...]}} (a run's metrics.json)."""
     fig, ax = plt.subplots(figsize=(6.4, 6.0))
     pts = np.array(scenario.get("points", []), dtype=float).reshape(-1, 2)
     if len(pts):
@@ -76,7 +76,7 @@ def path_2d(scenario: dict, paths: Dict[str, dict], path) -> pathlib.Path:
     for method, r in paths.items():
         p = np.array(r["path"], dtype=float).reshape(-1, 2)
         line, = ax.plot(p[:, 0], p[:, 1], lw=1.2, label=f"{method} ({r.get('status', '')})")
-        vts = r.get("vt_points")
+        vts = r.get("vt_positions") or r.get("vt_points")
         if vts:
             v = np.array(vts, dtype=float).reshape(-1, 2)
             ax.plot(v[:, 0], v[:, 1], "x", color=line.get_color(), ms=8)

@@ -72,6 +72,17 @@ def _plan_pair(plans: Dict, scenario: str, key: str) -> tuple:
     return tuple(out)
 
 
+def collision_text(r: dict) -> str:
+    """'no', or how the path entered an obstacle (from the plant's flags or the clearance)."""
+    n = r.get("collisions")
+    md = r.get("min_dist")
+    if n:
+        return f"YES: {n} points, first at j = {r.get('first_collision_j')}"
+    if md is not None and md < 0:
+        return "YES (min_dist < 0)"
+    return "no"
+
+
 def tracking_rows(mse: Dict[str, List[float]]) -> List[dict]:
     """Rows of the Table 1 comparison: law, n, paper, ours, verdict (alpha = 1 runs)."""
     rows = []
@@ -170,11 +181,12 @@ def build_report(results: dict) -> str:
         lines += ["", "All plans (status as reported by the planner; a plan that does not reach "
                   "the goal is never counted as a success; min_dist < 0 means the path enters an "
                   "obstacle):", "",
-                  "| scenario | method | status | iterations | length | min_dist | turns | Q | n_vt |",
-                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  "| scenario | method | status | iterations | length | min_dist | turns | Q | n_vt | collision |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for (sc, m), r in plans.items():
             lines.append(f"| {sc} | {m} | {r['status']} | {r['iterations']} | {_f(r['length'], '.4f')} | "
-                         f"{_f(r['min_dist'], '.4f')} | {r['turns']} | {_f(r['Q'], '.4g')} | {r['n_vt']} |")
+                         f"{_f(r['min_dist'], '.4f')} | {r['turns']} | {_f(r['Q'], '.4g')} | {r['n_vt']} | "
+                         f"{collision_text(r)} |")
     summary = []
     for section in (tracking_rows(mse1), tracking_claim_rows(mse1), planning_rows(plans) if plans else []):
         summary += [r["verdict"] for r in section]

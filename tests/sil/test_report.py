@@ -3,6 +3,8 @@ import math
 import subprocess
 import sys
 
+import pytest
+
 from tools import report
 
 
@@ -54,11 +56,12 @@ def test_table1_rows_and_summary():
     assert "| conventional | 10 | 0.025 | 0.0217 | agrees |" in text
 
 
-def test_quick_reproduction_writes_every_file(tmp_path, root, bindir):
+@pytest.mark.parametrize("transport", ["lcm", "inproc"])
+def test_quick_reproduction_writes_every_file(tmp_path, root, bindir, transport):
     out = tmp_path / "rep"
-    env = {"NAVCTL_BIN": str(bindir), "PATH": "/usr/bin:/bin"}
-    p = subprocess.run([sys.executable, "-m", "sil", "reproduce", "--quick", "--transport", "inproc",
-                        "--out", str(out)], cwd=root, capture_output=True, text=True, timeout=600, env=env)
+    env = {"NAVCTL_BIN": str(bindir), "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"}
+    p = subprocess.run([sys.executable, "-m", "sil", "reproduce", "--quick", "--transport", transport,
+                        "--out", str(out)], cwd=root, capture_output=True, text=True, timeout=900, env=env)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     assert p.stdout.strip().splitlines()[-1] == str(out)
     text = (out / "report.md").read_text()
@@ -73,3 +76,7 @@ def test_quick_reproduction_writes_every_file(tmp_path, root, bindir):
         for m in ("traditional", "gnron", "conv_vt", "exp_vt"):
             assert (out / f"plan-{s}-{m}" / "metrics.json").exists()
     assert "## Summary" in text
+    assert f"Produced through: **{transport}" in text
+    if transport == "lcm":  # run folders of the SIL: the node's own log in each
+        assert (out / "track-exponential-alpha1" / "node.lcmlog").stat().st_size > 0
+        assert (out / "plan-U-exp_vt" / "node.lcmlog").stat().st_size > 0
