@@ -138,6 +138,7 @@ test: setup
 	@$(MAKE) --no-print-directory test-unit
 	@$(MAKE) --no-print-directory test-asan
 	@$(MAKE) --no-print-directory test-variants
+	@$(MAKE) --no-print-directory test-cross
 	@$(MAKE) --no-print-directory test-fuzz-replay
 	@$(MAKE) --no-print-directory test-py
 
@@ -145,7 +146,7 @@ test: setup
 sil: setup all
 	$(PY) -m sil reproduce
 
-bench: setup all $(BENCH_BINS)
+bench: setup all $(BENCH_BINS) cross
 	$(PY) tools/bench/run.py --bin $(HOST)/bin
 
 clean:
