@@ -19,3 +19,11 @@ def bindir() -> pathlib.Path:
 @pytest.fixture(scope="session")
 def root() -> pathlib.Path:
     return ROOT
+
+
+def environment_missing(reason: str):
+    """A test's environment is missing (no private namespace, a tool not installed): fails in
+    CI (CI=true), where the Makefile installs everything, and skips on a developer's machine."""
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(f"environment missing in CI: {reason}")
+    pytest.skip(reason)

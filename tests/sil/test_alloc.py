@@ -8,6 +8,8 @@ import shutil
 
 import pytest
 
+from conftest import environment_missing
+
 from sil import track
 from sil.transport import netns
 
@@ -17,7 +19,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def alloc_lib(bindir: pathlib.Path) -> pathlib.Path:
@@ -49,7 +51,7 @@ def test_allocations_do_not_grow_with_steps(bindir, tmp_path):
 
 def test_valgrind_memcheck_on_the_node_during_a_sil_run(bindir, tmp_path):
     if shutil.which("valgrind") is None:
-        pytest.skip("valgrind is not installed")
+        environment_missing("valgrind is not installed")
     vlog = tmp_path / "valgrind.txt"
     prefix = ["valgrind", "--error-exitcode=99", "--leak-check=full",
               "--errors-for-leak-kinds=definite,indirect", f"--log-file={vlog}"]

@@ -11,6 +11,8 @@ import time
 
 import pytest
 
+from conftest import environment_missing
+
 from sil.transport import lcm_bus, netns
 
 import faultlib as fl
@@ -23,7 +25,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def track_mse(bindir, *args):

@@ -10,6 +10,8 @@ import sys
 
 import pytest
 
+from conftest import environment_missing
+
 from sil import track
 from sil.transport import netns
 
@@ -19,7 +21,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def run(bindir, out, **kw):

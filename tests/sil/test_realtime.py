@@ -12,6 +12,8 @@ import time
 
 import pytest
 
+from conftest import environment_missing
+
 from sil import track
 from sil.transport import netns
 
@@ -23,7 +25,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def track_mse(bindir, *args):
@@ -94,7 +96,7 @@ def test_fall_back_is_reported_when_not_permitted(bindir, tmp_path):
     """Without CAP_SYS_NICE / CAP_IPC_LOCK the node says it falls back and runs anyway (memq
     transport, no plant: it ends as plant lost with the safe command and the report)."""
     if shutil.which("setpriv") is None or shutil.which("prlimit") is None:
-        pytest.skip("setpriv / prlimit (util-linux) missing")
+        environment_missing("setpriv / prlimit (util-linux) missing")
     report = tmp_path / "rt.json"
     p = subprocess.run(["prlimit", "--memlock=0:0", "--rtprio=0:0", "setpriv",
                         "--bounding-set=-sys_nice,-ipc_lock", "--inh-caps=-sys_nice,-ipc_lock",
@@ -103,7 +105,7 @@ def test_fall_back_is_reported_when_not_permitted(bindir, tmp_path):
                         "--log", str(tmp_path / "node.lcmlog"), "--rt-report", str(report)],
                        capture_output=True, text=True, timeout=30)
     if "setpriv" in p.stderr and p.returncode != 4:
-        pytest.skip(f"setpriv cannot drop capabilities here: {p.stderr.strip()}")
+        environment_missing(f"setpriv cannot drop capabilities here: {p.stderr.strip()}")
     assert p.returncode == 4, p.stderr
     assert "SCHED_FIFO not permitted, falling back to the default scheduler" in p.stderr
     assert "mlockall failed" in p.stderr

@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+from conftest import environment_missing
+
 from sil import plan as sil_plan
 from sil import scenario as scn_mod
 from sil.transport import lcm_bus, netns
@@ -31,7 +33,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def env_for(bindir):

@@ -11,6 +11,8 @@ import time
 
 import pytest
 
+from conftest import environment_missing
+
 from sil.transport import lcm_bus, netns
 
 ITER = 10  # iterations per run: enough to compare, short enough for the test budget
@@ -21,7 +23,7 @@ def need_netns():
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
-        pytest.skip(f"no private network namespace here: {exc}")
+        environment_missing(f"no private network namespace here: {exc}")
 
 
 def env_for(bindir):
