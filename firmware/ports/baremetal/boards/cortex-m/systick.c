@@ -62,6 +62,6 @@ int64_t bm_tick_now_us(void)
 
 bool bm_instret(uint64_t *n)
 {
-    (void)n; /* no instruction counter on Cortex-M under qemu (DWT is not modelled) */
+    *n = 0u; /* no instruction counter on Cortex-M under qemu (DWT is not modelled) */
     return false;
 }

@@ -43,13 +43,28 @@ int64_t bm_tick_now_us(void)
     return (int64_t)((t / hz) * 1000000u + ((t % hz) * 1000000u) / hz);
 }
 
+/* The instruction counter's halves (csrr: the asm output is the value read). */
+static uint32_t rd_minstreth(void)
+{
+    uint32_t v;
+    __asm__ volatile("csrr %0, minstreth" : "=r"(v));
+    return v;
+}
+
+static uint32_t rd_minstret(void)
+{
+    uint32_t v;
+    __asm__ volatile("csrr %0, minstret" : "=r"(v));
+    return v;
+}
+
 bool bm_instret(uint64_t *n)
 {
     uint32_t hi, lo, hi2;
     do {
-        __asm__ volatile("csrr %0, minstreth" : "=r"(hi));
-        __asm__ volatile("csrr %0, minstret" : "=r"(lo));
-        __asm__ volatile("csrr %0, minstreth" : "=r"(hi2));
+        hi = rd_minstreth();
+        lo = rd_minstret();
+        hi2 = rd_minstreth();
     } while (hi != hi2);
     *n = ((uint64_t)hi << 32) | lo;
     return true;

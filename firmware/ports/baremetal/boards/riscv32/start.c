@@ -49,6 +49,23 @@ void bm_trap(void)
     bm_sh_exit(99);
 }
 
+/* Words from the linker symbol begin to end (their addresses: the symbols are distinct objects,
+ * so they are compared as integers, not as pointers). */
+static uintptr_t bm_words(const uint32_t *begin, const uint32_t *end)
+{
+    return ((uintptr_t)end - (uintptr_t)begin) / sizeof(uint32_t);
+}
+
+static void bm_copy_words(uint32_t *dst, const uint32_t *src, uintptr_t n)
+{
+    for (uintptr_t i = 0u; i < n; ++i) dst[i] = src[i];
+}
+
+static void bm_zero_words(uint32_t *dst, uintptr_t n)
+{
+    for (uintptr_t i = 0u; i < n; ++i) dst[i] = 0u;
+}
+
 void bm_reset_c(void)
 {
 #if defined(__riscv_flen)
@@ -57,10 +74,10 @@ void bm_reset_c(void)
 #endif
     __asm__ volatile("csrw mtvec, %0" ::"r"((uintptr_t)&bm_trap));
     const uint32_t *src = __data_load;
-    for (uint32_t *dst = __data_start; dst < __data_end;) *dst++ = *src++;
+    bm_copy_words(__data_start, src, bm_words(__data_start, __data_end));
     src = __tdata_load;
-    for (uint32_t *dst = __tdata_start; dst < __tdata_end;) *dst++ = *src++;
-    for (uint32_t *dst = __bss_start; dst < __bss_end;) *dst++ = 0u;
+    bm_copy_words(__tdata_start, src, bm_words(__tdata_start, __tdata_end));
+    bm_zero_words(__bss_start, bm_words(__bss_start, __bss_end));
     bm_tick_init();
     const int rc = main();
     bm_sh_exit(rc);
