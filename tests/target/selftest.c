@@ -115,7 +115,7 @@ static int run_track(const tt_track_expect_t *e)
     tt_check_int(&c.t, "iterations", 0, (long)c.seen, (long)e->iterations);
     tt_check_int(&c.t, "plant stop code", 0, g_peer.stop_code, 0);
     tt_check_int(&c.t, "plant errors", 0, (long)g_peer.errors, 0);
-    tt_check_int(&c.t, "plant steps", 0, (long)g_peer.steps, (long)(e->K * e->iterations));
+    tt_check_int(&c.t, "plant steps", 0, (long)g_peer.steps, (long)e->K * (long)e->iterations);
     tt_check_int(&c.t, "node resends", 0, (long)g_node.counters.resends, 0);
 #ifndef NAVCTL_REAL_FLOAT
     if (e->K == 500u && e->iterations >= 85u) {
@@ -161,7 +161,7 @@ static void check_point(tt_tally_t *t, const tt_plan_expect_t *e, size_t k, cons
         tt_check_int(t, "path length", (long)k, (long)k + 1, (long)e->n_path);
         return;
     }
-    for (int i = 0; i < e->scen->dim; ++i) {
+    for (int i = 0; i < e->scen->dim && i < 3; ++i) {
         tt_check_real(t, "path", (long)(k * 3u + (size_t)i), (double)X[i], e->path[k][i], 1.0);
     }
 }

@@ -12,4 +12,4 @@ char navctl_sizeof_node_t[sizeof(node_t)];
 char navctl_sizeof_mfac_t[sizeof(mfac_t)];
 char navctl_sizeof_apf_t[sizeof(apf_t)];
 char navctl_sizeof_pm_t[sizeof(pm_t)];
-char navctl_sizeof_apf_sources[APF_SOURCE_CAPACITY * 3u * sizeof(navctl_real_t)];
+char navctl_sizeof_apf_sources[(size_t)APF_SOURCE_CAPACITY * 3u * sizeof(navctl_real_t)];

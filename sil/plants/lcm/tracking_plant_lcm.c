@@ -299,7 +299,7 @@ int main(int argc, char **argv)
         if (strcmp(a, "--version") == 0) { printf(PROG " %s\n", NAVCTL_VERSION_STR); return 0; }
         if (i + 1 >= argc) { fprintf(stderr, PROG ": unknown option or missing value: %s\n", a); return usage(stderr, 2); }
         const char *v = argv[++i];
-        long l;
+        long l = 0;
         bool ok = true;
         if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
         else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);

@@ -99,9 +99,10 @@ int main(int argc, char **argv)
     }
     const double secs = (double)(now_ns() - t0) / 1e9;
     qsort(rtt, (size_t)g_count, sizeof *rtt, cmp_i64);
+    const long i50 = g_count / 2, i99 = (g_count * 99) / 100;
     printf("round_trips %ld per_s %.1f p50_us %.1f p99_us %.1f max_us %.1f\n", g_count,
-           (double)g_count / secs, (double)rtt[g_count / 2] / 1e3,
-           (double)rtt[(g_count * 99) / 100] / 1e3, (double)rtt[g_count - 1] / 1e3);
+           (double)g_count / secs, (double)rtt[i50] / 1e3,
+           (double)rtt[i99] / 1e3, (double)rtt[g_count - 1] / 1e3);
     free(rtt);
     lcm_destroy(g_lcm);
     return 0;
