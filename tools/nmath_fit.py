@@ -240,6 +240,9 @@ def main() -> int:
     out.append("};")
     out.append("")
     out.append("#endif /* NAVCTL_NMATH_TAB_H */")
+    # a negative literal's macro is parenthesized (bugprone-macro-parentheses, MISRA 20.7)
+    out = [f"{ln.rsplit(' ', 1)[0]} ({ln.rsplit(' ', 1)[1]})"
+           if ln.startswith("#define ") and ln.rsplit(" ", 1)[1].startswith("-") else ln for ln in out]
     sys.stdout.write("\n".join(out) + "\n")
     return 0
 

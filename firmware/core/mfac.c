@@ -230,13 +230,19 @@ typedef union { navctl_real_t r; real_bits_t u; } real_pun_t;
 
 static void put_u(uint8_t *p, uint64_t v, unsigned nbytes)
 {
-    for (unsigned i = 0u; i < nbytes; ++i) { p[i] = (uint8_t)(v >> (8u * i)); }
+    for (unsigned i = 0u; i < nbytes; ++i) {
+        const unsigned sh = 8u * i;
+        p[i] = (uint8_t)(v >> sh);
+    }
 }
 
 static uint64_t get_u(const uint8_t *p, unsigned nbytes)
 {
     uint64_t v = 0u;
-    for (unsigned i = 0u; i < nbytes; ++i) { v |= (uint64_t)p[i] << (8u * i); }
+    for (unsigned i = 0u; i < nbytes; ++i) {
+        const unsigned sh = 8u * i;
+        v |= (uint64_t)p[i] << sh;
+    }
     return v;
 }
 
@@ -332,7 +338,8 @@ navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len)
     if (buf[7] != (uint8_t)t->cfg.law || K != t->cfg.K) { return NAVCTL_E_MISMATCH; }
     size_t off = STATE_HEADER;
     for (unsigned i = 0u; i < STATE_NPARAM; ++i) {
-        real_pun_t a, b;
+        real_pun_t a;
+        real_pun_t b;
         a.r = get_real(&buf[off]);
         b.r = *param_ptr(&t->cfg, i);
         if (a.u != b.u) { return NAVCTL_E_MISMATCH; }

@@ -12,87 +12,6 @@
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
-/* Indexed by code - NAVCTL_E_P_LAW and code - NAVCTL_E_P_METHOD (the enums are contiguous). */
-static const char *const tracker_param_names[] = {
-    "law",
-    "eta",
-    "rho",
-    "lambda",
-    "mu",
-    "alpha",
-    "beta",
-    "phi1",
-    "eps",
-    "K"
-};
-static const char *const planner_param_names[] = {
-    "method",
-    "dim",
-    "kappa",
-    "beta",
-    "Po",
-    "step",
-    "J",
-    "alpha",
-    "d",
-    "n",
-    "lm_ratio",
-    "lm_cos",
-    "vt_side",
-    "vt_turn_deg",
-    "vt_timeout",
-    "goal_tol",
-    "turn_deg",
-    "start",
-    "goal"
-};
-
-static const char *const runtime_texts[] = {
-    "ok",
-    "null pointer argument",
-    "call not valid in the current state",
-    "input is NaN or infinite",
-    "result would be non-finite",
-    "more items than the compile-time capacity",
-    "input out of range",
-    "buffer too small or malformed",
-    "saved data is corrupt (magic, version, size or checksum)",
-    "saved data was made with another configuration or real type"
-};
-static const char *const tracker_param_texts[] = {
-    PTEXT("invalid parameter law (conventional|exponential)", "conventional|exponential"),
-    PTEXT("invalid parameter eta (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter rho (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter lambda (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter mu (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter alpha (must be finite and >= 0)", "must be finite and >= 0"),
-    PTEXT("invalid parameter beta (must be finite and >= 0)", "must be finite and >= 0"),
-    PTEXT("invalid parameter phi1 (must be finite and non-zero)", "must be finite and non-zero"),
-    PTEXT("invalid parameter eps (must be finite and >= 0)", "must be finite and >= 0"),
-    PTEXT("invalid parameter K (2 <= K <= capacity)", "2 <= K <= capacity")
-};
-static const char *const planner_param_texts[] = {
-    PTEXT("invalid parameter method (traditional|gnron|conv_vt|exp_vt)", "traditional|gnron|conv_vt|exp_vt"),
-    PTEXT("invalid parameter dim (2 or 3)", "2 or 3"),
-    PTEXT("invalid parameter kappa (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter beta (must be finite and >= 0)", "must be finite and >= 0"),
-    PTEXT("invalid parameter Po (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter step (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter J (must be >= 1)", "must be >= 1"),
-    PTEXT("invalid parameter alpha (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter d (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter n (must be finite and >= 0)", "must be finite and >= 0"),
-    PTEXT("invalid parameter lm_ratio (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter lm_cos (must be in [-1, 1])", "must be in [-1, 1]"),
-    PTEXT("invalid parameter vt_side (ccw|cw)", "ccw|cw"),
-    PTEXT("invalid parameter vt_turn_deg (must be finite)", "must be finite"),
-    PTEXT("invalid parameter vt_timeout (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter goal_tol (must be finite and > 0)", "must be finite and > 0"),
-    PTEXT("invalid parameter turn_deg (0 < turn_deg < 180)", "0 < turn_deg < 180"),
-    PTEXT("invalid start (non-finite, on an obstacle point or inside a cylinder)", "non-finite, on an obstacle point or inside a cylinder"),
-    PTEXT("invalid goal (non-finite, on an obstacle point or inside a cylinder)", "non-finite, on an obstacle point or inside a cylinder")
-};
-
 /* The entry of table for code - base, or NULL when code is outside it. */
 static const char *lookup(const char *const *table, size_t n, int base, navctl_status_t s)
 {
@@ -103,6 +22,40 @@ static const char *lookup(const char *const *table, size_t n, int base, navctl_s
 
 const char *navctl_status_param(navctl_status_t s)
 {
+    /* Indexed by code - NAVCTL_E_P_LAW and code - NAVCTL_E_P_METHOD (the enums are contiguous). */
+    static const char *const tracker_param_names[] = {
+        "law",
+        "eta",
+        "rho",
+        "lambda",
+        "mu",
+        "alpha",
+        "beta",
+        "phi1",
+        "eps",
+        "K"
+    };
+    static const char *const planner_param_names[] = {
+        "method",
+        "dim",
+        "kappa",
+        "beta",
+        "Po",
+        "step",
+        "J",
+        "alpha",
+        "d",
+        "n",
+        "lm_ratio",
+        "lm_cos",
+        "vt_side",
+        "vt_turn_deg",
+        "vt_timeout",
+        "goal_tol",
+        "turn_deg",
+        "start",
+        "goal"
+    };
     const char *t = lookup(tracker_param_names, COUNT(tracker_param_names), (int)NAVCTL_E_P_LAW, s);
     if (t == NULL) {
         t = lookup(planner_param_names, COUNT(planner_param_names), (int)NAVCTL_E_P_METHOD, s);
@@ -112,6 +65,52 @@ const char *navctl_status_param(navctl_status_t s)
 
 const char *navctl_status_str(navctl_status_t s)
 {
+    /* Indexed by code - NAVCTL_OK, code - NAVCTL_E_P_LAW and code - NAVCTL_E_P_METHOD. */
+    static const char *const runtime_texts[] = {
+        "ok",
+        "null pointer argument",
+        "call not valid in the current state",
+        "input is NaN or infinite",
+        "result would be non-finite",
+        "more items than the compile-time capacity",
+        "input out of range",
+        "buffer too small or malformed",
+        "saved data is corrupt (magic, version, size or checksum)",
+        "saved data was made with another configuration or real type"
+    };
+    static const char *const tracker_param_texts[] = {
+        PTEXT("invalid parameter law (conventional|exponential)", "conventional|exponential"),
+        PTEXT("invalid parameter eta (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter rho (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter lambda (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter mu (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter alpha (must be finite and >= 0)", "must be finite and >= 0"),
+        PTEXT("invalid parameter beta (must be finite and >= 0)", "must be finite and >= 0"),
+        PTEXT("invalid parameter phi1 (must be finite and non-zero)", "must be finite and non-zero"),
+        PTEXT("invalid parameter eps (must be finite and >= 0)", "must be finite and >= 0"),
+        PTEXT("invalid parameter K (2 <= K <= capacity)", "2 <= K <= capacity")
+    };
+    static const char *const planner_param_texts[] = {
+        PTEXT("invalid parameter method (traditional|gnron|conv_vt|exp_vt)", "traditional|gnron|conv_vt|exp_vt"),
+        PTEXT("invalid parameter dim (2 or 3)", "2 or 3"),
+        PTEXT("invalid parameter kappa (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter beta (must be finite and >= 0)", "must be finite and >= 0"),
+        PTEXT("invalid parameter Po (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter step (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter J (must be >= 1)", "must be >= 1"),
+        PTEXT("invalid parameter alpha (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter d (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter n (must be finite and >= 0)", "must be finite and >= 0"),
+        PTEXT("invalid parameter lm_ratio (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter lm_cos (must be in [-1, 1])", "must be in [-1, 1]"),
+        PTEXT("invalid parameter vt_side (ccw|cw)", "ccw|cw"),
+        PTEXT("invalid parameter vt_turn_deg (must be finite)", "must be finite"),
+        PTEXT("invalid parameter vt_timeout (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter goal_tol (must be finite and > 0)", "must be finite and > 0"),
+        PTEXT("invalid parameter turn_deg (0 < turn_deg < 180)", "0 < turn_deg < 180"),
+        PTEXT("invalid start (non-finite, on an obstacle point or inside a cylinder)", "non-finite, on an obstacle point or inside a cylinder"),
+        PTEXT("invalid goal (non-finite, on an obstacle point or inside a cylinder)", "non-finite, on an obstacle point or inside a cylinder")
+    };
     const char *t = lookup(runtime_texts, COUNT(runtime_texts), (int)NAVCTL_OK, s);
     if (t == NULL) {
         t = lookup(tracker_param_texts, COUNT(tracker_param_texts), (int)NAVCTL_E_P_LAW, s);

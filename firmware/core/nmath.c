@@ -9,6 +9,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "nmath_tab.h"
@@ -35,7 +36,7 @@
 #define NM_SPLIT 134217729.0 /* 2^27 + 1 */
 #define NM_SQRT sqrt
 #define NM_EXP_OVF 709.79     /* > ln(DBL_MAX) = 709.7827; between, the scaling overflows */
-#define NM_EXP_UNF -745.2     /* < ln(2^-1075) = -745.1332; between, it rounds to 0 */
+#define NM_EXP_UNF (-745.2)   /* < ln(2^-1075) = -745.1332; between, it rounds to 0 */
 #define NM_EXP_TINY 5.5511151231257827e-17 /* 2^-54: e^x rounds to 1 + x */
 #define NM_INT_LIMIT 9007199254740992.0    /* 2^53 */
 #define NM_ATAN_TINY 3.7252902984619141e-09 /* 2^-28 */
@@ -86,7 +87,7 @@
 #define NM_SPLIT 4097.0f /* 2^12 + 1 */
 #define NM_SQRT sqrtf
 #define NM_EXP_OVF 88.73f     /* > ln(FLT_MAX) = 88.7228 */
-#define NM_EXP_UNF -104.0f    /* < ln(2^-150) = -103.972 */
+#define NM_EXP_UNF (-104.0f)  /* < ln(2^-150) = -103.972 */
 #define NM_EXP_TINY 2.98023224e-08f /* 2^-25 */
 #define NM_INT_LIMIT 16777216.0f    /* 2^24 */
 #define NM_ATAN_TINY 1.22070312e-04f /* 2^-13 */

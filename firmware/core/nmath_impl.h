@@ -18,10 +18,14 @@ static NM_U NM_S(to_bits)(NM_T x) { NM_S(pun_t) p; p.f = x; return p.u; }
 static NM_T NM_S(from_bits)(NM_U u) { NM_S(pun_t) p; p.u = u; return p.f; }
 
 /* |x| (sign bit cleared). */
-static NM_T NM_S(fabs_)(NM_T x) { return NM_S(from_bits)(NM_S(to_bits)(x) & ~((NM_U)1 << (NM_MANT + NM_EXPBITS))); }
+static NM_T NM_S(fabs_)(NM_T x) { return NM_S(from_bits)(NM_S(to_bits)(x) & ~((NM_U)1 << ((unsigned)NM_MANT + (unsigned)NM_EXPBITS))); }
 
 /* 2^e for e in the normal exponent range (exact). */
-static NM_T NM_S(pow2)(int e) { return NM_S(from_bits)((NM_U)(e + NM_BIAS) << NM_MANT); }
+static NM_T NM_S(pow2)(int e)
+{
+    const int biased = e + NM_BIAS;
+    return NM_S(from_bits)((NM_U)biased << NM_MANT);
+}
 
 /* s + e = a + b exactly (Knuth). */
 static void NM_S(two_sum)(NM_T a, NM_T b, NM_T *s, NM_T *e)
@@ -43,9 +47,9 @@ static void NM_S(fast_two_sum)(NM_T a, NM_T b, NM_T *s, NM_T *e)
 /* p + e = a * b exactly (Dekker, Veltkamp split); |a|, |b| well below the overflow limit. */
 static void NM_S(two_prod)(NM_T a, NM_T b, NM_T *p, NM_T *e)
 {
-    const NM_T ca = NM_SPLIT * a, cb = NM_SPLIT * b;
-    const NM_T ah = ca - (ca - a), al = a - ah;
-    const NM_T bh = cb - (cb - b), bl = b - bh;
+    const NM_T ca = NM_SPLIT * a; const NM_T cb = NM_SPLIT * b;
+    const NM_T ah = ca - (ca - a); const NM_T al = a - ah;
+    const NM_T bh = cb - (cb - b); const NM_T bl = b - bh;
     const NM_T p_ = a * b;
     *e = (((ah * bh - p_) + ah * bl) + al * bh) + al * bl;
     *p = p_;
@@ -59,7 +63,7 @@ static NM_T NM_S(horner)(const NM_T *c, int n, NM_T z)
     return p;
 }
 
-#define NM_LEN(a) ((int)(sizeof(a) / sizeof((a)[0])))
+#define NM_LEN(a) ((int)sizeof(a) / (int)sizeof((a)[0]))
 
 /* ------------------------------------------------------------------ exp */
 
@@ -84,7 +88,7 @@ static NM_T NM_S(exp_dd)(NM_T zh, NM_T zl)
     const int k = (int)(kf < NM_C(0.0) ? kf - NM_C(0.5) : kf + NM_C(0.5));
     const NM_T kd = (NM_T)k;
     const NM_T r1 = zh - kd * NM_S(LN2_16_1);
-    NM_T r2, e2, rh, rl;
+    NM_T r2; NM_T e2; NM_T rh; NM_T rl;
     NM_S(two_sum)(r1, -(kd * NM_S(LN2_16_2)), &r2, &e2);
     NM_S(two_sum)(r2, (e2 + zl) - kd * NM_S(LN2_16_3), &rh, &rl);
     const NM_T q = NM_S(horner)(NM_S(EXP_Q), NM_LEN(NM_S(EXP_Q)), rh);
@@ -118,8 +122,7 @@ static void NM_S(log_dd)(NM_T x, NM_T *h, NM_T *l)
     NM_U u = NM_S(to_bits)(x);
     int e = 0;
     if ((u >> NM_MANT) == 0u) { /* subnormal: scale into the normal range (exact) */
-        x = x * NM_S(pow2)(NM_MANT + 2);
-        u = NM_S(to_bits)(x);
+        u = NM_S(to_bits)(x * NM_S(pow2)(NM_MANT + 2));
         e = -(NM_MANT + 2);
     }
     e += (int)(u >> NM_MANT) - NM_BIAS;
@@ -129,13 +132,13 @@ static void NM_S(log_dd)(NM_T x, NM_T *h, NM_T *l)
     const int i = (int)(fi < NM_C(0.0) ? fi - NM_C(0.5) : fi + NM_C(0.5)); /* -4..7 */
     const NM_T c = NM_C(1.0) + (NM_T)i * NM_C(0.0625);
     const NM_T num = m - c;
-    NM_T dh, dl, sh, sl, p, pe;
+    NM_T dh; NM_T dl; NM_T sh; NM_T sl; NM_T p; NM_T pe;
     NM_S(two_sum)(m, c, &dh, &dl);
     sh = num / dh;
     NM_S(two_prod)(sh, dh, &p, &pe);
     sl = (((num - p) - pe) - sh * dl) / dh;
     /* s^2, s^3, 2/3 s^3 in dd */
-    NM_T qh, ql, th, tl, uh, ul;
+    NM_T qh; NM_T ql; NM_T th; NM_T tl; NM_T uh; NM_T ul;
     NM_S(two_prod)(sh, sh, &qh, &ql);
     ql = ql + NM_C(2.0) * sh * sl;
     NM_S(two_prod)(sh, qh, &th, &tl);
@@ -144,7 +147,7 @@ static void NM_S(log_dd)(NM_T x, NM_T *h, NM_T *l)
     ul = ul + (th * NM_S(TWO_THIRDS_LO) + tl * NM_S(TWO_THIRDS_HI));
     const NM_T rest = ((sh * qh) * qh) * NM_S(horner)(NM_S(LOG_Q), NM_LEN(NM_S(LOG_Q)), qh);
     const NM_T ed = (NM_T)e;
-    NM_T s, e1, e2, e3, e4;
+    NM_T s; NM_T e1; NM_T e2; NM_T e3; NM_T e4;
     NM_S(two_sum)(ed * NM_S(LN2_1), NM_S(LOGC_HI)[i + 4], &s, &e1);
     NM_S(two_sum)(s, NM_C(2.0) * sh, &s, &e2);
     NM_S(two_sum)(s, ed * NM_S(LN2_2), &s, &e3);
@@ -174,23 +177,23 @@ NM_T NM_PUB(nm_pow)(NM_T x, NM_T y)
     if (y == NM_C(0.0)) return NM_C(1.0);
     if (x == NM_C(1.0)) return NM_C(1.0);
     if (x != x || y != y) return x + y;
-    const NM_T ax = NM_S(fabs_)(x), ay = NM_S(fabs_)(y);
+    const NM_T ax = NM_S(fabs_)(x); const NM_T ay = NM_S(fabs_)(y);
     const NM_T inf = (NM_T)INFINITY;
     if (ay == inf) {
         if (ax == NM_C(1.0)) return NM_C(1.0);
         return ((ax < NM_C(1.0)) == (y > NM_C(0.0))) ? NM_C(0.0) : inf;
     }
     const int yc = NM_S(int_class)(y);
-    const int xneg = (NM_S(to_bits)(x) >> (NM_MANT + NM_EXPBITS)) != 0u;
+    const bool xneg = (NM_S(to_bits)(x) >> ((unsigned)NM_MANT + (unsigned)NM_EXPBITS)) != 0u;
     if (ax == NM_C(0.0) || ax == inf) {
-        const int big = (ax == NM_C(0.0)) ? (y < NM_C(0.0)) : (y > NM_C(0.0));
+        const bool big = (ax == NM_C(0.0)) ? (y < NM_C(0.0)) : (y > NM_C(0.0));
         const NM_T r = big ? inf : NM_C(0.0);
         return (xneg && yc == 1) ? -r : r;
     }
     if (xneg && yc == 0) return (NM_T)NAN;
     const NM_T sign = (xneg && yc == 1) ? NM_C(-1.0) : NM_C(1.0);
     if (ax == NM_C(1.0)) return sign; /* x = -1, integer y (ln = 0: no two_prod of a huge y) */
-    NM_T lh, ll, zh, zl;
+    NM_T lh; NM_T ll; NM_T zh; NM_T zl;
     NM_S(log_dd)(ax, &lh, &ll);
     const NM_T zp = y * lh;
     if (zp > NM_EXP_OVF) return sign * inf;
@@ -212,19 +215,19 @@ static void NM_S(atan_dd)(NM_T a, NM_T *h, NM_T *l)
 {
     int i = 0;
     while (i < 8 && a > NM_S(ATAN_B)[i]) ++i;
-    NM_T th, tl;
+    NM_T th; NM_T tl;
     if (i == 0) {
         th = a;
         tl = NM_C(0.0);
     } else if (i == 8) {
-        NM_T p, pe;
+        NM_T p; NM_T pe;
         th = NM_C(-1.0) / a;
         NM_S(two_prod)(a, th, &p, &pe);
         tl = ((NM_C(-1.0) - p) - pe) / a;
     } else {
         const NM_T c = NM_S(ATAN_C)[i];
         const NM_T num = a - c;
-        NM_T p, pe, dh, dl, q, qe;
+        NM_T p; NM_T pe; NM_T dh; NM_T dl; NM_T q; NM_T qe;
         NM_S(two_prod)(a, c, &p, &pe);
         NM_S(two_sum)(NM_C(1.0), p, &dh, &dl);
         NM_S(fast_two_sum)(dh, dl + pe, &dh, &dl);
@@ -234,7 +237,7 @@ static void NM_S(atan_dd)(NM_T a, NM_T *h, NM_T *l)
     }
     const NM_T z = th * th;
     const NM_T poly = (th * z) * NM_S(horner)(NM_S(ATAN_Q), NM_LEN(NM_S(ATAN_Q)), z);
-    NM_T s, e;
+    NM_T s; NM_T e;
     NM_S(two_sum)(NM_S(ATAN_HI)[i], th, &s, &e);
     NM_S(fast_two_sum)(s, e + (NM_S(ATAN_LO)[i] + (tl + poly)), h, l);
 }
@@ -251,7 +254,7 @@ NM_T NM_PUB(nm_atan)(NM_T x)
     if (a > NM_ATAN_HUGE) {
         r = NM_S(PIO2_HI);
     } else {
-        NM_T h, l;
+        NM_T h; NM_T l;
         NM_S(atan_dd)(a, &h, &l);
         r = h + l;
     }
@@ -263,9 +266,11 @@ NM_T NM_PUB(nm_atan)(NM_T x)
 /* 16 bits of the 256-bit little-endian integer z starting at bit `lo` (0 <= lo <= 240). */
 static uint32_t NM_S(bits16)(const uint32_t *z, int lo)
 {
-    const int limb = lo >> 5, off = lo & 31;
+    const unsigned ulo = (unsigned)lo;
+    const unsigned limb = ulo >> 5u;
+    const unsigned off = ulo & 31u;
     uint32_t v = z[limb] >> off;
-    if (off > 16) v |= z[limb + 1] << (32 - off);
+    if (off > 16u) v |= z[limb + 1u] << (32u - off);
     return v & 0xFFFFu;
 }
 
@@ -292,13 +297,14 @@ static int NM_S(reduce_big)(NM_T a, NM_T *rh, NM_T *rl)
         z[w + 6] = (uint32_t)(z[w + 6] + carry);
     }
     const int b0 = 160 - s0; /* bit of weight 2^0 */
-    int n = (int)(NM_S(bits16)(z, b0) & 3u);
+    const uint32_t n0 = NM_S(bits16)(z, b0) & 3u;
+    int n = (int)n0;
     uint32_t ch[8];
     for (int c = 0; c < 8; ++c) ch[c] = NM_S(bits16)(z, b0 - 16 * (c + 1));
-    int neg = 0;
-    if (ch[0] & 0x8000u) { /* f >= 1/2: N + 1 and f - 1 = -(2^128 - F) 2^-128 */
+    bool neg = false;
+    if ((ch[0] & 0x8000u) != 0u) { /* f >= 1/2: N + 1 and f - 1 = -(2^128 - F) 2^-128 */
         n += 1;
-        neg = 1;
+        neg = true;
         uint32_t carry = 1u;
         for (int c = 7; c >= 0; --c) {
             const uint32_t v = (~ch[c] & 0xFFFFu) + carry;
@@ -306,14 +312,14 @@ static int NM_S(reduce_big)(NM_T a, NM_T *rh, NM_T *rl)
             carry = v >> 16;
         }
     }
-    NM_T h = NM_C(0.0), l = NM_C(0.0), w = NM_C(1.0), e;
+    NM_T h = NM_C(0.0); NM_T l = NM_C(0.0); NM_T w = NM_C(1.0); NM_T e;
     for (int c = 0; c < 8; ++c) {
         w = w * NM_C(1.52587890625e-05); /* 2^-16 */
         if (ch[c] == 0u && h == NM_C(0.0)) continue;
         NM_S(fast_two_sum)(h, (NM_T)ch[c] * w, &h, &e);
         l = l + e;
     }
-    NM_T p, pe;
+    NM_T p; NM_T pe;
     NM_S(two_prod)(h, NM_S(PIO2_HI), &p, &pe);
     pe = pe + (h * NM_S(PIO2_LO) + l * NM_S(PIO2_HI));
     NM_S(fast_two_sum)(p, pe, rh, rl);
@@ -328,10 +334,11 @@ static int NM_S(reduce)(NM_T a, NM_T *rh, NM_T *rl)
 {
     if (a <= NM_PIO4) { *rh = a; *rl = NM_C(0.0); return 0; }
     if (a >= NM_CW_LIMIT) return NM_S(reduce_big)(a, rh, rl) & 3;
-    const int k = (int)(a * NM_S(TWO_OVER_PI) + NM_C(0.5));
+    const NM_T kf = a * NM_S(TWO_OVER_PI) + NM_C(0.5);
+    const int k = (int)kf;
     const NM_T kd = (NM_T)k;
     const NM_T t1 = a - kd * NM_S(PIO2_CW1);
-    NM_T t2, e2, t3, e3;
+    NM_T t2; NM_T e2; NM_T t3; NM_T e3;
     NM_S(two_sum)(t1, -(kd * NM_S(PIO2_CW2)), &t2, &e2);
     NM_S(two_sum)(t2, -(kd * NM_S(PIO2_CW3)), &t3, &e3);
     NM_S(two_sum)(t3, (e2 + e3) - kd * NM_S(PIO2_CW4), rh, rl);
@@ -351,7 +358,7 @@ static NM_T NM_S(sin_k)(NM_T rh, NM_T rl)
  * The result is >= 0.707 and the plain part is below 0.016 of it: bound 0.55 ulp. */
 static NM_T NM_S(cos_k)(NM_T rh, NM_T rl)
 {
-    NM_T zh, zl;
+    NM_T zh; NM_T zl;
     NM_S(two_prod)(rh, rh, &zh, &zl);
     const NM_T hz = NM_C(0.5) * zh;
     const NM_T w = NM_C(1.0) - hz;
@@ -366,7 +373,7 @@ NM_T NM_PUB(nm_sin)(NM_T x)
     const NM_T a = NM_S(fabs_)(x);
     if (a == (NM_T)INFINITY) return (NM_T)NAN;
     if (a < NM_SIN_TINY) return x; /* +-0, subnormals: sin x = x (1 - x^2/6) rounds to x */
-    NM_T rh, rl, r;
+    NM_T rh; NM_T rl; NM_T r;
     switch (NM_S(reduce)(a, &rh, &rl)) {
     case 0: r = NM_S(sin_k)(rh, rl); break;
     case 1: r = NM_S(cos_k)(rh, rl); break;
@@ -382,7 +389,7 @@ NM_T NM_PUB(nm_cos)(NM_T x)
     const NM_T a = NM_S(fabs_)(x);
     if (a == (NM_T)INFINITY) return (NM_T)NAN;
     if (a < NM_COS_TINY) return NM_C(1.0);
-    NM_T rh, rl;
+    NM_T rh; NM_T rl;
     switch (NM_S(reduce)(a, &rh, &rl)) {
     case 0: return NM_S(cos_k)(rh, rl);
     case 1: return -NM_S(sin_k)(rh, rl);
@@ -403,7 +410,7 @@ NM_T NM_PUB(nm_acos)(NM_T x)
     if (x > NM_C(1.0) || x < NM_C(-1.0)) return (NM_T)NAN;
     if (x == NM_C(1.0)) return NM_C(0.0);
     if (x == NM_C(-1.0)) return NM_S(PI_HI);
-    NM_T nh, nl, dh, dl, p, pe;
+    NM_T nh; NM_T nl; NM_T dh; NM_T dl; NM_T p; NM_T pe;
     NM_S(two_sum)(NM_C(1.0), -x, &nh, &nl);
     NM_S(two_sum)(NM_C(1.0), x, &dh, &dl);
     const NM_T wh = nh / dh;
@@ -412,7 +419,7 @@ NM_T NM_PUB(nm_acos)(NM_T x)
     const NM_T sh = NM_SQRT(wh);
     NM_S(two_prod)(sh, sh, &p, &pe);
     const NM_T sl = (((wh - p) - pe) + wl) / (NM_C(2.0) * sh);
-    NM_T h, l;
+    NM_T h; NM_T l;
     NM_S(atan_dd)(sh, &h, &l);
     l = l + sl / (NM_C(1.0) + sh * sh);
     return NM_C(2.0) * (h + l);
@@ -423,7 +430,8 @@ NM_T NM_PUB(nm_acos)(NM_T x)
 NM_T NM_PUB(nm_ceil)(NM_T x)
 {
     const NM_U u = NM_S(to_bits)(x);
-    const int ex = (int)((u >> NM_MANT) & NM_EXP_FIELD) - NM_BIAS;
+    const NM_U bexp = (u >> NM_MANT) & NM_EXP_FIELD;
+    const int ex = (int)bexp - NM_BIAS;
     if (ex == NM_BIAS + 1) return x + x; /* Inf, NaN (quieted) */
     if (ex >= NM_MANT) return x;         /* already an integer */
     if (ex < 0) {                        /* |x| < 1 */
