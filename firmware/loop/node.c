@@ -35,12 +35,11 @@ static const char *tracker_param_name(navctl_status_t s)
     return p != NULL ? p : "tracker";
 }
 
-navctl_status_t node_validate(const node_config_t *cfg, const char **param)
+/* node_validate with a valid param. */
+static navctl_status_t node_validate_into(const node_config_t *cfg, const char **param)
 {
-    const char *dummy;
-    if (param == NULL) param = &dummy;
     *param = NULL;
-    if (cfg == NULL) return NAVCTL_E_NULL;
+    if (cfg == NULL) { return NAVCTL_E_NULL; }
     if (cfg->mode != NODE_MODE_TRACK) { *param = "mode"; return NAVCTL_E_RANGE; }
     const navctl_status_t s = mfac_validate(&cfg->tracker);
     if (s != NAVCTL_OK) { *param = tracker_param_name(s); return s; }
@@ -54,13 +53,19 @@ navctl_status_t node_validate(const node_config_t *cfg, const char **param)
     return NAVCTL_OK;
 }
 
+navctl_status_t node_validate(const node_config_t *cfg, const char **param)
+{
+    const char *dummy;
+    return node_validate_into(cfg, (param != NULL) ? param : &dummy);
+}
+
 navctl_status_t node_configure(node_t *nd, const node_config_t *cfg)
 {
-    if (nd == NULL) return NAVCTL_E_NULL;
+    if (nd == NULL) { return NAVCTL_E_NULL; }
     navctl_status_t s = node_validate(cfg, NULL);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     s = mfac_configure(&nd->tracker, &cfg->tracker);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     nd->cfg = *cfg;
     nd->phase = NODE_IDLE;
     nd->seq = cfg->seq0;
@@ -88,14 +93,14 @@ navctl_status_t node_configure(node_t *nd, const node_config_t *cfg)
 
 /* ---------------------------------------------------------------- output helpers */
 
-static void out_clear(node_output_t *out)
+static void nd_out_clear(node_output_t *out)
 {
     out->n_msgs = 0u;
     out->resend = false;
     out->event = NODE_EV_NONE;
 }
 
-static void out_push(node_t *nd, node_output_t *out, const node_msg_t *m)
+static void nd_out_push(node_t *nd, node_output_t *out, const node_msg_t *m)
 {
     if (out->n_msgs < NODE_MAX_OUT) {
         out->msgs[out->n_msgs] = *m;
@@ -104,15 +109,15 @@ static void out_push(node_t *nd, node_output_t *out, const node_msg_t *m)
     }
 }
 
-static void push_status(node_t *nd, node_output_t *out)
+static void nd_push_status(node_t *nd, node_output_t *out)
 {
     node_msg_t m;
     m.kind = NODE_MSG_STATUS;
     node_get_status(nd, &m.u.status);
-    out_push(nd, out, &m);
+    nd_out_push(nd, out, &m);
 }
 
-static node_msg_t run_msg(const node_t *nd, uint32_t seq, node_run_kind_t kind)
+static node_msg_t nd_run_msg(const node_t *nd, uint32_t seq, node_run_kind_t kind)
 {
     node_msg_t m;
     m.kind = NODE_MSG_RUN;
@@ -142,60 +147,60 @@ static node_msg_t cmd_msg(const node_t *nd, uint32_t seq, navctl_real_t u, node_
 }
 
 /* Makes m (already carrying seq nd->seq + 1) the outstanding request and sends it. */
-static void issue(node_t *nd, node_output_t *out, const node_msg_t *m, node_phase_t phase,
-                  int64_t now_us)
+static void nd_issue(node_t *nd, node_output_t *out, const node_msg_t *m, node_phase_t phase,
+                     int64_t now_us)
 {
     nd->seq += 1u;
     nd->request = *m;
     nd->sent_us = now_us;
     nd->last_tx_us = now_us;
     nd->phase = phase;
-    out_push(nd, out, m);
+    nd_out_push(nd, out, m);
 }
 
-static void issue_stop(node_t *nd, node_output_t *out, int32_t code, int64_t now_us)
+static void nd_issue_stop(node_t *nd, node_output_t *out, int32_t code, int64_t now_us)
 {
-    node_msg_t m = run_msg(nd, nd->seq + 1u, NODE_RUN_STOP);
+    node_msg_t m = nd_run_msg(nd, nd->seq + 1u, NODE_RUN_STOP);
     m.u.run.code = code;
     m.u.run.iteration = nd->iteration;
     nd->final_code = code;
-    issue(nd, out, &m, NODE_STOPPING, now_us);
+    nd_issue(nd, out, &m, NODE_STOPPING, now_us);
 }
 
-static void finish(node_t *nd, node_output_t *out, int32_t code)
+static void nd_finish(node_t *nd, node_output_t *out, int32_t code)
 {
     nd->phase = NODE_DONE;
     nd->final_code = code;
     nd->exit_code = code;
     nd->request.kind = NODE_MSG_NONE;
-    push_status(nd, out);
+    nd_push_status(nd, out);
 }
 
 /* Diverged (or tracker error): send the safe command for the current step and wait for it. */
-static void go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
+static void nd_go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
 {
     const node_msg_t m = cmd_msg(nd, nd->seq + 1u, NV_R(0.0), NODE_CMD_SAFE_DIVERGED);
     nd->final_code = NODE_EXIT_DIVERGED;
-    issue(nd, out, &m, NODE_SAFE, now_us);
+    nd_issue(nd, out, &m, NODE_SAFE, now_us);
     out->event = ev;
 }
 
 /* ---------------------------------------------------------------- input handling */
 
 /* Counts an answer whose seq is not the expected one. */
-static void count_mismatched_seq(node_t *nd, uint32_t seq)
+static void nd_count_mismatched_seq(node_t *nd, uint32_t seq)
 {
-    if (nd->answered_any && seq == nd->prev_seq) nd->counters.duplicates += 1u;
-    else if (node_seq_lt(seq, nd->seq)) nd->counters.stale += 1u;
-    else nd->counters.unexpected += 1u;
+    if (nd->answered_any && seq == nd->prev_seq) { nd->counters.duplicates += 1u; }
+    else if (node_seq_lt(seq, nd->seq)) { nd->counters.stale += 1u; }
+    else { nd->counters.unexpected += 1u; }
 }
 
-static bool waiting(const node_t *nd)
+static bool nd_waiting(const node_t *nd)
 {
     return nd->phase != NODE_IDLE && nd->phase != NODE_DONE;
 }
 
-static void accept_answer(node_t *nd, uint32_t seq, int64_t t_us)
+static void nd_accept_answer(node_t *nd, uint32_t seq, int64_t t_us)
 {
     nd->prev_seq = seq;
     nd->answered_any = true;
@@ -204,25 +209,25 @@ static void accept_answer(node_t *nd, uint32_t seq, int64_t t_us)
 
 static void begin_iteration(node_t *nd, node_output_t *out, int64_t now_us)
 {
-    node_msg_t m = run_msg(nd, nd->seq + 1u, NODE_RUN_BEGIN_ITERATION);
+    node_msg_t m = nd_run_msg(nd, nd->seq + 1u, NODE_RUN_BEGIN_ITERATION);
     m.u.run.iteration = nd->iteration;
     nd->k = 1u;
-    issue(nd, out, &m, NODE_BEGIN, now_us);
+    nd_issue(nd, out, &m, NODE_BEGIN, now_us);
 }
 
-static void on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
+static void nd_on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
 {
-    if (!waiting(nd) || r->seq != nd->seq) { count_mismatched_seq(nd, r->seq); return; }
+    if (!nd_waiting(nd) || r->seq != nd->seq) { nd_count_mismatched_seq(nd, r->seq); return; }
     if (r->kind != NODE_RUN_ACK || nd->request.kind != NODE_MSG_RUN) {
         nd->counters.unexpected += 1u;
         return;
     }
-    accept_answer(nd, r->seq, nd->t_us);
+    nd_accept_answer(nd, r->seq, nd->t_us);
     switch (nd->phase) {
     case NODE_STARTING:
         nd->peer_hash = r->config_hash;
         if (r->code == NODE_ACK_MISMATCH || r->config_hash != nd->cfg.config_hash) {
-            issue_stop(nd, out, NODE_EXIT_MISMATCH, now_us);
+            nd_issue_stop(nd, out, NODE_EXIT_MISMATCH, now_us);
             out->event = NODE_EV_MISMATCH;
         } else {
             begin_iteration(nd, out, now_us);
@@ -234,11 +239,11 @@ static void on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_out
             nd->iteration += 1u;
             begin_iteration(nd, out, now_us);
         } else {
-            issue_stop(nd, out, NODE_EXIT_DONE, now_us);
+            nd_issue_stop(nd, out, NODE_EXIT_DONE, now_us);
         }
         break;
     case NODE_STOPPING:
-        finish(nd, out, nd->final_code);
+        nd_finish(nd, out, nd->final_code);
         out->event = NODE_EV_DONE;
         break;
     default:
@@ -253,125 +258,126 @@ static bool diverged(const node_t *nd, navctl_real_t y)
     return !NV_ISFINITE(y) || NV_FABS(y) > nd->cfg.diverge_limit;
 }
 
-static void on_state(node_t *nd, const node_track_state_t *st, int64_t now_us, node_output_t *out)
+static void nd_on_state(node_t *nd, const node_track_state_t *st, int64_t now_us, node_output_t *out)
 {
-    if (!waiting(nd) || st->seq != nd->seq) { count_mismatched_seq(nd, st->seq); return; }
+    if (!nd_waiting(nd) || st->seq != nd->seq) { nd_count_mismatched_seq(nd, st->seq); return; }
     if (nd->request.kind == NODE_MSG_RUN &&
         !(nd->phase == NODE_BEGIN && st->iteration == nd->iteration && st->k == 1u)) {
         nd->counters.unexpected += 1u;
         return;
     }
     if (nd->phase == NODE_SAFE) { /* the answer to the safe command: contents do not matter */
-        accept_answer(nd, st->seq, st->t_us);
-        issue_stop(nd, out, nd->final_code, now_us);
+        nd_accept_answer(nd, st->seq, st->t_us);
+        nd_issue_stop(nd, out, nd->final_code, now_us);
         return;
     }
     if (nd->phase == NODE_RUNNING && (st->iteration != nd->iteration || st->k != nd->k)) {
         nd->counters.unexpected += 1u;
         return;
     }
-    accept_answer(nd, st->seq, st->t_us);
+    nd_accept_answer(nd, st->seq, st->t_us);
     nd->last_y = st->y;
     const uint32_t K = nd->cfg.tracker.K;
-    if (diverged(nd, st->y)) { go_safe(nd, out, NODE_EV_DIVERGED, now_us); return; }
+    if (diverged(nd, st->y)) { nd_go_safe(nd, out, NODE_EV_DIVERGED, now_us); return; }
     if (st->k <= K) {
         navctl_real_t u = NV_R(0.0);
         const navctl_status_t s = mfac_step(&nd->tracker, st->y, st->yd, &u);
         if (s != NAVCTL_OK) {
             nd->tracker_status = s;
-            go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
+            nd_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
             return;
         }
         const node_msg_t m = cmd_msg(nd, nd->seq + 1u, u, NODE_CMD_OK);
-        issue(nd, out, &m, NODE_RUNNING, now_us);
+        nd_issue(nd, out, &m, NODE_RUNNING, now_us);
         nd->k = st->k + 1u;
         return;
     }
     /* k == K + 1: the iteration is over */
     navctl_status_t s = mfac_end_iteration(&nd->tracker, st->y);
-    navctl_real_t mse = NV_R(0.0), mx = NV_R(0.0);
-    if (s == NAVCTL_OK) s = mfac_last_metrics(&nd->tracker, &mse, &mx);
+    navctl_real_t mse = NV_R(0.0);
+    navctl_real_t mx = NV_R(0.0);
+    if (s == NAVCTL_OK) { s = mfac_last_metrics(&nd->tracker, &mse, &mx); }
     if (s != NAVCTL_OK) {
         nd->tracker_status = s;
-        go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
+        nd_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
         return;
     }
     nd->last_mse = mse;
     nd->last_max_abs_e = mx;
     nd->iterations_done += 1u;
-    node_msg_t m = run_msg(nd, nd->seq + 1u, NODE_RUN_END_ITERATION);
+    node_msg_t m = nd_run_msg(nd, nd->seq + 1u, NODE_RUN_END_ITERATION);
     m.u.run.iteration = nd->iteration;
     m.u.run.mse = mse;
     m.u.run.max_abs_e = mx;
-    issue(nd, out, &m, NODE_ITER_END, now_us);
-    push_status(nd, out);
+    nd_issue(nd, out, &m, NODE_ITER_END, now_us);
+    nd_push_status(nd, out);
     out->event = NODE_EV_ITERATION_END;
 }
 
-static void on_tick(node_t *nd, int64_t now_us, node_output_t *out)
+static void nd_on_tick(node_t *nd, int64_t now_us, node_output_t *out)
 {
-    if (!waiting(nd)) return;
+    if (!nd_waiting(nd)) { return; }
     if (now_us - nd->sent_us >= nd->cfg.timeout_us) {
         nd->counters.timeouts += 1u;
         if (nd->phase == NODE_SAFE || nd->phase == NODE_STOPPING) {
             /* the outcome is already decided; tell the plant once more and end */
             if (nd->phase == NODE_SAFE) {
-                node_msg_t m = run_msg(nd, nd->seq + 1u, NODE_RUN_STOP);
+                node_msg_t m = nd_run_msg(nd, nd->seq + 1u, NODE_RUN_STOP);
                 m.u.run.code = nd->final_code;
                 m.u.run.iteration = nd->iteration;
                 nd->seq += 1u;
-                out_push(nd, out, &m);
+                nd_out_push(nd, out, &m);
             }
-            finish(nd, out, nd->final_code);
+            nd_finish(nd, out, nd->final_code);
             out->event = NODE_EV_STOP_UNACKED;
             return;
         }
         const node_msg_t safe = cmd_msg(nd, nd->seq + 1u, NV_R(0.0), NODE_CMD_SAFE_PLANT_LOST);
-        out_push(nd, out, &safe);
-        node_msg_t stop = run_msg(nd, nd->seq + 2u, NODE_RUN_STOP);
+        nd_out_push(nd, out, &safe);
+        node_msg_t stop = nd_run_msg(nd, nd->seq + 2u, NODE_RUN_STOP);
         stop.u.run.code = NODE_EXIT_PLANT_LOST;
         stop.u.run.iteration = nd->iteration;
-        out_push(nd, out, &stop);
+        nd_out_push(nd, out, &stop);
         nd->seq += 2u;
-        finish(nd, out, NODE_EXIT_PLANT_LOST);
+        nd_finish(nd, out, NODE_EXIT_PLANT_LOST);
         out->event = NODE_EV_PLANT_LOST;
         return;
     }
     if (now_us - nd->last_tx_us >= nd->cfg.resend_us) {
         nd->last_tx_us = now_us;
         nd->counters.resends += 1u;
-        out_push(nd, out, &nd->request);
+        nd_out_push(nd, out, &nd->request);
         out->resend = true;
     }
 }
 
 void node_step(node_t *nd, const node_msg_t *in, int64_t now_us, node_output_t *out)
 {
-    if (out == NULL) return;
-    out_clear(out);
-    if (nd == NULL || !nd->configured) return;
+    if (out == NULL) { return; }
+    nd_out_clear(out);
+    if (nd == NULL || !nd->configured) { return; }
     const node_msg_kind_t kind = in != NULL ? in->kind : NODE_MSG_NONE;
     switch (kind) {
     case NODE_MSG_NONE:
-        on_tick(nd, now_us, out);
+        nd_on_tick(nd, now_us, out);
         break;
     case NODE_MSG_BEGIN:
         if (nd->phase == NODE_IDLE) {
-            node_msg_t m = run_msg(nd, nd->seq, NODE_RUN_START);
+            node_msg_t m = nd_run_msg(nd, nd->seq, NODE_RUN_START);
             m.u.run.config_hash = nd->cfg.config_hash;
             m.u.run.iteration = nd->cfg.iterations;
             m.u.run.K = nd->cfg.tracker.K;
-            nd->seq -= 1u; /* issue() advances it back to seq0 */
-            issue(nd, out, &m, NODE_STARTING, now_us);
+            nd->seq -= 1u; /* nd_issue() advances it back to seq0 */
+            nd_issue(nd, out, &m, NODE_STARTING, now_us);
         }
         break;
     case NODE_MSG_RUN:
         nd->counters.rx += 1u;
-        on_ack(nd, &in->u.run, now_us, out);
+        nd_on_ack(nd, &in->u.run, now_us, out);
         break;
     case NODE_MSG_TRACK_STATE:
         nd->counters.rx += 1u;
-        on_state(nd, &in->u.state, now_us, out);
+        nd_on_state(nd, &in->u.state, now_us, out);
         break;
     case NODE_MSG_MALFORMED:
         nd->counters.rx += 1u;
@@ -389,7 +395,7 @@ void node_step(node_t *nd, const node_msg_t *in, int64_t now_us, node_output_t *
 
 int64_t node_deadline_us(const node_t *nd)
 {
-    if (nd == NULL || !waiting(nd)) return INT64_MAX;
+    if (nd == NULL || !nd_waiting(nd)) { return INT64_MAX; }
     const int64_t a = nd->last_tx_us + nd->cfg.resend_us;
     const int64_t b = nd->sent_us + nd->cfg.timeout_us;
     return a < b ? a : b;
@@ -407,7 +413,7 @@ int node_exit_code(const node_t *nd)
 
 void node_get_status(const node_t *nd, node_status_msg_t *st)
 {
-    if (nd == NULL || st == NULL) return;
+    if (nd == NULL || st == NULL) { return; }
     st->seq = nd->seq;
     st->t_us = nd->t_us;
     st->phase = (uint8_t)nd->phase;
@@ -419,10 +425,10 @@ void node_get_status(const node_t *nd, node_status_msg_t *st)
 
 /* ---------------------------------------------------------------- driver */
 
-static int send_all(const node_transport_t *tp, const node_output_t *out)
+static int nd_send_all(const node_transport_t *tp, const node_output_t *out)
 {
     for (uint32_t i = 0u; i < out->n_msgs; ++i) {
-        if (tp->send(tp->ctx, &out->msgs[i]) < 0) return -1;
+        if (tp->send(tp->ctx, &out->msgs[i]) < 0) { return -1; }
     }
     return 0;
 }
@@ -430,32 +436,33 @@ static int send_all(const node_transport_t *tp, const node_output_t *out)
 int node_run(node_t *nd, const node_transport_t *tp, node_event_fn on_event, void *ctx)
 {
     if (nd == NULL || !nd->configured || tp == NULL || tp->send == NULL || tp->wait == NULL ||
-        tp->now_us == NULL)
+        tp->now_us == NULL) {
         return NODE_EXIT_USAGE;
+    }
     node_output_t out;
     node_msg_t in;
     in.kind = NODE_MSG_BEGIN;
     node_step(nd, &in, tp->now_us(tp->ctx), &out);
-    int err = send_all(tp, &out);
+    int err = nd_send_all(tp, &out);
     while (err == 0 && !node_is_done(nd)) {
         const int r = tp->wait(tp->ctx, node_deadline_us(nd), &in);
         if (r < 0) { err = -1; break; }
         node_step(nd, r > 0 ? &in : NULL, tp->now_us(tp->ctx), &out);
-        err = send_all(tp, &out);
-        if (out.event != NODE_EV_NONE && on_event != NULL) on_event(ctx, nd, out.event);
+        err = nd_send_all(tp, &out);
+        if (out.event != NODE_EV_NONE && on_event != NULL) { on_event(ctx, nd, out.event); }
     }
     if (err != 0) {
         /* transport failed: one attempt at the safe command and STOP, then report */
         const node_msg_t safe = cmd_msg(nd, nd->seq + 1u, NV_R(0.0), NODE_CMD_SAFE_STOP);
-        node_msg_t stop = run_msg(nd, nd->seq + 2u, NODE_RUN_STOP);
+        node_msg_t stop = nd_run_msg(nd, nd->seq + 2u, NODE_RUN_STOP);
         stop.u.run.code = NODE_EXIT_TRANSPORT;
         nd->seq += 2u;
         (void)tp->send(tp->ctx, &safe);
         (void)tp->send(tp->ctx, &stop);
-        out_clear(&out);
-        finish(nd, &out, NODE_EXIT_TRANSPORT);
-        (void)send_all(tp, &out);
-        if (on_event != NULL) on_event(ctx, nd, NODE_EV_DONE);
+        nd_out_clear(&out);
+        nd_finish(nd, &out, NODE_EXIT_TRANSPORT);
+        (void)nd_send_all(tp, &out);
+        if (on_event != NULL) { on_event(ctx, nd, NODE_EV_DONE); }
     }
     return node_exit_code(nd);
 }

@@ -18,17 +18,16 @@ static const char *param_name(navctl_status_t s)
 static bool finite_n(int dim, const navctl_real_t *v)
 {
     for (int i = 0; i < dim; i++) {
-        if (!NV_ISFINITE(v[i])) return false;
+        if (!NV_ISFINITE(v[i])) { return false; }
     }
     return true;
 }
 
-navctl_status_t node_plan_validate(const node_plan_config_t *cfg, const char **param)
+/* node_plan_validate with a valid param. */
+static navctl_status_t np_validate(const node_plan_config_t *cfg, const char **param)
 {
-    const char *dummy;
-    if (param == NULL) param = &dummy;
     *param = NULL;
-    if (cfg == NULL) return NAVCTL_E_NULL;
+    if (cfg == NULL) { return NAVCTL_E_NULL; }
     const navctl_status_t s = apf_validate(&cfg->planner, NULL);
     if (s != NAVCTL_OK) { *param = param_name(s); return s; }
     if (!finite_n(cfg->planner.dim, cfg->start)) { *param = "start"; return NAVCTL_E_P_START; }
@@ -38,21 +37,27 @@ navctl_status_t node_plan_validate(const node_plan_config_t *cfg, const char **p
     return NAVCTL_OK;
 }
 
+navctl_status_t node_plan_validate(const node_plan_config_t *cfg, const char **param)
+{
+    const char *dummy;
+    return np_validate(cfg, (param != NULL) ? param : &dummy);
+}
+
 navctl_status_t node_plan_configure(node_plan_t *np, const node_plan_config_t *cfg)
 {
-    if (np == NULL) return NAVCTL_E_NULL;
+    if (np == NULL) { return NAVCTL_E_NULL; }
     navctl_status_t s = node_plan_validate(cfg, NULL);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     apf_config_t resolved;
     s = apf_validate(&cfg->planner, &resolved);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     pm_t pm;
     s = pm_init(&pm, resolved.dim, resolved.turn_deg);
-    if (s != NAVCTL_OK) return s;
+    if (s != NAVCTL_OK) { return s; }
     apf_t planner;
     s = apf_configure(&planner, &resolved);
-    if (s == NAVCTL_OK) s = apf_set_task(&planner, cfg->start, cfg->goal);
-    if (s != NAVCTL_OK) return s;
+    if (s == NAVCTL_OK) { s = apf_set_task(&planner, cfg->start, cfg->goal); }
+    if (s != NAVCTL_OK) { return s; }
     np->planner = planner;
     np->pm = pm;
     np->cfg = *cfg;
@@ -69,7 +74,7 @@ navctl_status_t node_plan_configure(node_plan_t *np, const node_plan_config_t *c
     np->final_code = -1;
     np->exit_code = -1;
     np->peer_hash = 0u;
-    for (int i = 0; i < 3; i++) np->X[i] = (i < resolved.dim) ? cfg->start[i] : NV_R(0.0);
+    for (int i = 0; i < 3; i++) { np->X[i] = (i < resolved.dim) ? cfg->start[i] : NV_R(0.0); }
     np->goal_clearance = NV_R(0.0);
     np->status = APF_MOVING;
     np->finished = false;
@@ -84,14 +89,14 @@ navctl_status_t node_plan_configure(node_plan_t *np, const node_plan_config_t *c
 
 /* ---------------------------------------------------------------- output helpers */
 
-static void out_clear(node_plan_output_t *out)
+static void np_out_clear(node_plan_output_t *out)
 {
     out->n_msgs = 0u;
     out->resend = false;
     out->event = NODE_EV_NONE;
 }
 
-static void out_push(node_plan_t *np, node_plan_output_t *out, const node_plan_msg_t *m)
+static void np_out_push(node_plan_t *np, node_plan_output_t *out, const node_plan_msg_t *m)
 {
     if (out->n_msgs < NODE_PLAN_MAX_OUT) {
         out->msgs[out->n_msgs] = *m;
@@ -100,7 +105,7 @@ static void out_push(node_plan_t *np, node_plan_output_t *out, const node_plan_m
     }
 }
 
-static node_plan_msg_t run_msg(const node_plan_t *np, uint32_t seq, node_run_kind_t kind)
+static node_plan_msg_t np_run_msg(const node_plan_t *np, uint32_t seq, node_run_kind_t kind)
 {
     node_plan_msg_t m;
     m.kind = NODE_PLAN_MSG_RUN;
@@ -135,27 +140,27 @@ static node_plan_msg_t hold_msg(const node_plan_t *np, uint32_t seq, node_plan_c
     return m;
 }
 
-static void issue(node_plan_t *np, node_plan_output_t *out, const node_plan_msg_t *m,
-                  node_phase_t phase, int64_t now_us)
+static void np_issue(node_plan_t *np, node_plan_output_t *out, const node_plan_msg_t *m,
+                     node_phase_t phase, int64_t now_us)
 {
     np->seq += 1u;
     np->request = *m;
     np->sent_us = now_us;
     np->last_tx_us = now_us;
     np->phase = phase;
-    out_push(np, out, m);
+    np_out_push(np, out, m);
 }
 
-static void issue_stop(node_plan_t *np, node_plan_output_t *out, int32_t code, int64_t now_us)
+static void np_issue_stop(node_plan_t *np, node_plan_output_t *out, int32_t code, int64_t now_us)
 {
-    node_plan_msg_t m = run_msg(np, np->seq + 1u, NODE_RUN_STOP);
+    node_plan_msg_t m = np_run_msg(np, np->seq + 1u, NODE_RUN_STOP);
     m.u.run.code = code;
     m.u.run.iteration = 1u;
     np->final_code = code;
-    issue(np, out, &m, NODE_STOPPING, now_us);
+    np_issue(np, out, &m, NODE_STOPPING, now_us);
 }
 
-static void finish(node_plan_t *np, node_plan_output_t *out, int32_t code)
+static void np_finish(node_plan_t *np, node_plan_output_t *out, int32_t code)
 {
     np->phase = NODE_DONE;
     np->final_code = code;
@@ -164,69 +169,69 @@ static void finish(node_plan_t *np, node_plan_output_t *out, int32_t code)
     node_plan_msg_t r;
     r.kind = NODE_PLAN_MSG_RESULT;
     node_plan_get_result(np, &r.u.result);
-    out_push(np, out, &r);
+    np_out_push(np, out, &r);
     node_plan_msg_t s;
     s.kind = NODE_PLAN_MSG_STATUS;
     node_plan_get_status(np, &s.u.status);
-    out_push(np, out, &s);
+    np_out_push(np, out, &s);
 }
 
 /* Planner error: hold the robot (safe command), then STOP(2) once it is answered. */
-static void go_safe(node_plan_t *np, node_plan_output_t *out, navctl_status_t err, int64_t now_us)
+static void np_go_safe(node_plan_t *np, node_plan_output_t *out, navctl_status_t err, int64_t now_us)
 {
     const node_plan_msg_t m = hold_msg(np, np->seq + 1u, NODE_PLAN_CMD_SAFE_ERROR);
     np->planner_error = err;
     np->final_code = NODE_EXIT_USAGE;
-    issue(np, out, &m, NODE_SAFE, now_us);
+    np_issue(np, out, &m, NODE_SAFE, now_us);
     out->event = NODE_EV_TRACKER_ERROR;
 }
 
 /* ---------------------------------------------------------------- input handling */
 
-static void count_mismatched_seq(node_plan_t *np, uint32_t seq)
+static void np_count_mismatched_seq(node_plan_t *np, uint32_t seq)
 {
-    if (np->answered_any && seq == np->prev_seq) np->counters.duplicates += 1u;
-    else if (node_seq_lt(seq, np->seq)) np->counters.stale += 1u;
-    else np->counters.unexpected += 1u;
+    if (np->answered_any && seq == np->prev_seq) { np->counters.duplicates += 1u; }
+    else if (node_seq_lt(seq, np->seq)) { np->counters.stale += 1u; }
+    else { np->counters.unexpected += 1u; }
 }
 
-static bool waiting(const node_plan_t *np)
+static bool np_waiting(const node_plan_t *np)
 {
     return np->phase != NODE_IDLE && np->phase != NODE_DONE;
 }
 
-static void accept_answer(node_plan_t *np, uint32_t seq, int64_t t_us)
+static void np_accept_answer(node_plan_t *np, uint32_t seq, int64_t t_us)
 {
     np->prev_seq = seq;
     np->answered_any = true;
     np->t_us = t_us;
 }
 
-static void on_ack(node_plan_t *np, const node_run_msg_t *r, int64_t now_us,
-                   node_plan_output_t *out)
+static void np_on_ack(node_plan_t *np, const node_run_msg_t *r, int64_t now_us,
+                      node_plan_output_t *out)
 {
-    if (!waiting(np) || r->seq != np->seq) { count_mismatched_seq(np, r->seq); return; }
+    if (!np_waiting(np) || r->seq != np->seq) { np_count_mismatched_seq(np, r->seq); return; }
     if (r->kind != NODE_RUN_ACK || np->request.kind != NODE_PLAN_MSG_RUN ||
         (np->phase != NODE_STARTING && np->phase != NODE_STOPPING)) {
         np->counters.unexpected += 1u;
         return;
     }
-    accept_answer(np, r->seq, np->t_us);
+    np_accept_answer(np, r->seq, np->t_us);
     if (np->phase == NODE_STARTING) {
         np->peer_hash = r->config_hash;
         if (r->code == NODE_ACK_MISMATCH || r->config_hash != np->cfg.config_hash) {
-            issue_stop(np, out, NODE_EXIT_MISMATCH, now_us);
+            np_issue_stop(np, out, NODE_EXIT_MISMATCH, now_us);
             out->event = NODE_EV_MISMATCH;
         } else {
-            node_plan_msg_t m = run_msg(np, np->seq + 1u, NODE_RUN_BEGIN_ITERATION);
+            node_plan_msg_t m = np_run_msg(np, np->seq + 1u, NODE_RUN_BEGIN_ITERATION);
             m.u.run.iteration = 1u;
             np->j = 0u;
-            issue(np, out, &m, NODE_BEGIN, now_us);
+            np_issue(np, out, &m, NODE_BEGIN, now_us);
             out->event = NODE_EV_STARTED;
         }
         return;
     }
-    finish(np, out, np->final_code); /* NODE_STOPPING */
+    np_finish(np, out, np->final_code); /* NODE_STOPPING */
     out->event = NODE_EV_DONE;
 }
 
@@ -242,18 +247,16 @@ static void plan_pass(node_plan_t *np, const node_plan_state_t *st, int64_t now_
                       node_plan_output_t *out)
 {
     if (st->n_sources > APF_SOURCE_CAPACITY) {
-        go_safe(np, out, NAVCTL_E_CAPACITY, now_us);
+        np_go_safe(np, out, NAVCTL_E_CAPACITY, now_us);
         return;
     }
     apf_step_out_t o;
-    const navctl_status_t s = apf_step(&np->planner, np->X,
-                                       (const navctl_real_t (*)[3])st->sources,
-                                       (size_t)st->n_sources, &o);
+    const navctl_status_t s = apf_step(&np->planner, np->X, st->sources, (size_t)st->n_sources, &o);
     if (s != NAVCTL_OK) {
-        go_safe(np, out, s, now_us);
+        np_go_safe(np, out, s, now_us);
         return;
     }
-    if (o.vt_created) (void)pm_add_vt(&np->pm, o.j);
+    if (o.vt_created) { (void)pm_add_vt(&np->pm, o.j); }
     (void)pm_set_iterations(&np->pm, o.j);
     np->j = (uint32_t)o.j;
     if (o.status == APF_MOVING) {
@@ -264,7 +267,7 @@ static void plan_pass(node_plan_t *np, const node_plan_state_t *st, int64_t now_
         }
         m.u.cmd.vt_active = o.vt_active;
         m.u.cmd.vt_created = o.vt_created;
-        issue(np, out, &m, NODE_RUNNING, now_us);
+        np_issue(np, out, &m, NODE_RUNNING, now_us);
         return;
     }
     /* terminal: the goal joins the path when reached (SPEC), then the final command */
@@ -272,23 +275,24 @@ static void plan_pass(node_plan_t *np, const node_plan_state_t *st, int64_t now_
     np->status = o.status;
     if (o.status == APF_REACHED) {
         if (pm_add_point(&np->pm, np->cfg.goal, np->goal_clearance) != NAVCTL_OK) {
-            go_safe(np, out, NAVCTL_E_NONFINITE, now_us);
+            np_go_safe(np, out, NAVCTL_E_NONFINITE, now_us);
             return;
         }
     }
-    node_plan_cmd_status_t cs = NODE_PLAN_CMD_MAX_STEPS;
-    if (o.status == APF_REACHED) cs = NODE_PLAN_CMD_REACHED;
-    else if (o.status == APF_STUCK) cs = NODE_PLAN_CMD_STUCK;
-    np->final_code = (o.status == APF_REACHED) ? NODE_EXIT_DONE : NODE_EXIT_UNREACHED;
+    node_plan_cmd_status_t cs;
+    if (o.status == APF_REACHED) { cs = NODE_PLAN_CMD_REACHED; }
+    else if (o.status == APF_STUCK) { cs = NODE_PLAN_CMD_STUCK; }
+    else { cs = NODE_PLAN_CMD_MAX_STEPS; }
+    np->final_code = (o.status == APF_REACHED) ? (int32_t)NODE_EXIT_DONE : (int32_t)NODE_EXIT_UNREACHED;
     const node_plan_msg_t m = hold_msg(np, np->seq + 1u, cs);
-    issue(np, out, &m, NODE_ITER_END, now_us);
+    np_issue(np, out, &m, NODE_ITER_END, now_us);
     out->event = NODE_EV_ITERATION_END;
 }
 
-static void on_state(node_plan_t *np, const node_plan_state_t *st, int64_t now_us,
-                     node_plan_output_t *out)
+static void np_on_state(node_plan_t *np, const node_plan_state_t *st, int64_t now_us,
+                        node_plan_output_t *out)
 {
-    if (!waiting(np) || st->seq != np->seq) { count_mismatched_seq(np, st->seq); return; }
+    if (!np_waiting(np) || st->seq != np->seq) { np_count_mismatched_seq(np, st->seq); return; }
     const bool begin = np->phase == NODE_BEGIN;
     const bool moved = np->phase == NODE_RUNNING;
     const bool held = np->phase == NODE_ITER_END || np->phase == NODE_SAFE;
@@ -297,60 +301,60 @@ static void on_state(node_plan_t *np, const node_plan_state_t *st, int64_t now_u
         return;
     }
     if (held) { /* the answer to the final or the safe command: contents do not matter */
-        accept_answer(np, st->seq, st->t_us);
-        issue_stop(np, out, np->final_code, now_us);
+        np_accept_answer(np, st->seq, st->t_us);
+        np_issue_stop(np, out, np->final_code, now_us);
         return;
     }
     if (!state_usable(np, st)) {
         np->counters.malformed += 1u;
         return;
     }
-    accept_answer(np, st->seq, st->t_us);
-    for (int i = 0; i < 3; i++) np->X[i] = (i < st->dim) ? st->position[i] : NV_R(0.0);
-    if (begin) np->goal_clearance = st->goal_clearance;
+    np_accept_answer(np, st->seq, st->t_us);
+    for (int i = 0; i < 3; i++) { np->X[i] = (i < st->dim) ? st->position[i] : NV_R(0.0); }
+    if (begin) { np->goal_clearance = st->goal_clearance; }
     if (st->collision) {
-        if (np->collisions == 0u) np->first_collision_j = (long)st->j;
+        if (np->collisions == 0u) { np->first_collision_j = (long)st->j; }
         np->collisions += 1u;
     }
     if (pm_add_point(&np->pm, np->X, st->clearance) != NAVCTL_OK) {
-        go_safe(np, out, NAVCTL_E_NONFINITE, now_us);
+        np_go_safe(np, out, NAVCTL_E_NONFINITE, now_us);
         return;
     }
     plan_pass(np, st, now_us, out);
 }
 
-static void on_tick(node_plan_t *np, int64_t now_us, node_plan_output_t *out)
+static void np_on_tick(node_plan_t *np, int64_t now_us, node_plan_output_t *out)
 {
-    if (!waiting(np)) return;
+    if (!np_waiting(np)) { return; }
     if (now_us - np->sent_us >= np->cfg.timeout_us) {
         np->counters.timeouts += 1u;
         if (np->phase == NODE_SAFE || np->phase == NODE_STOPPING) {
             if (np->phase == NODE_SAFE) {
-                node_plan_msg_t m = run_msg(np, np->seq + 1u, NODE_RUN_STOP);
+                node_plan_msg_t m = np_run_msg(np, np->seq + 1u, NODE_RUN_STOP);
                 m.u.run.code = np->final_code;
                 m.u.run.iteration = 1u;
                 np->seq += 1u;
-                out_push(np, out, &m);
+                np_out_push(np, out, &m);
             }
-            finish(np, out, np->final_code);
+            np_finish(np, out, np->final_code);
             out->event = NODE_EV_STOP_UNACKED;
             return;
         }
         const node_plan_msg_t safe = hold_msg(np, np->seq + 1u, NODE_PLAN_CMD_SAFE_PLANT_LOST);
-        out_push(np, out, &safe);
-        node_plan_msg_t stop = run_msg(np, np->seq + 2u, NODE_RUN_STOP);
+        np_out_push(np, out, &safe);
+        node_plan_msg_t stop = np_run_msg(np, np->seq + 2u, NODE_RUN_STOP);
         stop.u.run.code = NODE_EXIT_PLANT_LOST;
         stop.u.run.iteration = 1u;
-        out_push(np, out, &stop);
+        np_out_push(np, out, &stop);
         np->seq += 2u;
-        finish(np, out, NODE_EXIT_PLANT_LOST);
+        np_finish(np, out, NODE_EXIT_PLANT_LOST);
         out->event = NODE_EV_PLANT_LOST;
         return;
     }
     if (now_us - np->last_tx_us >= np->cfg.resend_us) {
         np->last_tx_us = now_us;
         np->counters.resends += 1u;
-        out_push(np, out, &np->request);
+        np_out_push(np, out, &np->request);
         out->resend = true;
     }
 }
@@ -358,31 +362,31 @@ static void on_tick(node_plan_t *np, int64_t now_us, node_plan_output_t *out)
 void node_plan_step(node_plan_t *np, const node_plan_in_t *in, int64_t now_us,
                     node_plan_output_t *out)
 {
-    if (out == NULL) return;
-    out_clear(out);
-    if (np == NULL || !np->configured) return;
+    if (out == NULL) { return; }
+    np_out_clear(out);
+    if (np == NULL || !np->configured) { return; }
     const node_plan_msg_kind_t kind = in != NULL ? in->kind : NODE_PLAN_MSG_NONE;
     switch (kind) {
     case NODE_PLAN_MSG_NONE:
-        on_tick(np, now_us, out);
+        np_on_tick(np, now_us, out);
         break;
     case NODE_PLAN_MSG_BEGIN:
         if (np->phase == NODE_IDLE) {
-            node_plan_msg_t m = run_msg(np, np->seq, NODE_RUN_START);
+            node_plan_msg_t m = np_run_msg(np, np->seq, NODE_RUN_START);
             m.u.run.config_hash = np->cfg.config_hash;
             m.u.run.iteration = (uint32_t)np->cfg.planner.J;
             m.u.run.K = (uint32_t)np->cfg.planner.dim;
-            np->seq -= 1u; /* issue() advances it back to seq0 */
-            issue(np, out, &m, NODE_STARTING, now_us);
+            np->seq -= 1u; /* np_issue() advances it back to seq0 */
+            np_issue(np, out, &m, NODE_STARTING, now_us);
         }
         break;
     case NODE_PLAN_MSG_RUN:
         np->counters.rx += 1u;
-        on_ack(np, &in->u.run, now_us, out);
+        np_on_ack(np, &in->u.run, now_us, out);
         break;
     case NODE_PLAN_MSG_STATE:
         np->counters.rx += 1u;
-        on_state(np, &in->u.state, now_us, out);
+        np_on_state(np, &in->u.state, now_us, out);
         break;
     case NODE_PLAN_MSG_MALFORMED:
         np->counters.rx += 1u;
@@ -400,7 +404,7 @@ void node_plan_step(node_plan_t *np, const node_plan_in_t *in, int64_t now_us,
 
 int64_t node_plan_deadline_us(const node_plan_t *np)
 {
-    if (np == NULL || !waiting(np)) return INT64_MAX;
+    if (np == NULL || !np_waiting(np)) { return INT64_MAX; }
     const int64_t a = np->last_tx_us + np->cfg.resend_us;
     const int64_t b = np->sent_us + np->cfg.timeout_us;
     return a < b ? a : b;
@@ -418,7 +422,7 @@ int node_plan_exit_code(const node_plan_t *np)
 
 void node_plan_get_result(const node_plan_t *np, node_plan_result_t *r)
 {
-    if (np == NULL || r == NULL) return;
+    if (np == NULL || r == NULL) { return; }
     r->seq = np->seq;
     r->t_us = np->t_us;
     r->exit_code = np->exit_code;
@@ -434,7 +438,7 @@ void node_plan_get_result(const node_plan_t *np, node_plan_result_t *r)
 
 void node_plan_get_status(const node_plan_t *np, node_status_msg_t *st)
 {
-    if (np == NULL || st == NULL) return;
+    if (np == NULL || st == NULL) { return; }
     st->seq = np->seq;
     st->t_us = np->t_us;
     st->phase = (uint8_t)np->phase;
@@ -446,10 +450,10 @@ void node_plan_get_status(const node_plan_t *np, node_status_msg_t *st)
 
 /* ---------------------------------------------------------------- driver */
 
-static int send_all(const node_plan_transport_t *tp, const node_plan_output_t *out)
+static int np_send_all(const node_plan_transport_t *tp, const node_plan_output_t *out)
 {
     for (uint32_t i = 0u; i < out->n_msgs; ++i) {
-        if (tp->send(tp->ctx, &out->msgs[i]) < 0) return -1;
+        if (tp->send(tp->ctx, &out->msgs[i]) < 0) { return -1; }
     }
     return 0;
 }
@@ -458,32 +462,33 @@ int node_plan_run(node_plan_t *np, const node_plan_transport_t *tp, node_plan_ev
                   void *ctx)
 {
     if (np == NULL || !np->configured || tp == NULL || tp->send == NULL || tp->wait == NULL ||
-        tp->now_us == NULL)
+        tp->now_us == NULL) {
         return NODE_EXIT_USAGE;
+    }
     node_plan_output_t out;
     node_plan_in_t begin;
     begin.kind = NODE_PLAN_MSG_BEGIN;
     node_plan_step(np, &begin, tp->now_us(tp->ctx), &out);
-    int err = send_all(tp, &out);
+    int err = np_send_all(tp, &out);
     while (err == 0 && !node_plan_is_done(np)) {
         const node_plan_in_t *in = NULL;
         const int r = tp->wait(tp->ctx, node_plan_deadline_us(np), &in);
         if (r < 0) { err = -1; break; }
         node_plan_step(np, r > 0 ? in : NULL, tp->now_us(tp->ctx), &out);
-        err = send_all(tp, &out);
-        if (out.event != NODE_EV_NONE && on_event != NULL) on_event(ctx, np, out.event);
+        err = np_send_all(tp, &out);
+        if (out.event != NODE_EV_NONE && on_event != NULL) { on_event(ctx, np, out.event); }
     }
     if (err != 0) {
         const node_plan_msg_t safe = hold_msg(np, np->seq + 1u, NODE_PLAN_CMD_SAFE_STOP);
-        node_plan_msg_t stop = run_msg(np, np->seq + 2u, NODE_RUN_STOP);
+        node_plan_msg_t stop = np_run_msg(np, np->seq + 2u, NODE_RUN_STOP);
         stop.u.run.code = NODE_EXIT_TRANSPORT;
         np->seq += 2u;
         (void)tp->send(tp->ctx, &safe);
         (void)tp->send(tp->ctx, &stop);
-        out_clear(&out);
-        finish(np, &out, NODE_EXIT_TRANSPORT);
-        (void)send_all(tp, &out);
-        if (on_event != NULL) on_event(ctx, np, NODE_EV_DONE);
+        np_out_clear(&out);
+        np_finish(np, &out, NODE_EXIT_TRANSPORT);
+        (void)np_send_all(tp, &out);
+        if (on_event != NULL) { on_event(ctx, np, NODE_EV_DONE); }
     }
     return node_plan_exit_code(np);
 }
