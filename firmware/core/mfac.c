@@ -362,3 +362,27 @@ navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len)
     start_iteration(t);
     return NAVCTL_OK;
 }
+
+/* ------------------------------------------------------------------ actuator limit */
+
+navctl_status_t mfac_saturate(mfac_t *t, navctl_real_t u_lim, navctl_real_t *u)
+{
+    if (t == NULL || u == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->k < 2u) { return NAVCTL_E_STATE; }
+    if (!is_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
+    const uint32_t kk = t->k - 1u; /* the step just taken */
+    const navctl_real_t uk = t->uf[kk] + t->ub1;
+    if (uk > u_lim || uk < -u_lim) {
+        const navctl_real_t uc = (uk > u_lim) ? u_lim : -u_lim;
+        navctl_real_t uf = t->uf[kk];
+        if (uf > u_lim) { uf = u_lim; }
+        if (uf < -u_lim) { uf = -u_lim; }
+        t->uf[kk] = uf;
+        t->ub1 = uc - uf;
+        t->u_last = uc;
+        *u = uc;
+    } else {
+        *u = uk;
+    }
+    return NAVCTL_OK;
+}

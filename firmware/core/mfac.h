@@ -108,6 +108,13 @@ navctl_status_t mfac_save_state(const mfac_t *t, uint8_t *buf, size_t cap, size_
  * parameters than t's configuration), NAVCTL_E_STATE (mid-iteration); t unchanged on error. */
 navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len);
 
+/* Actuator limit without windup, called right after mfac_step: if u[k] = uf[k] + ub[k] is outside
+ * [-u_lim, u_lim], clamps it, clamps the stored feedforward uf[k] to the limits (the ILC memory
+ * never learns beyond them) and back-calculates ub[k] = u_clamped - uf[k] (the feedback state
+ * holds what was applied), then writes the applied u to *u. u_lim > 0 and finite; NAVCTL_E_STATE
+ * when no step was taken in this iteration; t unchanged on error. Never called: no effect. */
+navctl_status_t mfac_saturate(mfac_t *t, navctl_real_t u_lim, navctl_real_t *u);
+
 /* Iterations completed so far (0 before the first mfac_end_iteration). */
 uint32_t mfac_iterations_done(const mfac_t *t);
 

@@ -13,6 +13,9 @@
 #define NAVCTL_CH_PLAN_CMD "NAVCTL_PLAN_CMD"       /* planner_command_t, node -> plant */
 #define NAVCTL_CH_PLAN_STATE "NAVCTL_PLAN_STATE"   /* planner_state_t, plant (robot) -> node */
 #define NAVCTL_CH_PLAN_RESULT "NAVCTL_PLAN_RESULT" /* planner_result_t, node -> anyone */
+#define NAVCTL_CH_NAV_CMD "NAVCTL_NAV_CMD"         /* nav_command_t, node -> plant */
+#define NAVCTL_CH_NAV_STATE "NAVCTL_NAV_STATE"     /* nav_state_t, plant (mecanum) -> node */
+#define NAVCTL_CH_NAV_LAP "NAVCTL_NAV_LAP"         /* nav_lap_t, node -> anyone */
 
 /* Default LCM URL: multicast with TTL 0. Use it only inside a private network namespace
  * (python -m sil ... creates one); the programs refuse udpm when other interfaces exist. */
@@ -23,5 +26,8 @@
 
 /* Version tag of the planner configuration text (FNV-1a 64), see navctl-node --help. */
 #define NAVCTL_PLAN_CONFIG_TAG "navctl.plan/1"
+
+/* Version tag of the navigation configuration text (FNV-1a 64), see --mode navigate --help. */
+#define NAVCTL_NAV_CONFIG_TAG "navctl.nav/1"
 
 #endif

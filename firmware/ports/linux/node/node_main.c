@@ -15,6 +15,7 @@
 #include "lcm_port.h"
 #include "mfac.h"
 #include "node.h"
+#include "node_nav_mode.h"
 #include "node_plan_mode.h"
 #include "node_ext.h"
 
@@ -143,7 +144,8 @@ int main(int argc, char **argv)
     const char *mode = find_mode(argc, argv);
     if (mode == NULL) return bad("missing value for", "--mode");
     if (strcmp(mode, "plan") == 0) return node_plan_main(argc, argv);
-    if (strcmp(mode, "track") != 0) return bad("invalid --mode (track|plan)", mode);
+    if (strcmp(mode, "navigate") == 0) return node_nav_main(argc, argv);
+    if (strcmp(mode, "track") != 0) return bad("invalid --mode (track|plan|navigate)", mode);
     node_config_t cfg;
     mfac_config_default(&cfg.tracker);
     cfg.mode = NODE_MODE_TRACK;
