@@ -5,6 +5,7 @@ import sys
 COMMANDS = {
     "track": ("sil.track", "run the tracking experiment through the SIL (node + plant processes)"),
     "plan": ("sil.plan", "run a planner scenario through the SIL"),
+    "navigate": ("sil.navigate", "plan on the map, then drive the plan with ILC-MFAC over laps"),
     "reproduce": ("sil.reproduce", "the whole reproduction of the paper (make sil)"),
 }
 

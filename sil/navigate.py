@@ -1,0 +1,392 @@
+"""python -m sil navigate [EXPERIMENT.json] [--out DIR] [--laws conventional,exponential] [--bin DIR]
+
+Navigation end to end through the SIL: `navctl-node --mode navigate` plans a path with the APF
+against the mecanum plant's map (sil/plants/mecanum.py answers the sensing queries; the robot
+does not move), resamples it by arc length into K steps per axis and drives it with two
+ILC-MFAC channels (x, y) over N laps, learning lap after lap; the plant puts the robot back at
+the start between laps. One node + plant pair per control law, each in its own private network
+namespace over LCM. Default experiment: sil/experiments/navigate-U.json.
+
+Run folder DIR (created; default a new temporary folder): metrics.json (both laws),
+summary.txt, config.json, and one folder per law (DIR/<law>/) with node.lcmlog, plant.lcmlog,
+metrics.json (per-lap MSE and max |e| per axis, recomputed from the node's log with SPEC's
+formula and compared with the node's own, minimum clearance of the driven trajectory, lap time,
+status), task.json and the processes' output. A lap that collides, or a safety stop, is a
+failure: status and exit code say so. Exit: 0 every law done, else the first law's node exit
+code (1 plan not reached, 2 bad experiment, 3 tracker error, 4 plant lost, 5 transport,
+6 mismatch, 7 safety stop).
+"""
+import argparse
+import concurrent.futures
+import hashlib
+import json
+import math
+import pathlib
+import sys
+import tempfile
+import time
+from typing import Optional
+
+from sil import ROOT
+from sil import plan as plan_mod
+from sil import scenario as scenario_mod
+from sil.plants import mecanum
+from sil.transport import lcm_bus, netns
+
+DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
+LAWS = ("conventional", "exponential")
+TRACKER_KEYS = ("alpha", "eta", "rho", "lambda", "mu", "beta", "phi1", "eps")
+TRACKER_DEFAULTS = {"alpha": 1.0, "eta": 1.0, "rho": 0.2, "lambda": 1.0, "mu": 2.0, "beta": 0.4,
+                    "phi1": 0.4, "eps": 0.01}
+EXPERIMENT_KEYS = {"name", "description", "scenario", "method", "set", "laws", "tracker", "K",
+                   "laps", "profile", "feedforward", "u_max", "margin", "plant", "sense_radius",
+                   "resend_ms", "timeout_ms", "diverge_limit"}
+STATUS = {0: "done", 1: "plan_not_reached", 2: "bad_configuration", 3: "tracker_error",
+          4: "plant_lost", 5: "transport_error", 6: "config_mismatch", 7: "safety_stop"}
+LAP_STATUS = {0: "ok", 1: "safety_stop", 2: "collision", 3: "error"}
+
+
+class NavError(ValueError):
+    """A bad experiment file or option (exit 2)."""
+
+
+def effective(raw: dict) -> dict:
+    """The experiment with every key resolved (defaults filled in); NavError on a bad key."""
+    unknown = sorted(set(raw) - EXPERIMENT_KEYS)
+    if unknown:
+        raise NavError(f"{unknown[0]}: unknown experiment key")
+    exp = {"name": raw.get("name", "navigate"), "description": raw.get("description", ""),
+           "scenario": raw.get("scenario", "U"), "method": raw.get("method", "exp_vt"),
+           "set": dict(raw.get("set", {})), "laws": list(raw.get("laws", LAWS)),
+           "K": int(raw.get("K", 200)), "laps": int(raw.get("laps", 20)),
+           "profile": raw.get("profile", "smooth"), "feedforward": bool(raw.get("feedforward", True)),
+           "u_max": float(raw.get("u_max", 0.0)), "margin": float(raw.get("margin", 0.1)),
+           "sense_radius": raw.get("sense_radius"), "resend_ms": int(raw.get("resend_ms", 200)),
+           "timeout_ms": int(raw.get("timeout_ms", 5000)),
+           "diverge_limit": float(raw.get("diverge_limit", 1e3))}
+    tr = dict(TRACKER_DEFAULTS)
+    for k, v in (raw.get("tracker") or {}).items():
+        if k not in TRACKER_DEFAULTS:
+            raise NavError(f"tracker.{k}: unknown tracker parameter")
+        tr[k] = float(v)
+    exp["tracker"] = tr
+    try:
+        exp["plant"] = mecanum.plant_params(raw.get("plant") or {})
+    except ValueError as exc:
+        raise NavError(str(exc)) from None
+    for law in exp["laws"]:
+        if law not in LAWS:
+            raise NavError(f"laws: unknown law {law!r} (conventional|exponential)")
+    if exp["profile"] not in ("smooth", "uniform"):
+        raise NavError("profile: smooth|uniform")
+    if not 1 <= exp["laps"] <= 100000 or not 2 <= exp["K"] <= 1024:
+        raise NavError("laps must be >= 1 and K in 2..1024")
+    if not (math.isfinite(exp["u_max"]) and exp["u_max"] >= 0):
+        raise NavError("u_max: must be a finite number >= 0 (0 = off)")
+    if not (math.isfinite(exp["margin"]) and exp["margin"] >= 0):
+        raise NavError("margin: must be a finite number >= 0")
+    return exp
+
+
+def experiment_id(exp: dict, scn, law: str) -> str:
+    """16 hex digits of the SHA-256 of the canonical experiment (world, task, law, plant)."""
+    canon = json.dumps({"scenario": {"name": scn.name, "start": scn.start, "goal": scn.goal,
+                                     "points": scn.points, "planner": scn.planner},
+                        "exp": {k: v for k, v in exp.items() if k not in ("name", "description", "laws")},
+                        "law": law}, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+
+# ------------------------------------------------------------------ log analysis
+def spec_mse(e) -> tuple:
+    """SPEC's MSE routine: (sum of e*e in order)/len, and max |e|."""
+    s = 0.0
+    mx = 0.0
+    for v in e:
+        s = s + v * v
+        a = abs(v)
+        if a > mx:
+            mx = a
+    return s / len(e), mx
+
+
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, K: int) -> dict:
+    """The run from the node's log: planned path (tools.logs.read_plan_log), per lap the driven
+    trajectory, references, the node's lap reports and the per-axis MSE recomputed here."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from tools.logs import _decoded, read_plan_log
+    log = run_dir / "node.lcmlog"
+    out = {"plan": None, "laps": {}, "node_laps": {}, "status": None}
+    if not log.is_file():
+        return out
+    out["plan"] = read_plan_log(log, bin_dir, goal=scn.goal)
+    m = lcm_bus.types(bin_dir)
+    import lcm
+    ev = lcm.EventLog(str(log), "r")
+    cmd_seen, st_seen = set(), set()
+    laps = out["laps"]
+    try:
+        for e in ev:
+            ch, data = e.channel, e.data
+            if ch == mecanum.CH_NAV_CMD:
+                c = m.nav_command_t.decode(data)
+                key = c.seq & 0xFFFFFFFF
+                if key in cmd_seen:
+                    continue
+                cmd_seen.add(key)
+                if c.status == 0:
+                    laps.setdefault(c.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
+                    L = laps[c.lap]
+                    L["ref"][c.k] = list(c.ref)
+                    L["u"][c.k] = list(c.u)
+                    L["sp"][c.k] = list(c.setpoint)
+                else:
+                    out.setdefault("safe_commands", []).append({"lap": c.lap, "k": c.k, "status": c.status})
+            elif ch == mecanum.CH_NAV_STATE:
+                s = m.nav_state_t.decode(data)
+                key = (s.lap, s.k)
+                if key in st_seen:
+                    continue
+                st_seen.add(key)
+                L = laps.setdefault(s.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
+                L["pos"][s.k] = list(s.position)
+                L["clear"][s.k] = s.clearance
+            elif ch == mecanum.CH_NAV_LAP:
+                r = m.nav_lap_t.decode(data)
+                out["node_laps"][r.lap] = {"status": LAP_STATUS.get(r.status, str(r.status)),
+                                          "steps": r.steps, "mse": list(r.mse),
+                                          "max_abs_e": list(r.max_abs_e),
+                                          "min_clearance": r.min_clearance,
+                                          "saturated_steps": r.saturated_steps}
+    finally:
+        ev.close()
+    start = scn.start
+    for n, L in laps.items():
+        ks = sorted(L["pos"])
+        L["trajectory"] = [L["pos"][k] for k in ks]
+        cl = [L["clear"][k] for k in ks]
+        L["min_clearance"] = min(cl) if cl else None
+        complete = all(k in L["pos"] for k in range(1, K + 2)) and all(k in L["ref"] for k in range(1, K + 1))
+        L["complete"] = complete
+        if complete:
+            mse, mx = [], []
+            for i in range(2):
+                e = []
+                for k in range(2, K + 2):
+                    yd = L["ref"][k - 1][i] - start[i]
+                    y = L["pos"][k][i] - start[i]
+                    e.append(yd - y)
+                a, b = spec_mse(e)
+                mse.append(a)
+                mx.append(b)
+            L["mse"], L["max_abs_e"] = mse, mx
+    return out
+
+
+def _num(x):
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.Path,
+            bin_dir: pathlib.Path, url: str = lcm_bus.DEFAULT_URL) -> dict:
+    """One law: node and mecanum plant in a private namespace into run_dir; returns metrics."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
+                 "plant.ready", "metrics.json"):
+        (run_dir / name).unlink(missing_ok=True)
+    exp_id = experiment_id(exp, scn, law)
+    task = plan_mod.task_of(scn)
+    (run_dir / "task.json").write_text(json.dumps(task, indent=1) + "\n")
+    tr = exp["tracker"]
+    node = [str(bin_dir / "navctl-node"), "--mode", "navigate", "--task", str(run_dir / "task.json"),
+            "--method", exp["method"], "--law", law, "--K", str(exp["K"]), "--laps", str(exp["laps"]),
+            "--profile", exp["profile"], "--feedforward", "on" if exp["feedforward"] else "off",
+            "--u-max", repr(exp["u_max"]), "--margin", repr(exp["margin"]),
+            "--diverge-limit", repr(exp["diverge_limit"]),
+            "--experiment-id", exp_id, "--lcm-url", url, "--log", str(run_dir / "node.lcmlog"),
+            "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]), "--quiet"]
+    for k in TRACKER_KEYS:
+        node += [f"--{k}", repr(tr[k])]
+    radius = scn.planner["Po"] if exp["sense_radius"] is None else float(exp["sense_radius"])
+    plant = [sys.executable, "-m", "sil.plants.mecanum", str(scen_path), "--experiment-id", exp_id,
+             "--K", str(exp["K"]), "--laps", str(exp["laps"]), "--sense-radius", repr(radius),
+             "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
+             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
+             "--ready-file", str(run_dir / "plant.ready"), "--bin", str(bin_dir)]
+    for k, v in exp["set"].items():
+        plant += ["--set", f"{k}={v}"]
+        node += ["--set", f"{k}={v}"]
+    for k, v in exp["plant"].items():
+        plant += ["--param", f"{k}={v!r}"]
+    procs = [
+        {"name": "plant", "argv": plant, "stdout": str(run_dir / "plant.out"),
+         "stderr": str(run_dir / "plant.err"), "ready_file": str(run_dir / "plant.ready")},
+        {"name": "node", "argv": node, "stdout": str(run_dir / "node.out"),
+         "stderr": str(run_dir / "node.err")},
+    ]
+    t0 = time.monotonic()
+    node_rc, plant_rc, error = plan_mod._launch(run_dir, procs)  # noqa: SLF001 (same package)
+    wall = time.monotonic() - t0
+    an = analyse(run_dir, bin_dir, scn, exp["K"])
+    lg = an["plan"]
+    laps = an["laps"]
+    nl = an["node_laps"]
+    done = sorted(n for n, L in laps.items() if L.get("complete") and n in nl and nl[n]["status"] == "ok")
+    per_lap = []
+    agree = True
+    for n in sorted(set(laps) | set(nl)):
+        L = laps.get(n, {})
+        r = nl.get(n)
+        row = {"lap": n, "status": r["status"] if r else ("incomplete" if not L.get("complete") else "ok"),
+               "mse": L.get("mse"), "max_abs_e": L.get("max_abs_e"),
+               "min_clearance": _num(L.get("min_clearance")) if L else None,
+               "steps": len(L.get("trajectory", [])), "saturated_steps": r["saturated_steps"] if r else None}
+        if r and L.get("mse") is not None:
+            same = all(float(a).hex() == float(b).hex() for a, b in zip(r["mse"] + r["max_abs_e"],
+                                                                      L["mse"] + L["max_abs_e"]))
+            row["node_mse_agrees"] = same
+            agree = agree and same
+        per_lap.append(row)
+    collided = [row["lap"] for row in per_lap if row["status"] == "collision" or
+                (row["min_clearance"] is not None and row["min_clearance"] < 0)]
+    status = STATUS.get(node_rc, "error")
+    if collided:
+        status = "collision"
+    clear_all = [row["min_clearance"] for row in per_lap if row["min_clearance"] is not None]
+    res = lg["result"] if lg else None
+    metrics = {
+        "law": law, "status": status, "exit_code": node_rc, "plant_exit_code": plant_rc,
+        "laps_done": len(done), "laps_requested": exp["laps"], "K": exp["K"],
+        "lap_time_s": exp["K"] * exp["plant"]["T"],
+        "mse_x": [row["mse"][0] if row["mse"] else None for row in per_lap],
+        "mse_y": [row["mse"][1] if row["mse"] else None for row in per_lap],
+        "max_abs_e_x": [row["max_abs_e"][0] if row["max_abs_e"] else None for row in per_lap],
+        "max_abs_e_y": [row["max_abs_e"][1] if row["max_abs_e"] else None for row in per_lap],
+        "min_clearance": min(clear_all) if clear_all else None,
+        "min_clearance_per_lap": [row["min_clearance"] for row in per_lap],
+        "collision_laps": collided, "margin": exp["margin"],
+        "safety_stop": node_rc == 7, "node_mse_agrees": agree if per_lap else None,
+        "laps": per_lap,
+        "plan": {"status": lg["status"] if lg else None,
+                 "length": _num(res["length"]) if res else None,
+                 "min_dist": _num(res["min_dist"]) if res else None,
+                 "iterations": res["iterations"] if res else None,
+                 "path": lg["path_list"] if lg else []},
+        "trajectories": {str(n): laps[n]["trajectory"] for n in sorted(laps)},
+        "safe_commands": an.get("safe_commands", []),
+        "experiment_id": exp_id, "wall_time_s": wall,
+        "lap_wall_s": wall / max(1, len(laps)),
+    }
+    if error:
+        metrics["error"] = error
+    elif node_rc not in (0,):
+        err = run_dir / "node.err"
+        text = err.read_text().strip() if err.is_file() else ""
+        if text:
+            metrics["error"] = text.splitlines()[-1]
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    return metrics
+
+
+def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2) -> dict:
+    """Every law of exp (validated by effective()) into run_dir/<law>/; returns the combined
+    metrics written to run_dir/metrics.json."""
+    bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
+    run_dir = pathlib.Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    scen_path = plan_mod.scenario_path(exp["scenario"])
+    try:
+        scn = plan_mod.load(scen_path, exp["method"], {k: str(v) for k, v in exp["set"].items()})
+    except plan_mod.PlanError as exc:
+        raise NavError(str(exc)) from None
+    if scn.dim != 2:
+        raise NavError(f"{scen_path}: dim: navigation is 2D")
+    (run_dir / "config.json").write_text(json.dumps({**exp, "scenario_file": str(scen_path)},
+                                                    indent=1, default=str) + "\n")
+    t0 = time.monotonic()
+    results = {}
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futs = {law: pool.submit(run_law, exp, scn, scen_path, law, run_dir / law, bin_dir)
+                for law in exp["laws"]}
+        for law in exp["laws"]:
+            results[law] = futs[law].result()
+    statuses = [results[law]["status"] for law in exp["laws"]]
+    overall = "done" if all(s == "done" for s in statuses) else next(s for s in statuses if s != "done")
+    combined = {"name": exp["name"], "scenario": scn.name, "method": exp["method"],
+                "status": overall, "laws": results, "wall_time_s": time.monotonic() - t0,
+                "config": exp}
+    (run_dir / "metrics.json").write_text(json.dumps(combined, indent=1, default=str) + "\n")
+    lines = []
+    for law in exp["laws"]:
+        r = results[law]
+        mx, my = r["mse_x"], r["mse_y"]
+        lines.append(f"status {r['status']} law {law} laps {r['laps_done']}/{r['laps_requested']} "
+                     f"mse_x lap1 {mx[0] if mx else None!r} last {mx[-1] if mx else None!r} "
+                     f"mse_y lap1 {my[0] if my else None!r} last {my[-1] if my else None!r} "
+                     f"min_clearance {r['min_clearance']!r} exit {r['exit_code']} run {run_dir / law}")
+    (run_dir / "summary.txt").write_text("\n".join(lines) + "\n")
+    combined["summary"] = lines
+    return combined
+
+
+def main(argv: list) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sil navigate", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("experiment", nargs="?", default=str(DEFAULT_EXPERIMENT),
+                    help="experiment JSON (default sil/experiments/navigate-U.json)")
+    ap.add_argument("--out", help="run folder (created; default a new temporary folder)")
+    ap.add_argument("--laws", help="comma-separated subset of the experiment's laws")
+    ap.add_argument("--laps", type=int, help="override the number of laps")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as exc:
+        return 0 if exc.code == 0 else 2
+    try:
+        raw = json.loads(pathlib.Path(args.experiment).read_text())
+        if not isinstance(raw, dict):
+            raise NavError("the experiment must be a JSON object")
+        if args.laws:
+            raw["laws"] = args.laws.split(",")
+        if args.laps:
+            raw["laps"] = args.laps
+        exp = effective(raw)
+    except (OSError, json.JSONDecodeError, NavError, TypeError) as exc:
+        sys.stderr.write(f"sil navigate: {args.experiment}: {exc}\n")
+        return 2
+    bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
+    if not (bin_dir / "navctl-node").is_file():
+        sys.stderr.write(f"sil navigate: navctl-node not built in {bin_dir} (run make)\n")
+        return 2
+    try:
+        netns.unshare_prefix()
+    except netns.NetnsUnavailable as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 5
+    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-"))
+    try:
+        m = run_experiment(exp, run_dir, bin_dir)
+    except NavError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
+    if not args.quiet:
+        for law, r in m["laws"].items():
+            print(f"{law}: {r['status']}, {r['laps_done']} laps, min clearance {r['min_clearance']}")
+            for row in r["laps"]:
+                if row["lap"] in (1, 5, 10) or row is r["laps"][-1]:
+                    print(f"  lap {row['lap']:3d} {row['status']:10s} mse {row['mse']} max {row['max_abs_e']}")
+            if r.get("error"):
+                print(f"  error: {r['error']}")
+    for line in m["summary"]:
+        print(line)
+    for law in exp["laws"]:
+        rc = m["laws"][law]["exit_code"]
+        if m["laws"][law]["status"] != "done":
+            return int(rc) if rc else 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
