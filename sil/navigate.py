@@ -275,6 +275,7 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
                  "path": lg["path_list"] if lg else []},
         "trajectories": {str(n): laps[n]["trajectory"] for n in sorted(laps)},
         "safe_commands": an.get("safe_commands", []),
+        "config_plant": exp["plant"],
         "experiment_id": exp_id, "wall_time_s": wall,
         "lap_wall_s": wall / max(1, len(laps)),
     }
@@ -328,6 +329,23 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2) -> dict:
     (run_dir / "summary.txt").write_text("\n".join(lines) + "\n")
     combined["summary"] = lines
     return combined
+
+
+def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None) -> tuple:
+    """For the reproduction report: runs the experiment (both laws) into out_dir/navigate,
+    writes its plots into out_dir and returns (Markdown lines of the navigation section,
+    True when every law completed every lap safely)."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from tools import plots_nav
+    from tools.report_nav import build_nav_section
+    out_dir = pathlib.Path(out_dir)
+    exp = effective(json.loads(pathlib.Path(experiment).read_text()))
+    m = run_experiment(exp, out_dir / "navigate", bin_dir)
+    raw = json.loads(plan_mod.scenario_path(exp["scenario"]).read_text())
+    m["plots"] = [plots_nav.trajectories(raw, m["laws"], out_dir / "nav-trajectories.png").name,
+                  plots_nav.mse_per_lap(m["laws"], out_dir / "nav-mse.png").name]
+    return build_nav_section(m), m["status"] == "done"
 
 
 def main(argv: list) -> int:

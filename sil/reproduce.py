@@ -177,7 +177,16 @@ def main(argv: list) -> int:
     results["plots"] = make_plots(out, results)
     results["wall_s"] = time.monotonic() - t0
     from tools.report import build_report
-    (out / "report.md").write_text(build_report(results))
+    report = build_report(results)
+    try:  # navigation (issue 11): both laws after the others, its plots and section appended
+        from sil.navigate import report_lines
+        nav_lines, nav_ok = report_lines(out)
+        report += "\n" + "\n".join(nav_lines)
+        if not nav_ok:
+            errors.append("navigate: a law did not complete every lap safely (see report.md)")
+    except Exception as exc:  # reported, the rest of the report stands
+        errors.append(f"navigate: {exc}")
+    (out / "report.md").write_text(report)
     gl = golden_lines(results["tracking"].get(1.0, {}))
     for _, line in gl:
         print(line)
