@@ -90,11 +90,111 @@ def parse_ak(s: str):
     raise ValueError(f"invalid a(k) {s!r} (paper|hou|zero|const:V)")
 
 
+# ------------------------------------------------------------------ answer faults (tests)
+class AnswerFaults:
+    """Fault injection on the plant's outgoing answers (tools/faults.py, tests), transport-blind:
+    `send(publish, reply, seq)` stands for `publish(*reply)`, reply = (channel or frame id, bytes).
+
+    - drop_prob P, drop_seed S: each transmission (first or re-sent) of the answer to seq is
+      dropped when a draw seeded by (S, seq, attempt) is below P: the same seed drops the same
+      transmissions whatever the timing.
+    - corrupt_every N, corrupt_bytes [(offset, xor mask), ...]: the first transmission of every
+      N-th answer goes out with those bytes flipped (its re-sent copy is intact).
+    - reorder_every N: the first transmission of every N-th answer is held back and delivered
+      right after the next answer (an answer arriving after a later one, a stale copy).
+    Each fault is written to fault_log (JSON lines: t_us wall clock, fault, seq, attempt).
+    After STOP the plant keeps answering re-sent requests for linger_s of quiet (a dropped
+    STOP acknowledgement would otherwise leave the node waiting)."""
+
+    linger_s = 1.0
+
+    def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
+                 corrupt_bytes=(), reorder_every: int = 0, fault_log=None):
+        if not 0.0 <= drop_prob <= 1.0:
+            raise ValueError(f"invalid --drop-prob {drop_prob!r} (0..1)")
+        if corrupt_every < 0 or reorder_every < 0:
+            raise ValueError("--corrupt-every and --reorder-every are >= 0")
+        self.drop_prob, self.drop_seed = drop_prob, drop_seed
+        self.corrupt_every, self.corrupt_bytes = corrupt_every, list(corrupt_bytes)
+        self.reorder_every = reorder_every
+        self.log = open(fault_log, "w", buffering=1) if fault_log else None
+        self.seq = None
+        self.attempt = 0
+        self.answers = 0
+        self.held = None  # (seq, reply)
+        self.counts = dict(dropped=0, corrupted=0, held=0)
+
+    def active(self) -> bool:
+        return self.drop_prob > 0.0 or self.corrupt_every > 0 or self.reorder_every > 0
+
+    def _note(self, fault: str, seq: int, attempt: int) -> None:
+        if self.log is not None:
+            self.log.write(f'{{"t_us": {int(time.time() * 1e6)}, "fault": "{fault}", '
+                           f'"seq": {seq}, "attempt": {attempt}}}\n')
+
+    def _dropped(self, seq: int, attempt: int) -> bool:
+        if self.drop_prob <= 0.0:
+            return False
+        import random
+        return random.Random((self.drop_seed << 40) ^ (seq << 8) ^ attempt).random() < self.drop_prob
+
+    def send(self, publish, reply, seq: int) -> None:
+        if seq != self.seq:
+            self.seq, self.attempt = seq, 0
+            self.answers += 1
+        attempt = self.attempt
+        self.attempt += 1
+        first = attempt == 0
+        if self._dropped(seq, attempt):
+            self.counts["dropped"] += 1
+            self._note("drop", seq, attempt)
+            return
+        if first and self.corrupt_every and self.answers % self.corrupt_every == 0:
+            data = bytearray(reply[1])
+            for off, mask in self.corrupt_bytes:
+                data[off % len(data)] ^= mask
+            self.counts["corrupted"] += 1
+            self._note("corrupt", seq, attempt)
+            publish(reply[0], bytes(data))
+            return
+        if first and self.reorder_every and self.answers % self.reorder_every == 0 and self.held is None:
+            self.held = (seq, reply)
+            self.counts["held"] += 1
+            self._note("hold", seq, attempt)
+            return
+        publish(*reply)
+        if self.held is not None and self.held[0] != seq:
+            self._note("release", self.held[0], 0)
+            publish(*self.held[1])
+            self.held = None
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def parse_corrupt_bytes(text: str):
+    """[(offset, mask)] from "OFF[:MASK],..." (mask default 0xFF; offsets may be negative)."""
+    out = []
+    try:
+        for part in text.split(","):
+            off, _, mask = part.partition(":")
+            m = int(mask, 0) if mask else 0xFF
+            if not 1 <= m <= 0xFF:
+                raise ValueError
+            out.append((int(off, 0), m))
+    except ValueError:
+        raise ValueError(f"invalid --corrupt-bytes {text!r} (OFF[:MASK],...; mask 1..0xff)") from None
+    return out
+
+
 # ------------------------------------------------------------------ the plant process
 class PlantProcess:
     """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
 
     nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
+    faults = None  # fault injection on the answers (AnswerFaults), tools/faults.py and tests
 
     def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
                  experiment_id: str, step_us: int):
@@ -126,7 +226,10 @@ class PlantProcess:
         return float(self.yd[k]) if k < len(self.yd) else yd_next(k)
 
     def _send_reply(self):
-        self.bus.publish(*self.reply)
+        if self.faults is not None:
+            self.faults.send(self.bus.publish, self.reply, self.last_seq)
+        else:
+            self.bus.publish(*self.reply)
         self.counts["tx"] += 1
 
     def _new_request(self, seq: int) -> bool:
@@ -256,6 +359,20 @@ def main(argv=None) -> int:
     ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
     ap.add_argument("--nan-at", default=None, metavar="N:K",
                     help="fault injection (tests): the state of iteration N, step K carries y = NaN")
+    ap.add_argument("--drop-prob", type=float, default=0.0, metavar="P",
+                    help="fault injection: drop each answer transmission with probability P, "
+                    "deterministically for a given --drop-seed (the node must re-send)")
+    ap.add_argument("--drop-seed", type=int, default=0, metavar="S", help="seed of --drop-prob")
+    ap.add_argument("--corrupt-every", type=int, default=0, metavar="N",
+                    help="fault injection: the first copy of every N-th answer has bytes flipped")
+    ap.add_argument("--corrupt-bytes", default="-1", metavar="OFF[:MASK],...",
+                    help="byte offsets (negative: from the end) and xor masks of --corrupt-every "
+                    "(default -1:0xff)")
+    ap.add_argument("--reorder-every", type=int, default=0, metavar="N",
+                    help="fault injection: the first copy of every N-th answer is delivered after "
+                    "the next answer")
+    ap.add_argument("--fault-log", default=None, metavar="FILE",
+                    help="JSON lines: the time, kind and seq of every injected fault")
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
@@ -269,6 +386,12 @@ def main(argv=None) -> int:
                 raise ValueError(f"invalid --nan-at {args.nan_at!r} (N:K, both >= 1)")
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
+        faults = AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
+                              parse_corrupt_bytes(args.corrupt_bytes), args.reorder_every,
+                              args.fault_log)
+        if not faults.active():
+            faults.close()
+            faults = None
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except ValueError as exc:
@@ -285,6 +408,7 @@ def main(argv=None) -> int:
     bus = lcm_bus.Bus(url, args.log)
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
     proc.nan_at = nan_at
+    proc.faults = faults
     import signal
 
     def _stop(_sig, _frame):
@@ -306,13 +430,22 @@ def main(argv=None) -> int:
             bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
             if proc.counts["rx"] != before:
                 last_rx = time.monotonic()
+        if proc.stopped and faults is not None:  # answer re-sent STOPs while they come
+            quiet = time.monotonic()
+            while time.monotonic() - quiet < faults.linger_s:
+                before = proc.counts["rx"]
+                bus.handle_timeout(50)
+                if proc.counts["rx"] != before:
+                    quiet = time.monotonic()
     except KeyboardInterrupt:
         code = 5
     finally:
         bus.close()
+        if faults is not None:
+            faults.close()
     if code == 0 and proc.mismatch:
         code = 6
-    c = proc.counts
+    c = dict(proc.counts, **(faults.counts if faults is not None else {}))
     sys.stderr.write(f"tracking plant: exit {code} " + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
     return code
 
