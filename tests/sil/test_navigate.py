@@ -1,0 +1,157 @@
+"""SIL tests of the navigation mode (issue 11): `python -m sil navigate` with navctl-node
+--mode navigate and the mecanum plant over LCM in private namespaces. Learning on the default
+experiment for both laws, no collision on the public 2D scenarios, the safety stop on a
+scenario built to violate the margin, determinism (two runs, identical bits), the report
+section, bad experiments."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from conftest import environment_missing
+from sil import navigate
+from sil.plants import mecanum
+from sil.transport import netns
+from tools.report_nav import build_nav_section, verdict
+
+SCENARIOS_2D = ("concave", "I", "L", "U")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def need_netns():
+    try:
+        netns.unshare_prefix()
+    except netns.NetnsUnavailable as exc:
+        environment_missing(str(exc))
+
+
+def default_exp(**changes) -> dict:
+    raw = json.loads(navigate.DEFAULT_EXPERIMENT.read_text())
+    raw.update(changes)
+    return navigate.effective(raw)
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory, bindir):
+    out = tmp_path_factory.mktemp("nav-default")
+    return out, navigate.run_experiment(default_exp(), out, bindir)
+
+
+def test_default_learns_both_laws(default_run):
+    out, m = default_run
+    assert m["status"] == "done"
+    for law in ("conventional", "exponential"):
+        r = m["laws"][law]
+        assert r["status"] == "done" and r["exit_code"] == 0, r.get("error")
+        assert r["laps_done"] == 20
+        for axis in ("mse_x", "mse_y"):
+            assert r[axis][9] <= 0.1 * r[axis][0], (law, axis, r[axis][0], r[axis][9])
+        assert r["node_mse_agrees"] is True
+        assert r["min_clearance"] > r["margin"]
+        assert r["collision_laps"] == []
+        assert r["plan"]["status"] == "reached"
+        for name in ("node.lcmlog", "plant.lcmlog", "metrics.json", "task.json"):
+            assert (out / law / name).is_file()
+    assert (out / "metrics.json").is_file() and (out / "summary.txt").is_file()
+
+
+def test_report_section(default_run):
+    _, m = default_run
+    text = "\n".join(build_nav_section(m))
+    assert "## Navigation" in text and "| conventional | done |" in text
+    assert verdict(m["laws"]["exponential"]) == "learns"
+    bad = dict(m["laws"]["conventional"], status="collision")
+    assert verdict(bad).startswith("FAILED")
+    assert "**Failure**" in "\n".join(build_nav_section({"laws": {"conventional": bad}}))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS_2D)
+def test_no_collision_public_2d(tmp_path, bindir, scenario):
+    exp = default_exp(scenario=scenario, laps=3, laws=["exponential"])
+    m = navigate.run_experiment(exp, tmp_path, bindir)
+    r = m["laws"]["exponential"]
+    assert r["status"] == "done", r.get("error")
+    assert r["collision_laps"] == [] and r["min_clearance"] > 0.1
+    assert all(c > 0.1 for c in r["min_clearance_per_lap"])
+
+
+def test_safety_stop(tmp_path, bindir):
+    """A path that passes ~0.37 m from an obstacle, with a 0.5 m margin: the first lap stops."""
+    scn = {"name": "tight", "dim": 2, "start": [4, 4], "goal": [10, 10], "points": [[7.3, 6.8]],
+           "planner": {"kappa": 15, "beta": 0.05, "Po": 0.6, "step": 0.2, "J": 600, "alpha": 0.3}}
+    path = tmp_path / "tight.json"
+    path.write_text(json.dumps(scn))
+    exp = default_exp(scenario=str(path), laps=3, margin=0.5, laws=["conventional"])
+    m = navigate.run_experiment(exp, tmp_path / "run", bindir)
+    r = m["laws"]["conventional"]
+    assert m["status"] == "safety_stop" and r["exit_code"] == 7 and r["safety_stop"]
+    assert r["laps"][0]["status"] == "safety_stop"
+    assert r["laps"][0]["min_clearance"] < 0.5
+    assert r["safe_commands"] and r["safe_commands"][0]["status"] == 1
+    assert r["laps_done"] == 0
+
+
+def test_deterministic(tmp_path, bindir):
+    exp = default_exp(laps=4)
+    a = navigate.run_experiment(exp, tmp_path / "a", bindir)
+    b = navigate.run_experiment(exp, tmp_path / "b", bindir)
+    for law in ("conventional", "exponential"):
+        ra, rb = a["laws"][law], b["laws"][law]
+        for key in ("mse_x", "mse_y", "max_abs_e_x", "max_abs_e_y", "min_clearance_per_lap"):
+            assert [float(v).hex() for v in ra[key]] == [float(v).hex() for v in rb[key]]
+        assert ra["trajectories"] == rb["trajectories"]
+        assert ra["plan"]["path"] == rb["plan"]["path"]
+
+
+def test_plant_model_deterministic_and_documented():
+    p = mecanum.plant_params({})
+    assert p == mecanum.DEFAULTS
+    runs = []
+    for _ in range(2):
+        r = mecanum.Mecanum(p, [4.0, 4.0])
+        for k in range(50):
+            r.step([4.0 + 0.02 * k, 4.0 - 0.01 * k])
+        runs.append((r.x, r.v))
+    assert runs[0] == runs[1]
+    # dead zone + stiction: a tiny setpoint offset does not move the robot
+    r = mecanum.Mecanum(p, [0.0, 0.0])
+    r.step([0.01, 0.0])
+    assert r.x == [0.0, 0.0]
+    # the payload arrives from payload_lap on
+    r.reset(p["payload_lap"])
+    assert r.mass() == p["m0"] + p["dm"]
+    with pytest.raises(ValueError):
+        mecanum.plant_params({"nope": 1})
+
+
+def test_bad_experiment(tmp_path, bindir):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"lapz": 3}))
+    p = subprocess.run([sys.executable, "-m", "sil", "navigate", str(bad), "--bin", str(bindir)],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "lapz" in p.stderr
+    with pytest.raises(navigate.NavError):
+        navigate.effective({"plant": {"kp": -1}})
+    with pytest.raises(navigate.NavError):
+        navigate.effective({"laws": ["fuzzy"]})
+
+
+def test_cli_run_and_node_options(tmp_path, bindir):
+    p = subprocess.run([sys.executable, "-m", "sil", "navigate", "--laps", "2", "--out",
+                        str(tmp_path / "cli"), "--bin", str(bindir), "--quiet"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.count("status done") == 2
+    m = json.loads((tmp_path / "cli" / "metrics.json").read_text())
+    assert m["laws"]["exponential"]["laps_done"] == 2
+    node = str(bindir / "navctl-node")
+    h = subprocess.run([node, "--mode", "navigate", "--help"], capture_output=True, text=True)
+    assert h.returncode == 0 and "--u-max" in h.stdout and "7 safety stop" in h.stdout
+    task = tmp_path / "cli" / "exponential" / "task.json"
+    for bad in (["--laps", "0"], ["--u-max", "-1"], ["--margin", "nan"], ["--profile", "x"],
+                ["--bogus", "1"]):
+        r = subprocess.run([node, "--mode", "navigate", "--task", str(task), "--method", "exp_vt"] + bad,
+                           capture_output=True, text=True)
+        assert r.returncode == 2, (bad, r.stderr)
