@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "can_port.h"
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
@@ -21,12 +22,15 @@
 
 static node_t g_node; /* ~33 kB: static storage, owned by this port */
 static node_ext_t g_ext; /* real-time mode and learned-state options (node_ext.h) */
+static can_port_t g_can; /* --transport can: the SocketCAN port (can_port.h) */
 
 typedef struct {
     const char *url;
     const char *log_path;
     const char *experiment_id;
     int quiet;
+    int can;              /* --transport can */
+    const char *ifname;   /* --ifname (default vcan0) */
     char config_text[512];
 } node_opts_t;
 
@@ -36,7 +40,7 @@ static void usage(FILE *f)
         "usage: navctl-node [--mode track] [options]   (options in any order; --name=value also works)\n"
         "       navctl-node --mode plan --task FILE --method M [options]   (see --mode plan --help)\n"
         "Runs the ILC-MFAC tracker (or, with --mode plan, the APF planner) as a node in lockstep\n"
-        "with a plant process over LCM.\n"
+        "with a plant process over LCM (or, with --transport can, CAN FD frames over SocketCAN).\n"
         "tracker (same as navctl-track):\n"
         "  --law conventional|exponential   control law (default conventional)\n"
         "  --alpha A --eta E --rho R --lambda L --mu M --beta B --phi1 P --eps X\n"
@@ -47,7 +51,11 @@ static void usage(FILE *f)
         "protocol and transport:\n"
         "  --lcm-url URL                    LCM URL (default %s; udpm only in a\n"
         "                                   private network namespace)\n"
-        "  --log FILE                       the node's own LCM event log (every message in and out)\n"
+        "  --transport lcm|can              the plant's bus (default lcm); can: CAN FD frames of\n"
+        "                                   msgs/navctl.dbc on a SocketCAN interface\n"
+        "  --ifname NAME                    the CAN FD interface for --transport can (default vcan0)\n"
+        "  --log FILE                       the node's own log of every message in and out (LCM\n"
+        "                                   event log; candump -L format with --transport can)\n"
         "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
         "  --timeout-ms N                   plant lost after N ms without an answer (default 5000)\n"
         "  --experiment-id ID               experiment identity, part of the hashed configuration\n"
@@ -155,7 +163,7 @@ int main(int argc, char **argv)
     cfg.seq0 = 1u;
     cfg.resend_us = 200000;
     cfg.timeout_us = 5000000;
-    node_opts_t o = { NULL, NULL, "", 0, { 0 } };
+    node_opts_t o = { NULL, NULL, "", 0, 0, "vcan0", { 0 } };
     node_ext_init(&g_ext);
 
     struct { const char *name; navctl_real_t *dst; } reals[] = {
@@ -221,6 +229,14 @@ int main(int argc, char **argv)
         } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--log");
             o.log_path = v;
+        } else if ((r = cli_opt(argc, argv, &i, "--transport", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--transport");
+            if (strcmp(v, "lcm") != 0 && strcmp(v, "can") != 0) return bad("invalid --transport (lcm|can)", v);
+            o.can = strcmp(v, "can") == 0;
+        } else if ((r = cli_opt(argc, argv, &i, "--ifname", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--ifname");
+            if (v[0] == '\0' || strlen(v) >= CAN_PORT_IFNAME_MAX) return bad("invalid --ifname (1..15 characters)", v);
+            o.ifname = v;
         } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--experiment-id");
             if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
@@ -250,22 +266,46 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
         return NODE_EXIT_USAGE;
     }
+    if (o.can && g_ext.rt.period_us > 0)
+        return bad("--period-us (real-time mode) is not available with --transport can (lockstep only)", NULL);
     const int ext_rc = node_ext_prepare(&g_ext, &g_node); /* learned state: before the loop */
     if (ext_rc != 0) return ext_rc;
 
-    if (!lcm_port_open("navctl-node", o.url, o.log_path)) {
-        lcm_port_close();
-        return NODE_EXIT_TRANSPORT;
-    }
     node_transport_t tp;
-    lcm_port_transport(&tp);
-    node_ext_transport(&g_ext, &tp, lcm_port_pump_now); /* real-time mode wraps it */
-    int code = node_run(&g_node, &tp, on_event, &o);
-    if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
-    const lcm_port_stats_t ps = lcm_port_stats();
-    if (!lcm_port_close()) {
-        fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
-        if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
+    int code;
+    lcm_port_stats_t ps = { 0u, 0u };
+    if (o.can) {
+        can_port_handle_signals();
+        if (can_port_open(&g_can, "navctl-node", o.ifname, CAN_ROLE_NODE, o.log_path) != 0)
+            return NODE_EXIT_TRANSPORT;
+        can_port_transport(&g_can, &tp);
+        code = node_run(&g_node, &tp, on_event, &o);
+        if (can_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
+        const can_port_stats_t cs = g_can.stats;
+        if (can_port_close(&g_can) != 0) {
+            fprintf(stderr, "navctl-node: the CAN log %s is incomplete\n", o.log_path);
+            if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
+        }
+        ps.rx_dropped = cs.rx_dropped;
+        printf("can %s rx_frames %" PRIu32 " tx_frames %" PRIu32 " rx_inputs %" PRIu32 " malformed %"
+               PRIu32 " crc_errors %" PRIu32 " unknown_id %" PRIu32 " error_frames %" PRIu32
+               " enobufs %" PRIu32 " rx_dropped %" PRIu32 "\n", o.ifname, cs.rx_frames, cs.tx_frames,
+               cs.rx_inputs, cs.malformed, cs.crc_errors, cs.unknown_id, cs.error_frames, cs.enobufs,
+               cs.rx_dropped);
+    } else {
+        if (!lcm_port_open("navctl-node", o.url, o.log_path)) {
+            lcm_port_close();
+            return NODE_EXIT_TRANSPORT;
+        }
+        lcm_port_transport(&tp);
+        node_ext_transport(&g_ext, &tp, lcm_port_pump_now); /* real-time mode wraps it */
+        code = node_run(&g_node, &tp, on_event, &o);
+        if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
+        ps = lcm_port_stats();
+        if (!lcm_port_close()) {
+            fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
+            if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
+        }
     }
     code = node_ext_finish(&g_ext, &g_node, code); /* real-time report, --save-state */
 
