@@ -21,8 +21,8 @@ CAN_SRC_DIR := firmware/ports/linux/can
 CAN_CPPFLAGS := -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
 
 CAN_GEN_OBJ := $(HOST)/obj/gen/can/navctl_can.o
-CAN_FRAMES_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o
-CAN_PORT_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o
+CAN_FRAMES_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o $(HOST)/obj/$(CAN_SRC_DIR)/can_plan_frames.o
+CAN_PORT_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o $(HOST)/obj/$(CAN_SRC_DIR)/can_plan_port.o
 CAN_FRAMES_ALL := $(CAN_GEN_OBJ) $(CAN_FRAMES_OBJ)
 # what a Linux program that speaks CAN links (the node, the CAN test programs)
 CAN_OBJ := $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
@@ -110,3 +110,16 @@ test-can: all can can-vm
 $(HOST)/bin/navctl-node: $(CAN_OBJ)
 $(HOST)/obj/firmware/ports/linux/node/%.o: CPPFLAGS_COMMON += $(CAN_CPPFLAGS)
 $(HOST)/obj/firmware/ports/linux/node/node_main.o: | $(CAN_GEN_C)
+
+# the C twin of the tracking plant over CAN (sil/plants/can): plant arithmetic, frame layer and
+# SocketCAN port only (never the firmware's loop or core); the CAN bench and --plant-impl c
+CAN_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant-can
+all: $(CAN_PLANT_BIN)
+$(HOST)/obj/sil/plants/can/%.o: sil/plants/can/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+$(CAN_PLANT_BIN): $(HOST)/obj/sil/plants/can/tracking_plant_can.o $(HOST)/obj/sil/plants/tracking_plant.o \
+                  $(HOST)/obj/gen/can/navctl_can.o $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o \
+                  $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $^ -lm -o $@

@@ -13,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "can_plan_port.h"
+#include "can_port.h"
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
@@ -20,6 +22,8 @@
 #include "scenario.h"
 
 static node_plan_t g_plan; /* ~7 kB: static storage, owned by this port */
+static can_port_t g_can; /* --transport can */
+static can_plan_port_t g_can_plan; /* its planner framing (~6.5 kB) */
 
 #define MAX_SETS 64
 
@@ -32,6 +36,8 @@ typedef struct {
     const char *sets[MAX_SETS];
     int n_sets;
     int quiet;
+    int can;              /* --transport can */
+    const char *ifname;   /* --ifname (default vcan0) */
     char config_text[512];
 } plan_opts_t;
 
@@ -39,7 +45,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
         "usage: navctl-node --mode plan --task FILE --method M [options]   (any order)\n"
-        "Runs the APF planner as a node in lockstep with a robot plant process over LCM.\n"
+        "Runs the APF planner as a node in lockstep with a robot plant process over LCM (or,\n"
+        "with --transport can, CAN FD frames over SocketCAN).\n"
         "The node plans from the positions and sources the plant reports; it is not given the\n"
         "obstacles.\n"
         "planner:\n"
@@ -51,7 +58,11 @@ static void usage(FILE *f)
         "protocol and transport:\n"
         "  --lcm-url URL                    LCM URL (default %s; udpm only in a\n"
         "                                   private network namespace)\n"
-        "  --log FILE                       the node's own LCM event log (every message in and out)\n"
+        "  --transport lcm|can              the plant's bus (default lcm); can: CAN FD frames of\n"
+        "                                   msgs/navctl.dbc on a SocketCAN interface\n"
+        "  --ifname NAME                    the CAN FD interface for --transport can (default vcan0)\n"
+        "  --log FILE                       the node's own log of every message in and out (LCM\n"
+        "                                   event log; candump -L format with --transport can)\n"
         "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
         "  --timeout-ms N                   plant lost after N ms without an answer (default 5000)\n"
         "  --experiment-id ID               experiment identity, part of the hashed configuration\n"
@@ -198,6 +209,7 @@ int node_plan_main(int argc, char **argv)
     cfg.timeout_us = 5000000;
     static plan_opts_t o; /* zeroed; config_text is large */
     o.experiment_id = "";
+    o.ifname = "vcan0";
 
     for (int i = 1; i < argc; ++i) {
         const char *v = NULL;
@@ -237,6 +249,14 @@ int node_plan_main(int argc, char **argv)
         } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--log");
             o.log_path = v;
+        } else if ((r = cli_opt(argc, argv, &i, "--transport", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--transport");
+            if (strcmp(v, "lcm") != 0 && strcmp(v, "can") != 0) return bad("invalid --transport (lcm|can)", v);
+            o.can = strcmp(v, "can") == 0;
+        } else if ((r = cli_opt(argc, argv, &i, "--ifname", &v)) != 0) {
+            if (r < 0) return bad("missing value for", "--ifname");
+            if (v[0] == '\0' || strlen(v) >= CAN_PORT_IFNAME_MAX) return bad("invalid --ifname (1..15 characters)", v);
+            o.ifname = v;
         } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--experiment-id");
             if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
@@ -268,18 +288,41 @@ int node_plan_main(int argc, char **argv)
         return NODE_EXIT_USAGE;
     }
 
-    if (!lcm_port_open_plan("navctl-node", o.url, o.log_path)) {
-        lcm_port_close();
-        return NODE_EXIT_TRANSPORT;
-    }
     node_plan_transport_t tp;
-    lcm_port_plan_transport(&tp);
-    int code = node_plan_run(&g_plan, &tp, on_event, &o);
-    if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command (hold) sent\n");
-    const lcm_port_stats_t ps = lcm_port_stats();
-    if (!lcm_port_close()) {
-        fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
-        if (code == NODE_EXIT_DONE || code == NODE_EXIT_UNREACHED) code = NODE_EXIT_TRANSPORT;
+    int code;
+    lcm_port_stats_t ps = { 0u, 0u };
+    if (o.can) {
+        can_port_handle_signals();
+        if (can_port_open(&g_can, "navctl-node", o.ifname, CAN_ROLE_NODE, o.log_path) != 0)
+            return NODE_EXIT_TRANSPORT;
+        can_plan_port_init(&g_can_plan, &g_can);
+        can_plan_port_transport(&g_can_plan, &tp);
+        code = node_plan_run(&g_plan, &tp, on_event, &o);
+        if (can_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command (hold) sent\n");
+        const can_port_stats_t cs = g_can.stats;
+        if (can_port_close(&g_can) != 0) {
+            fprintf(stderr, "navctl-node: the CAN log %s is incomplete\n", o.log_path);
+            if (code == NODE_EXIT_DONE || code == NODE_EXIT_UNREACHED) code = NODE_EXIT_TRANSPORT;
+        }
+        ps.rx_dropped = cs.rx_dropped;
+        printf("can %s rx_frames %" PRIu32 " tx_frames %" PRIu32 " rx_inputs %" PRIu32 " malformed %"
+               PRIu32 " crc_errors %" PRIu32 " unknown_id %" PRIu32 " error_frames %" PRIu32
+               " enobufs %" PRIu32 " rx_dropped %" PRIu32 " stray %" PRIu32 "\n", o.ifname,
+               cs.rx_frames, cs.tx_frames, cs.rx_inputs, cs.malformed, cs.crc_errors, cs.unknown_id,
+               cs.error_frames, cs.enobufs, cs.rx_dropped, g_can_plan.rx.stray);
+    } else {
+        if (!lcm_port_open_plan("navctl-node", o.url, o.log_path)) {
+            lcm_port_close();
+            return NODE_EXIT_TRANSPORT;
+        }
+        lcm_port_plan_transport(&tp);
+        code = node_plan_run(&g_plan, &tp, on_event, &o);
+        if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command (hold) sent\n");
+        ps = lcm_port_stats();
+        if (!lcm_port_close()) {
+            fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
+            if (code == NODE_EXIT_DONE || code == NODE_EXIT_UNREACHED) code = NODE_EXIT_TRANSPORT;
+        }
     }
 
     node_plan_result_t res;
