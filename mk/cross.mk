@@ -91,12 +91,15 @@ X_MATHDEF_nmath := -DNAVCTL_PORTABLE_MATH
 X_PLANTDEF_libm :=
 X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
 
-X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST)
+X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST) \
+         -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
 
 # ---------------------------------------------------------------- sources
 X_CORE_SRC := $(wildcard firmware/core/*.c)
 X_LOOP_SRC := $(wildcard firmware/loop/*.c)
-X_PORT_SRC := $(wildcard $(XPORT)/*.c)
+# the CAN frames of msgs/navctl.dbc: the OS-free frame layer of the Linux port and the codec
+# cantools generates (mk/can.mk), shared with the SocketCAN port
+X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(CAN_SRC_DIR)/can_frames.c $(CAN_GEN_C)
 X_PLANT_SRC := sil/plants/tracking_plant.c
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
@@ -245,6 +248,9 @@ $(XB)/$(1)/size/obj/%.o: %.c
 X_SIZE_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC) $$(X_SIZE_SRC))
 endef
 $(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
+
+# the generated codec's header comes first
+$(foreach t,$(X_TARGETS),$(foreach d,$(X_MATHS) bench,$(call obj,$(XB)/$(t)/$(d),$(X_PORT_SRC) $(X_SELF_SRC) $(X_BENCH_SRC)))): | $(CAN_GEN_C)
 
 X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf))
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
