@@ -117,7 +117,8 @@ def _launch(run_dir: pathlib.Path, procs: list) -> tuple:
     return node_rc, plant_rc, error
 
 
-def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str) -> dict:
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str,
+            log_name: str = "node.lcmlog") -> dict:
     """The run from the node's log: the node's reported metrics (planner_result_t), the path
     (positions the plant reported, the goal when reached), and the same metrics recomputed in
     Python (tools/pathmetrics.py) from the logged path and clearances."""
@@ -126,7 +127,7 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str) -> d
         sys.path.insert(0, str(ROOT))
     from tools.logs import read_plan_log
     from tools.pathmetrics import path_metrics
-    log = run_dir / "node.lcmlog"
+    log = run_dir / log_name
     if not log.is_file():
         return {"log": None, "python": None}
     lg = read_plan_log(log, bin_dir, goal=scn.goal)
@@ -196,7 +197,17 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     t0 = time.monotonic()
     node_rc, plant_rc, error = _launch(run_dir, procs)
     wall = time.monotonic() - t0
-    an = analyse(run_dir, bin_dir, scn, method)
+    return finish_scenario(scn, method, run_dir, bin_dir, config, exp_id, node_rc, plant_rc, error,
+                           wall, plant_impl)
+
+
+def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Path, config: dict,
+                    exp_id: str, node_rc, plant_rc, error, wall: float, plant_impl: str,
+                    log_name: str = "node.lcmlog") -> dict:
+    """The metrics of a finished run from the node's log run_dir/log_name (an LCM log, or a
+    candump log of a CAN run), written to metrics.json and summary.txt; returned with the
+    summary line."""
+    an = analyse(run_dir, bin_dir, scn, method, log_name)
     lg, py = an["log"], an["python"]
     node_res = lg["result"] if lg else None
     base = node_res if node_res is not None else py
@@ -270,6 +281,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--method", required=True, help="traditional|gnron|conv_vt|exp_vt")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override a planner key of the file (repeatable; as navctl-plan)")
+    ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
+                    help="lcm (default: a private network namespace) or can: CAN FD frames on a "
+                    "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
+    ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
@@ -313,6 +328,19 @@ def main(argv: list) -> int:
                          "(run make)\n")
         return 2
     run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-"))
+    if args.transport == "can":
+        from sil import can_sil
+        from sil.transport.vm import VmError
+        if args.sense_radius is not None:
+            sys.stderr.write("sil plan: --sense-radius is not available with --transport can\n")
+            return 2
+        try:
+            m = can_sil.run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
+                                     ifname=args.ifname)[0]
+        except VmError as exc:
+            sys.stderr.write(f"sil plan: {exc}\n")
+            return 5
+        return _report(args, scn, m)
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
@@ -320,6 +348,11 @@ def main(argv: list) -> int:
         return 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
                      args.resend_ms, args.timeout_ms, args.sense_radius)
+    return _report(args, scn, m)
+
+
+def _report(args, scn, m: dict) -> int:
+    """Prints a finished run (as the options ask) and returns the node's exit code."""
     if m.get("error"):
         sys.stderr.write(f"sil plan: {m['error']}\n")
     if m["python_metrics_agree"] is False:
@@ -331,7 +364,7 @@ def main(argv: list) -> int:
         else:
             pathlib.Path(args.json).write_text(text)
     if not args.quiet and args.json != "-":
-        print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over LCM)")
+        print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over {args.transport.upper()})")
         print(f"  length {m['length']}  min_dist {m['min_dist']}  turns(>{m['turn_deg']:g} deg) "
               f"{m['turns']}  Q {m['Q']}  virtual targets {m['n_vt']}")
     if args.json != "-":

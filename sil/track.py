@@ -298,7 +298,15 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
         error = str(exc)
         node_rc = 5
     wall = time.monotonic() - t0
-    res = analyse(run_dir, bin_dir, exp["K"])
+    return finish_experiment(exp, run_dir, bin_dir, exp_id, node_rc, plant_rc, error, wall)
+
+
+def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, exp_id: str,
+                      node_rc, plant_rc, error, wall: float, res: Optional[dict] = None) -> dict:
+    """The metrics of a finished run (res: analyse()'s dict, default: analyse the node's LCM
+    log), written to metrics.json and summary.txt; returned with the summary line."""
+    if res is None:
+        res = analyse(run_dir, bin_dir, exp["K"])
     status = STATUS.get(node_rc, "error")
     steps = len(res["mse"]) * exp["K"]
     metrics = {
@@ -352,6 +360,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--cpu", dest="cpu", type=int, help="pin the node to this CPU")
     ap.add_argument("--save-state", dest="save_state", help="save the learned state at the end")
     ap.add_argument("--load-state", dest="load_state", help="start from a saved learned state")
+    ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
+                    help="lcm (default: a private network namespace) or can: CAN FD frames on a "
+                    "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
+    ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--csv", help="also write iteration,mse,max_abs_e (as navctl-track --csv)")
     ap.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -380,19 +392,31 @@ def main(argv: list) -> int:
                          f"{bin_dir} (run make)\n")
         return 2
     run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-"))
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        sys.stderr.write(f"sil track: {exc}\n")
-        return 5
-    m = run_experiment(exp, run_dir, bin_dir)
+    if args.transport == "can":
+        if exp["period_us"]:
+            sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
+            return 2
+        from sil import can_sil
+        from sil.transport.vm import VmError
+        try:
+            m = can_sil.run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname)[0]
+        except VmError as exc:
+            sys.stderr.write(f"sil track: {exc}\n")
+            return 5
+    else:
+        try:
+            netns.unshare_prefix()
+        except netns.NetnsUnavailable as exc:
+            sys.stderr.write(f"sil track: {exc}\n")
+            return 5
+        m = run_experiment(exp, run_dir, bin_dir)
     if m.get("error"):
         sys.stderr.write(f"sil track: {m['error']}\n")
     node_err = (run_dir / "node.err")
     if m["exit_code"] != 0 and node_err.is_file() and node_err.read_text().strip():
         sys.stderr.write(node_err.read_text())
     if not args.quiet:
-        print(f"# law {exp['law']} alpha {exp['alpha']!r} K {exp['K']} plant {exp['plant_impl']} (SIL over LCM)")
+        print(f"# law {exp['law']} alpha {exp['alpha']!r} K {exp['K']} plant {exp['plant_impl']} (SIL over {args.transport.upper()})")
         print(f"{'iteration':>9s}  {'mse':24s}  {'max_abs_e':24s}")
         for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
             print(f"{n:9d}  {a!r:24s}  {b!r:24s}")

@@ -12,6 +12,7 @@ generated LCM types (sil.transport.lcm_bus.types).
     t[n]["y"], t[n]["yd"], t[n]["u"]   # iteration n: y[1..K+1], yd[1..K+1] (yd[k] is the
                                         # reference sent with y[k-1]; yd[1] = nan), u[1..K]
 
+A candump log of a CAN run (node.candump, bus.candump; tools/candump.py) is read the same way.
 Each request and each answer counts once (the first copy by sequence number: re-sends and
 duplicate answers carry the same bytes); payloads whose size is not the type's are skipped
 (the node judges them malformed and ignores them too).
@@ -31,13 +32,19 @@ if str(ROOT) not in sys.path:
 
 from sil.plants.robot import CH_PLAN_CMD, CH_PLAN_RESULT, CH_PLAN_STATE  # noqa: E402
 from sil.transport import lcm_bus  # noqa: E402
+from tools import candump  # noqa: E402
 
 PLAN_STATUS = {1: "reached", 2: "stuck", 3: "max_steps"}
 
 
 def events(path, channels: Optional[Iterable[str]] = None) -> Iterator[Tuple[str, bytes, int]]:
     """(channel, payload, timestamp_us) of every event of an LCM log in order (optionally only
-    those on `channels`; LCM_SELF_TEST and other channels are then left out)."""
+    those on `channels`; LCM_SELF_TEST and other channels are then left out). A candump log
+    (*.candump, tools/candump.py) gives one event per complete message, with an empty payload."""
+    if candump.is_candump(path):
+        for ch, _msg, ts in candump.messages(path, channels=channels):
+            yield ch, b"", int(ts * 1e6)
+        return
     yield from lcm_bus.read_log(path, set(channels) if channels is not None else None)
 
 
@@ -55,6 +62,13 @@ def _sizes(m) -> Dict[str, int]:
 def _decoded(path, m, channels) -> Iterator[Tuple[str, object, bool]]:
     """(channel, message, first) for every well-sized, decodable event on channels; first is
     False for a repeated (channel, seq) (a re-send or a duplicate answer)."""
+    if candump.is_candump(path):
+        seen_c = set()
+        for ch, msg, _ts in candump.messages(path, channels=channels):
+            key = (ch, msg.seq)
+            yield ch, msg, key not in seen_c
+            seen_c.add(key)
+        return
     size = _sizes(m)
     decoders = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
                 lcm_bus.CH_TRACK_STATE: m.tracker_state_t, lcm_bus.CH_TRACK_CMD: m.tracker_command_t,

@@ -1,0 +1,280 @@
+"""Many CAN SIL runs in one VM boot: the host writes a job list, boots the CAN VM once
+(sil/transport/vm.py), and inside the guest ONE Python process (this module's `run`) serves
+every job in a row: for each it starts candump (the bus log), starts the node, and plays the
+plant itself (sil/plants/tracking_can.CanPlant or sil/plants/robot_can.RobotCanPlant) until
+the node exits. Python starts once (under emulation over 9p that takes 30-60 s); a job then
+costs only its frames.
+
+Job (a dict, JSON):
+    {"name": "...", "kind": "track" | "plan", "run_dir": DIR, "node_argv": [...],
+     "plant": {track: "a_k", "plant", "K", "iterations", "experiment_id", "step_us";
+               plan: "scenario", "overrides", "sense_radius", "experiment_id", "step_us"},
+     "faults": {"drop_frames": [i, ...],   # drop the plant's i-th sent frame (0-based)
+                "drop_after": N,           # drop every frame the plant sends after N frames
+                "ifdown_after": N},        # after N sent frames: ip link set IF down
+     "inject": [{"after_rx": N, "cmd": "cansend vcan0 ..."}],   # shell commands while it runs
+     "plant_argv": [...],     # instead of the Python plant: a plant program (the C twin
+                              # navctl-tracking-plant-can), started first, waited for
+
+     "node_timeout_s": 600}
+Each run folder receives node.out/.err (the node's output), node.candump (the node's own
+log), plant.candump, bus.candump (candump -L -r 8388608 IF), plant.err (counts) and exit.json
+({"node": rc, "plant": rc, "seconds": s, "plant_counts": {...}}).
+
+Host:  results = run_jobs(jobs, build_dir, work_dir, rwdirs=[...])
+Guest: python -m sil.transport.can_batch run JOBS.json
+"""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+class FaultBus:
+    """A CanBus whose send applies the job's frame faults (counted in .dropped)."""
+
+    def __init__(self, bus, faults: dict, ifname: str):
+        self.bus = bus
+        self.drop = set(faults.get("drop_frames", ()))
+        self.drop_after = faults.get("drop_after")
+        self.ifdown_after = faults.get("ifdown_after")
+        self.ifname = ifname
+        self.sent = 0
+        self.dropped = 0
+        self.ifdown = False
+
+    def send(self, frame_id: int, data: bytes) -> None:
+        i = self.sent
+        self.sent += 1
+        if self.ifdown_after is not None and i >= self.ifdown_after and not self.ifdown:
+            subprocess.run(["ip", "link", "set", self.ifname, "down"], check=False)
+            self.ifdown = True
+        if i in self.drop or (self.drop_after is not None and i >= self.drop_after):
+            self.dropped += 1
+            return
+        try:
+            self.bus.send(frame_id, data)
+        except OSError:
+            if not self.ifdown:
+                raise
+            self.dropped += 1  # the interface is down on purpose
+
+    def recv(self, timeout: float):
+        return self.bus.recv(timeout)
+
+
+def _plant(job: dict, bus, codec):
+    p = job["plant"]
+    if job["kind"] == "track":
+        from sil.plants.tracking import TrackingPlant
+        from sil.plants.tracking_can import CanPlant
+        return CanPlant(bus, codec, TrackingPlant(p.get("a_k", "paper"), p.get("plant", "paper")),
+                        int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
+                        int(p.get("step_us", 1000)))
+    from sil import scenario as scenario_mod
+    from sil.plants.robot import Robot
+    from sil.plants.robot_can import RobotCanPlant
+    scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
+    radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
+    return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
+                         int(p.get("step_us", 1000)))
+
+
+def run_job(job: dict, ifname: str, codec) -> dict:
+    """Runs one job in the guest (see the module text); returns its exit.json."""
+    from sil.transport import can_bus as cb
+    run_dir = pathlib.Path(job["run_dir"])
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for n in ("exit.json", "node.candump", "plant.candump", "bus.candump"):
+        (run_dir / n).unlink(missing_ok=True)
+    subprocess.run(["ip", "link", "set", ifname, "up"], check=False)
+    t0 = time.monotonic()
+    bus_log = open(run_dir / "bus.candump", "w")
+    # line-buffered: candump ends by a signal, and a block-buffered tail would be lost
+    cd = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", "8388608", ifname], stdout=bus_log,
+                          stderr=subprocess.DEVNULL)
+    if job.get("plant_argv"):
+        return _run_external(job, run_dir, ifname, cd, bus_log, t0)
+    raw = cb.CanBus(ifname, str(run_dir / "plant.candump"))
+    bus = FaultBus(raw, job.get("faults", {}), ifname)
+    plant_rc = 0
+    node_rc = None
+    node = None
+    try:
+        plant = _plant(job, bus, codec)
+        time.sleep(0.3)  # candump is listening
+        with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
+            node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
+                                    stdin=subprocess.DEVNULL)
+            injects = sorted(job.get("inject", []), key=lambda x: x["after_rx"])
+            deadline = time.monotonic() + float(job.get("node_timeout_s", 600))
+            while True:
+                rc = node.poll()
+                if rc is not None:
+                    node_rc = rc
+                    break
+                if time.monotonic() > deadline:
+                    node.send_signal(signal.SIGTERM)
+                    node_rc = node.wait()
+                    plant_rc = 4
+                    break
+                try:
+                    fr = bus.recv(0.05)
+                except OSError:
+                    fr = None
+                    if not bus.ifdown:
+                        plant_rc = 5
+                if fr is not None:
+                    plant.on_frame(*fr)
+                while injects and plant.counts["rx"] >= injects[0]["after_rx"]:
+                    cmd = injects.pop(0)["cmd"]
+                    subprocess.run(cmd, shell=True, check=False)
+        if plant_rc == 0 and plant.mismatch:
+            plant_rc = 6
+        elif plant_rc == 0 and not plant.stopped:
+            plant_rc = 4  # the node ended without STOP reaching the plant
+        counts = dict(plant.counts, dropped=bus.dropped, sent_frames=bus.sent)
+    except Exception as exc:  # noqa: BLE001 - reported in exit.json, the next job runs
+        counts = {"error": repr(exc)}
+        plant_rc = 5
+        if node is not None and node.poll() is None:
+            node.kill()
+            node_rc = node.wait()
+    finally:
+        raw.close()
+        _stop_candump(cd, bus_log)
+        subprocess.run(["ip", "link", "set", ifname, "up"], check=False)
+    res = {"node": node_rc, "plant": plant_rc, "seconds": time.monotonic() - t0,
+           "plant_counts": counts}
+    (run_dir / "plant.err").write_text("plant (CAN): exit %s %s\n" % (
+        plant_rc, " ".join(f"{k} {v}" for k, v in counts.items())))
+    (run_dir / "exit.json").write_text(json.dumps(res) + "\n")
+    return res
+
+
+def _stop_candump(cd, bus_log) -> None:
+    time.sleep(0.5)  # candump has read the node's last frames
+    cd.send_signal(signal.SIGINT)
+    try:
+        cd.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        cd.kill()
+    bus_log.close()
+
+
+def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0: float) -> dict:
+    """A job whose plant is a program (plant_argv): plant first (its ready file), then node."""
+    ready = run_dir / "plant.ready"
+    ready.unlink(missing_ok=True)
+    argv = list(job["plant_argv"]) + ["--ready-file", str(ready)]
+    node_rc = plant_rc = None
+    with open(run_dir / "plant.out", "w") as pout, open(run_dir / "plant.err", "w") as perr:
+        plant = subprocess.Popen(argv, stdout=pout, stderr=perr, stdin=subprocess.DEVNULL)
+        for _ in range(600):
+            if ready.exists() or plant.poll() is not None:
+                break
+            time.sleep(0.05)
+        time.sleep(0.2)
+        with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
+            node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
+                                    stdin=subprocess.DEVNULL)
+            try:
+                node_rc = node.wait(timeout=float(job.get("node_timeout_s", 600)))
+            except subprocess.TimeoutExpired:
+                node.send_signal(signal.SIGTERM)
+                node_rc = node.wait()
+        try:
+            plant_rc = plant.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            plant.send_signal(signal.SIGTERM)
+            plant_rc = plant.wait()
+    _stop_candump(cd, bus_log)
+    res = {"node": node_rc, "plant": plant_rc, "seconds": time.monotonic() - t0,
+           "plant_counts": {"plant_err": (run_dir / "plant.err").read_text(errors="replace").strip()}}
+    (run_dir / "exit.json").write_text(json.dumps(res) + "\n")
+    return res
+
+
+def guest_main(jobs_path: str) -> int:
+    """The guest side: every job of the file in a row."""
+    from sil.transport import can_bus as cb
+    spec = json.loads(pathlib.Path(jobs_path).read_text())
+    ifname = spec.get("ifname", "vcan0")
+    codec = cb.Codec()
+    print(f"can_batch: {len(spec['jobs'])} jobs", flush=True)
+    for i, job in enumerate(spec["jobs"]):
+        r = run_job(job, ifname, codec)
+        print(f"can_batch: [{i + 1}/{len(spec['jobs'])}] {job.get('name', '')}: node {r['node']} "
+              f"plant {r['plant']} {r['seconds']:.1f} s", flush=True)
+    return 0
+
+
+def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
+             timeout: float = 3600.0, before: str = "") -> dict:
+    """Host side: boots the CAN VM once and runs every job inside (in order). work_dir (a
+    host folder, writable from the guest) gets jobs.json and the guest's output. Returns
+    {"boot": VmResult, "results": [exit.json dicts or None], "output": text}. Raises
+    sil.transport.vm.VmError when the VM is not prepared. `before`: a shell command run in the
+    guest first (e.g. start a C program)."""
+    from sil.transport.vm import CanVm
+    work = pathlib.Path(work_dir).resolve()
+    work.mkdir(parents=True, exist_ok=True)
+    jobs_file = work / "can_jobs.json"
+    jobs_file.write_text(json.dumps({"ifname": ifname, "jobs": jobs}, indent=1) + "\n")
+    dirs = {work}
+    for j in jobs:
+        pathlib.Path(j["run_dir"]).mkdir(parents=True, exist_ok=True)
+        (pathlib.Path(j["run_dir"]) / "exit.json").unlink(missing_ok=True)
+    dirs |= {pathlib.Path(d).resolve() for d in rwdirs}
+    dirs |= {pathlib.Path(j["run_dir"]).resolve() for j in jobs
+             if not any(_under(pathlib.Path(j["run_dir"]).resolve(), d) for d in dirs)}
+    cmd = (f"{before + ' ; ' if before else ''}{shlex.quote(sys.executable)} -m "
+           f"sil.transport.can_batch run {shlex.quote(str(jobs_file))} > "
+           f"{shlex.quote(str(work / 'can_batch.out'))} 2>&1; echo $? > {shlex.quote(str(work / 'can_batch.rc'))}")
+    if ifname != "vcan0":
+        cmd = (f"ip link add dev {ifname} type vcan && ip link set {ifname} mtu 72 && "
+               f"ip link set {ifname} txqueuelen 1000 && ip link set up {ifname} && " + cmd)
+    vm = CanVm(build_dir)
+    boot = vm.run(cmd, rwdirs=sorted(_minimal(dirs)), timeout=timeout)
+    results = []
+    for j in jobs:
+        f = pathlib.Path(j["run_dir"]) / "exit.json"
+        results.append(json.loads(f.read_text()) if f.is_file() else None)
+    out = (work / "can_batch.out")
+    return {"boot": boot, "results": results,
+            "output": out.read_text(errors="replace") if out.is_file() else boot.output}
+
+
+def _under(p: pathlib.Path, d: pathlib.Path) -> bool:
+    try:
+        p.relative_to(d)
+        return True
+    except ValueError:
+        return False
+
+
+def _minimal(dirs) -> set:
+    """The folders of dirs not inside another one of them."""
+    ds = sorted(set(dirs), key=lambda p: len(p.parts))
+    out = []
+    for d in ds:
+        if not any(_under(d, o) for o in out):
+            out.append(d)
+    return set(out)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "run":
+        sys.exit(guest_main(sys.argv[2]))
+    sys.stderr.write("usage: python -m sil.transport.can_batch run JOBS.json (inside the CAN VM)\n")
+    sys.exit(2)
