@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "can_frames.h"
+#include "can_plan_frames.h"
 
 static uint64_t bits(double d)
 {
@@ -295,6 +296,122 @@ static void test_wire_layout(void **state)
     assert_int_equal(buf[63], c >> 8);
 }
 
+/* A planner state of n sources: PlanState + ceil(n/2) PlanSources, reassembled bit for bit in
+ * any order of the sources; a lost part leaves it incomplete, a bad CRC is MALFORMED, and a
+ * re-sent answer completes it. */
+static void test_plan_state_frames(void **state)
+{
+    (void)state;
+    static node_plan_state_t s;
+    static can_plan_rx_t rx;
+    memset(&s, 0, sizeof s);
+    s.seq = 0xFFFFFFF0u;
+    s.t_us = 123456;
+    s.j = 17u;
+    s.dim = 3;
+    s.position[0] = 0.1; s.position[1] = -2.5; s.position[2] = 1e-300;
+    s.clearance = -0.0;
+    s.goal_clearance = INFINITY;
+    s.collision = true;
+    s.n_sources = 5u;
+    for (unsigned i = 0u; i < 5u; ++i)
+        for (unsigned d = 0u; d < 3u; ++d) s.sources[i][d] = (navctl_real_t)(0.1 * (double)(3u * i + d) - 0.7);
+    assert_int_equal(can_plan_state_frames(&s), 4u);
+    uint8_t f[4][CAN_FRAME_PAYLOAD];
+    uint32_t id[4];
+    for (uint32_t k = 0u; k < 4u; ++k) assert_int_equal(can_plan_state_encode(&s, k, &id[k], f[k]), CAN_FRAMES_OK);
+    assert_int_equal(can_plan_state_encode(&s, 4u, &id[0], f[0] /* untouched on error */), CAN_FRAMES_E_KIND);
+    assert_int_equal(id[0], CAN_ID_PLAN_STATE);
+    assert_int_equal(id[3], CAN_ID_PLAN_SOURCES);
+    can_plan_rx_reset(&rx);
+    bool done = true;
+    assert_int_equal(can_plan_rx_feed(&rx, id[0], f[0], 64u, &done), CAN_FRAMES_OK);
+    assert_false(done);
+    assert_int_equal(can_plan_rx_feed(&rx, id[3], f[3], 64u, &done), CAN_FRAMES_OK);
+    assert_int_equal(can_plan_rx_feed(&rx, id[1], f[1], 64u, &done), CAN_FRAMES_OK);
+    assert_false(done); /* frame 2 lost */
+    uint8_t bad[CAN_FRAME_PAYLOAD];
+    memcpy(bad, f[2], sizeof bad);
+    bad[9] ^= 0x01u;
+    assert_int_equal(can_plan_rx_feed(&rx, id[2], bad, 64u, &done), CAN_FRAMES_E_CRC);
+    assert_true(done);
+    assert_int_equal(rx.in.kind, NODE_PLAN_MSG_MALFORMED);
+    assert_int_equal(can_plan_rx_feed(&rx, id[2], f[2], 32u, &done), CAN_FRAMES_E_LENGTH);
+    /* the re-sent answer: every frame again */
+    for (uint32_t k = 0u; k < 4u; ++k) {
+        assert_int_equal(can_plan_rx_feed(&rx, id[k], f[k], 64u, &done), CAN_FRAMES_OK);
+        assert_true(done == (k == 3u));
+    }
+    const node_plan_state_t *g = &rx.in.u.state;
+    assert_int_equal(rx.in.kind, NODE_PLAN_MSG_STATE);
+    assert_int_equal(g->seq, s.seq);
+    assert_int_equal(g->j, 17u);
+    assert_int_equal(g->dim, 3);
+    assert_true(g->collision);
+    assert_int_equal(g->n_sources, 5u);
+    assert_true(bits(g->position[2]) == bits(1e-300) && bits(g->clearance) == bits(-0.0));
+    assert_true(isinf(g->goal_clearance));
+    for (unsigned i = 0u; i < 5u; ++i)
+        for (unsigned d = 0u; d < 3u; ++d) assert_true(bits(g->sources[i][d]) == bits(s.sources[i][d]));
+    /* a stray copy of a part after completion is dropped and counted */
+    assert_int_equal(can_plan_rx_feed(&rx, id[1], f[1], 64u, &done), CAN_FRAMES_OK);
+    assert_false(done);
+    assert_int_equal(rx.stray, 1u);
+    /* no sources: the PlanState alone is complete; the node does not receive its own IDs */
+    s.n_sources = 0u;
+    assert_int_equal(can_plan_state_frames(&s), 1u);
+    assert_int_equal(can_plan_state_encode(&s, 0u, &id[0], f[0]), CAN_FRAMES_OK);
+    assert_int_equal(can_plan_rx_feed(&rx, id[0], f[0], 64u, &done), CAN_FRAMES_OK);
+    assert_true(done);
+    assert_int_equal(can_plan_rx_feed(&rx, CAN_ID_PLAN_CMD, f[0], 64u, &done), CAN_FRAMES_E_ID);
+}
+
+/* Command (+ virtual target) and result (+ counts + steps) frame counts and contents. */
+static void test_plan_cmd_and_result_frames(void **state)
+{
+    (void)state;
+    node_plan_msg_t m;
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_PLAN_MSG_CMD;
+    m.u.cmd.seq = 9u;
+    m.u.cmd.dim = 2;
+    m.u.cmd.next[0] = 0.3;
+    m.u.cmd.status = NODE_PLAN_CMD_MOVING;
+    assert_int_equal(can_plan_frames_count(&m), 1u);
+    m.u.cmd.vt_active = true;
+    m.u.cmd.vt[1] = -4.0;
+    assert_int_equal(can_plan_frames_count(&m), 2u);
+    uint8_t buf[CAN_FRAME_PAYLOAD];
+    uint32_t id = 0u;
+    assert_int_equal(can_plan_frames_encode(&m, 0u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_PLAN_CMD);
+    assert_int_equal(can_frames_seq(buf, 64u), 9u);
+    uint64_t x;
+    memcpy(&x, buf + 24, 8);
+    assert_true(x == bits(0.3)); /* next_x at byte 24 (little-endian host) */
+    assert_int_equal(can_plan_frames_encode(&m, 1u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_PLAN_VT);
+    assert_int_equal(can_plan_frames_encode(&m, 2u, &id, buf), CAN_FRAMES_E_KIND);
+    static long steps[PM_VT_CAPACITY];
+    for (unsigned i = 0u; i < 20u; ++i) steps[i] = (long)(10u * i + 1u);
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_PLAN_MSG_RESULT;
+    m.u.result.seq = 5u;
+    m.u.result.metrics.n_vt = 20;
+    m.u.result.metrics.n_vt_stored = 20u;
+    m.u.result.vt_steps = steps;
+    assert_int_equal(can_plan_frames_count(&m), 4u); /* result, counts, 13 + 7 steps */
+    int32_t st;
+    assert_int_equal(can_plan_frames_encode(&m, 3u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_PLAN_VT_STEPS);
+    assert_int_equal(buf[4], 1u);  /* index */
+    assert_int_equal(buf[6], 7u);  /* count */
+    memcpy(&st, buf + 8, 4);
+    assert_int_equal(st, 131);     /* steps[13] */
+    m.kind = NODE_PLAN_MSG_NONE;
+    assert_int_equal(can_plan_frames_count(&m), 0u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -307,6 +424,8 @@ int main(void)
         cmocka_unit_test(test_crc_rejects_every_bit_flip),
         cmocka_unit_test(test_length_id_value_rejections),
         cmocka_unit_test(test_wire_layout),
+        cmocka_unit_test(test_plan_state_frames),
+        cmocka_unit_test(test_plan_cmd_and_result_frames),
     };
     return cmocka_run_group_tests_name("can_frames", tests, NULL, NULL);
 }
