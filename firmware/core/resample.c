@@ -53,14 +53,18 @@ navctl_status_t rs_resample(const navctl_real_t (*pts)[2], size_t n, uint32_t K,
             out_y[i] = pts[n - 1u][1];
             continue;
         }
-        const navctl_real_t t = (navctl_real_t)(k - 1u) / (navctl_real_t)K;
+        const navctl_real_t t = (navctl_real_t)i / (navctl_real_t)K; /* i = k - 1 */
         navctl_real_t sk = L * t;
         if (profile == RS_PROFILE_SMOOTH) { sk = L * ((t * t) * (NV_R(3.0) - NV_R(2.0) * t)); }
         /* advance to the first segment with length > 0 whose end reaches sk */
-        while (j < n - 1u && (d <= NV_R(0.0) || sk > c0 + d)) {
-            c0 = c0 + d;
-            j += 1u;
-            d = seg_len(pts[j - 1u], pts[j]);
+        bool reached = false;
+        while (j < n - 1u && !reached) {
+            reached = (d > NV_R(0.0)) && !(sk > c0 + d);
+            if (!reached) {
+                c0 = c0 + d;
+                j += 1u;
+                d = seg_len(pts[j - 1u], pts[j]);
+            }
         }
         navctl_real_t r = NV_R(0.0);
         if (d > NV_R(0.0)) { r = (sk - c0) / d; }

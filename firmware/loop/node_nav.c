@@ -27,33 +27,33 @@ static bool finite_nonneg(navctl_real_t x) { return NV_ISFINITE(x) && x >= NV_R(
 
 navctl_status_t node_nav_validate(const node_nav_config_t *cfg, const char **param)
 {
-    const char *dummy;
-    if (param == NULL) { param = &dummy; }
-    *param = NULL;
+    const char *dummy = NULL;
+    const char **const pp = (param != NULL) ? param : &dummy;
+    *pp = NULL;
     if (cfg == NULL) { return NAVCTL_E_NULL; }
     const node_plan_config_t pc = plan_cfg_of(cfg);
-    navctl_status_t s = node_plan_validate(&pc, param);
+    navctl_status_t s = node_plan_validate(&pc, pp);
     if (s != NAVCTL_OK) { return s; }
-    if (cfg->plan.planner.dim != 2) { *param = "dim"; return NAVCTL_E_P_DIM; }
-    if (cfg->plan.planner.J < 1 || (unsigned long)cfg->plan.planner.J + 2ul > NODE_NAV_PATH_CAPACITY) {
-        *param = "J";
+    if (cfg->plan.planner.dim != 2) { *pp = "dim"; return NAVCTL_E_P_DIM; }
+    if (cfg->plan.planner.J < 1 || (unsigned long)cfg->plan.planner.J + 2UL > NODE_NAV_PATH_CAPACITY) {
+        *pp = "J";
         return NAVCTL_E_P_J;
     }
     s = mfac_validate(&cfg->tracker);
     if (s != NAVCTL_OK) {
         const char *p = navctl_status_param(s);
-        *param = p != NULL ? p : "tracker";
+        *pp = p != NULL ? p : "tracker";
         return s;
     }
-    if (cfg->laps < 1u) { *param = "laps"; return NAVCTL_E_RANGE; }
+    if (cfg->laps < 1u) { *pp = "laps"; return NAVCTL_E_RANGE; }
     if (cfg->profile != RS_PROFILE_UNIFORM && cfg->profile != RS_PROFILE_SMOOTH) {
-        *param = "profile";
+        *pp = "profile";
         return NAVCTL_E_RANGE;
     }
-    if (!finite_nonneg(cfg->u_max)) { *param = "u_max"; return NAVCTL_E_RANGE; }
-    if (!finite_nonneg(cfg->clearance_margin)) { *param = "margin"; return NAVCTL_E_RANGE; }
+    if (!finite_nonneg(cfg->u_max)) { *pp = "u_max"; return NAVCTL_E_RANGE; }
+    if (!finite_nonneg(cfg->clearance_margin)) { *pp = "margin"; return NAVCTL_E_RANGE; }
     if (!NV_ISFINITE(cfg->diverge_limit) || !(cfg->diverge_limit > NV_R(0.0))) {
-        *param = "diverge_limit";
+        *pp = "diverge_limit";
         return NAVCTL_E_RANGE;
     }
     return NAVCTL_OK;
@@ -256,10 +256,13 @@ static bool is_stop(const node_nav_msg_t *m)
            m->u.plan.u.run.kind == NODE_RUN_STOP;
 }
 
+/* The recorded path as the resampler takes it (read-only view of nn->path). */
+static const navctl_real_t (*path_of(const node_nav_t *nn))[2] { return nn->path; }
+
 /* The plan reached the goal: drop the planner's STOP, build the reference, begin lap 1. */
 static void hand_over(node_nav_t *nn, node_nav_output_t *out, int64_t now_us)
 {
-    const navctl_status_t s = rs_resample((const navctl_real_t (*)[2])nn->path, nn->n_path,
+    const navctl_status_t s = rs_resample(path_of(nn), nn->n_path,
                                           nn->cfg.tracker.K, nn->cfg.profile, nn->ref_x,
                                           nn->ref_y, NODE_NAV_K_CAPACITY + 1u);
     if (s != NAVCTL_OK) { /* degenerate path: let the planner's STOP go, as a usage error */
@@ -270,10 +273,13 @@ static void hand_over(node_nav_t *nn, node_nav_output_t *out, int64_t now_us)
         }
         return;
     }
-    (void)rs_path_length((const navctl_real_t (*)[2])nn->path, nn->n_path, &nn->path_length);
+    (void)rs_path_length(path_of(nn), nn->n_path, &nn->path_length);
     uint32_t w = 0u;
     for (uint32_t i = 0u; i < out->n_msgs; ++i) {
-        if (!is_stop(&out->msgs[i])) { out->msgs[w++] = out->msgs[i]; }
+        if (!is_stop(&out->msgs[i])) {
+            out->msgs[w] = out->msgs[i];
+            w += 1u;
+        }
     }
     if (w < out->n_msgs) { nn->planner.counters.tx -= 1u; }
     out->n_msgs = w;
