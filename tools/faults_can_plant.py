@@ -1,0 +1,129 @@
+"""The CAN tracking plant (sil.plants.tracking_can, unchanged) with the fault options of the LCM
+plant, for tools/faults.py inside the CAN VM:
+
+    python tools/faults_can_plant.py [--drop-prob P --drop-seed S] [--corrupt-every N
+        --corrupt-bytes OFF[:MASK],...] [--reorder-every N] [--duplicate-every N]
+        [--nan-at N:K] [--fault-log FILE]  TRACKING_CAN_OPTIONS...
+
+The answer faults are sil.plants.tracking.AnswerFaults (the same code as the LCM plant's
+--drop-prob etc.); --duplicate-every N sends every N-th answer twice and then the answer three
+before it (a duplicate and a stale sequence number, as tests/sil/fault_inject.py does on LCM);
+--nan-at N:K makes the state of iteration N, step K carry y = NaN. Everything else is passed
+to sil.plants.tracking_can, whose CanPlant is replaced by a subclass that routes its replies
+through the faults and, after STOP, keeps answering re-sent requests for 1 s of quiet.
+"""
+import argparse
+import math
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from sil.plants import tracking_can  # noqa: E402
+from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes  # noqa: E402
+
+
+def _parser():
+    ap = argparse.ArgumentParser(prog="tools/faults_can_plant.py", add_help=False)
+    ap.add_argument("--drop-prob", type=float, default=0.0)
+    ap.add_argument("--drop-seed", type=int, default=0)
+    ap.add_argument("--corrupt-every", type=int, default=0)
+    ap.add_argument("--corrupt-bytes", default="-1")
+    ap.add_argument("--reorder-every", type=int, default=0)
+    ap.add_argument("--duplicate-every", type=int, default=0)
+    ap.add_argument("--nan-at", default=None)
+    ap.add_argument("--fault-log", default=None)
+    return ap
+
+
+def make_plant_class(faults: AnswerFaults, duplicate_every: int, nan_at, note):
+    base = tracking_can.CanPlant
+
+    class FaultyCanPlant(base):
+        def __init__(self, *a, **kw):
+            self._stopped_at = None
+            self._last_frame = time.monotonic()
+            self._history = []  # earlier replies, for the stale copies
+            self._answers = 0
+            super().__init__(*a, **kw)
+
+        # `stopped` turns true only after linger_s without a frame once STOP was answered
+        @property
+        def stopped(self):
+            if self._stopped_at is None:
+                return False
+            return time.monotonic() - self._last_frame >= faults.linger_s
+
+        @stopped.setter
+        def stopped(self, value):
+            self._stopped_at = time.monotonic() if value else None
+
+        def on_frame(self, frame_id, data):
+            self._last_frame = time.monotonic()
+            super().on_frame(frame_id, data)
+
+        def _state(self, seq):
+            s = super()._state(seq)
+            if nan_at is not None and (self.n, self.k) == nan_at:
+                s["y"] = math.nan
+                note("nan", seq)
+            return s
+
+        def _send_reply(self):
+            seq = self.last_seq
+            first = faults.seq != seq
+            faults.send(self.bus.send, self.reply, seq)
+            self.counts["tx"] += 1
+            if not first:
+                return
+            self._answers += 1
+            self._history.append(self.reply)
+            del self._history[:-8]
+            if duplicate_every and self._answers % duplicate_every == 0:
+                self.bus.send(*self.reply)
+                note("duplicate", seq)
+                if len(self._history) > 3:
+                    self.bus.send(*self._history[-4])
+                    note("stale", seq)
+
+    return FaultyCanPlant
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    ours, rest = _parser().parse_known_args(argv)
+    try:
+        nan_at = None
+        if ours.nan_at is not None:
+            try:
+                nan_at = tuple(int(x) for x in ours.nan_at.split(":"))
+            except ValueError:
+                nan_at = ()
+            if len(nan_at) != 2 or min(nan_at) < 1:
+                raise ValueError(f"invalid --nan-at {ours.nan_at!r} (N:K, both >= 1)")
+        if ours.duplicate_every < 0:
+            raise ValueError("--duplicate-every is >= 0")
+        faults = AnswerFaults(ours.drop_prob, ours.drop_seed, ours.corrupt_every,
+                              parse_corrupt_bytes(ours.corrupt_bytes), ours.reorder_every,
+                              ours.fault_log)
+    except ValueError as exc:
+        sys.stderr.write(f"faults_can_plant: {exc}\n")
+        return 2
+
+    def note(fault, seq):
+        faults._note(fault, seq, 0)
+    tracking_can.CanPlant = make_plant_class(faults, ours.duplicate_every, nan_at, note)
+    try:
+        code = tracking_can.main(rest)
+    finally:
+        sys.stderr.write("faults_can_plant: " + " ".join(f"{k} {v}" for k, v in faults.counts.items())
+                         + "\n")
+        faults.close()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
