@@ -234,11 +234,16 @@ def test_experiment_file_and_overrides(bindir, root, tmp_path):
 
 
 def test_shipped_experiments_are_valid(root):
-    from sil import track
+    """Every shipped experiment is valid for its runner: navigate-*.json for sil.navigate, the
+    others for sil.track."""
+    from sil import navigate, track
     files = sorted((root / "sil" / "experiments").glob("*.json"))
-    assert files
+    assert any(not f.name.startswith("navigate-") for f in files)
     for f in files:
-        track.effective(track.load_experiment(f), {})
+        if f.name.startswith("navigate-"):
+            navigate.effective(json.loads(f.read_text()))
+        else:
+            track.effective(track.load_experiment(f), {})
 
 
 def test_unknown_experiment_key_is_an_error(bindir, root, tmp_path):
