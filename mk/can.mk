@@ -30,7 +30,6 @@ CAN_OBJ := $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
 CAN_UNIT_BIN := $(BUILD)/test/test_can_frames
 CAN_ASAN_BIN := $(BUILD)/asan/test/test_can_frames
 CAN_CHECK_BIN := $(BUILD)/test/can/can_port_check
-CAN_NODE_HARNESS := $(BUILD)/test/can/can_track_node
 
 # the cmocka frame test runs with the unit tests (valgrind) and the sanitizer tests
 UNIT_BINS += $(CAN_UNIT_BIN)
@@ -38,10 +37,10 @@ ASAN_BINS += $(CAN_ASAN_BIN)
 test-unit: $(CAN_UNIT_BIN)
 test-asan: $(CAN_ASAN_BIN)
 # the VM's programs are built with everything else (make test builds `all` before pytest)
-all: $(CAN_CHECK_BIN) $(CAN_NODE_HARNESS)
+all: $(CAN_CHECK_BIN)
 
 .PHONY: can can-gen can-vm test-can
-can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_NODE_HARNESS)
+can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_PLANT_BIN)
 can-gen: $(CAN_GEN_C)
 
 $(CAN_GEN_C): $(CAN_DBC) | $(VENV)/.stamp
@@ -72,7 +71,7 @@ $(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(COR
 
 # its sanitizer build
 CAN_ASAN_OBJ := $(BUILD)/asan/obj/tests/can/test_can_frames.o $(BUILD)/asan/obj/gen/can/navctl_can.o \
-                $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_frames.o
+                $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_frames.o $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_plan_frames.o
 $(BUILD)/asan/obj/gen/can/navctl_can.o: $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
@@ -88,10 +87,6 @@ $(CAN_ASAN_BIN): $(CAN_ASAN_OBJ) $(call obj,$(BUILD)/asan,$(CORE_SRC))
 
 # programs run inside the VM on vcan0 (tests/sil/test_can.py)
 $(CAN_CHECK_BIN): $(HOST)/obj/tests/can/can_port_check.o $(CAN_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
-
-$(CAN_NODE_HARNESS): $(HOST)/obj/tests/can/can_track_node.o $(CAN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 

@@ -110,10 +110,12 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     plant_rc = 0
     node_rc = None
     node = None
+    node_s = None
     try:
         plant = _plant(job, bus, codec)
         time.sleep(0.3)  # candump is listening
         with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
+            t_node = time.monotonic()
             node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
                                     stdin=subprocess.DEVNULL)
             injects = sorted(job.get("inject", []), key=lambda x: x["after_rx"])
@@ -122,6 +124,7 @@ def run_job(job: dict, ifname: str, codec) -> dict:
                 rc = node.poll()
                 if rc is not None:
                     node_rc = rc
+                    node_s = time.monotonic() - t_node
                     break
                 if time.monotonic() > deadline:
                     node.send_signal(signal.SIGTERM)
@@ -130,7 +133,7 @@ def run_job(job: dict, ifname: str, codec) -> dict:
                     break
                 try:
                     fr = bus.recv(0.05)
-                except OSError:
+                except Exception:  # noqa: BLE001 - python-can's errors are not all OSError
                     fr = None
                     if not bus.ifdown:
                         plant_rc = 5
@@ -155,7 +158,7 @@ def run_job(job: dict, ifname: str, codec) -> dict:
         _stop_candump(cd, bus_log)
         subprocess.run(["ip", "link", "set", ifname, "up"], check=False)
     res = {"node": node_rc, "plant": plant_rc, "seconds": time.monotonic() - t0,
-           "plant_counts": counts}
+           "node_seconds": node_s, "plant_counts": counts}
     (run_dir / "plant.err").write_text("plant (CAN): exit %s %s\n" % (
         plant_rc, " ".join(f"{k} {v}" for k, v in counts.items())))
     (run_dir / "exit.json").write_text(json.dumps(res) + "\n")
@@ -178,6 +181,7 @@ def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0
     ready.unlink(missing_ok=True)
     argv = list(job["plant_argv"]) + ["--ready-file", str(ready)]
     node_rc = plant_rc = None
+    node_s = None
     with open(run_dir / "plant.out", "w") as pout, open(run_dir / "plant.err", "w") as perr:
         plant = subprocess.Popen(argv, stdout=pout, stderr=perr, stdin=subprocess.DEVNULL)
         for _ in range(600):
@@ -186,10 +190,12 @@ def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0
             time.sleep(0.05)
         time.sleep(0.2)
         with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
+            t_node = time.monotonic()
             node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
                                     stdin=subprocess.DEVNULL)
             try:
                 node_rc = node.wait(timeout=float(job.get("node_timeout_s", 600)))
+                node_s = time.monotonic() - t_node
             except subprocess.TimeoutExpired:
                 node.send_signal(signal.SIGTERM)
                 node_rc = node.wait()
@@ -200,6 +206,7 @@ def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0
             plant_rc = plant.wait()
     _stop_candump(cd, bus_log)
     res = {"node": node_rc, "plant": plant_rc, "seconds": time.monotonic() - t0,
+           "node_seconds": node_s,
            "plant_counts": {"plant_err": (run_dir / "plant.err").read_text(errors="replace").strip()}}
     (run_dir / "exit.json").write_text(json.dumps(res) + "\n")
     return res
@@ -219,38 +226,44 @@ def guest_main(jobs_path: str) -> int:
     return 0
 
 
-def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
-             timeout: float = 3600.0, before: str = "") -> dict:
-    """Host side: boots the CAN VM once and runs every job inside (in order). work_dir (a
-    host folder, writable from the guest) gets jobs.json and the guest's output. Returns
-    {"boot": VmResult, "results": [exit.json dicts or None], "output": text}. Raises
-    sil.transport.vm.VmError when the VM is not prepared. `before`: a shell command run in the
-    guest first (e.g. start a C program)."""
-    from sil.transport.vm import CanVm
+def prepare_jobs(jobs: list, work_dir, rwdirs=(), ifname: str = "vcan0") -> tuple:
+    """Writes work_dir/can_jobs.json; returns (the guest's shell command, the host folders the
+    guest must be able to write: pass them as rwdirs to CanVm.run / run_many). The command
+    creates ifname when it is not vcan0 (CAN FD MTU, txqueuelen 1000)."""
     work = pathlib.Path(work_dir).resolve()
     work.mkdir(parents=True, exist_ok=True)
     jobs_file = work / "can_jobs.json"
     jobs_file.write_text(json.dumps({"ifname": ifname, "jobs": jobs}, indent=1) + "\n")
-    dirs = {work}
+    dirs = {work} | {pathlib.Path(d).resolve() for d in rwdirs}
     for j in jobs:
-        pathlib.Path(j["run_dir"]).mkdir(parents=True, exist_ok=True)
-        (pathlib.Path(j["run_dir"]) / "exit.json").unlink(missing_ok=True)
-    dirs |= {pathlib.Path(d).resolve() for d in rwdirs}
-    dirs |= {pathlib.Path(j["run_dir"]).resolve() for j in jobs
-             if not any(_under(pathlib.Path(j["run_dir"]).resolve(), d) for d in dirs)}
-    cmd = (f"{before + ' ; ' if before else ''}{shlex.quote(sys.executable)} -m "
-           f"sil.transport.can_batch run {shlex.quote(str(jobs_file))} > "
-           f"{shlex.quote(str(work / 'can_batch.out'))} 2>&1; echo $? > {shlex.quote(str(work / 'can_batch.rc'))}")
+        rd = pathlib.Path(j["run_dir"]).resolve()
+        rd.mkdir(parents=True, exist_ok=True)
+        (rd / "exit.json").unlink(missing_ok=True)
+        dirs.add(rd)
+    cmd = (f"{shlex.quote(sys.executable)} -m sil.transport.can_batch run "
+           f"{shlex.quote(str(jobs_file))} > {shlex.quote(str(work / 'can_batch.out'))} 2>&1")
     if ifname != "vcan0":
-        cmd = (f"ip link add dev {ifname} type vcan && ip link set {ifname} mtu 72 && "
-               f"ip link set {ifname} txqueuelen 1000 && ip link set up {ifname} && " + cmd)
-    vm = CanVm(build_dir)
-    boot = vm.run(cmd, rwdirs=sorted(_minimal(dirs)), timeout=timeout)
+        cmd = (f"(ip link show {ifname} >/dev/null 2>&1 || ip link add dev {ifname} type vcan) && "
+               f"ip link set {ifname} mtu 72 && ip link set {ifname} txqueuelen 1000 && "
+               f"ip link set up {ifname} && " + cmd)
+    return cmd, _minimal(dirs)
+
+
+def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
+             timeout: float = 3600.0) -> dict:
+    """Host side: boots the CAN VM once and runs every job inside (in order). work_dir (a
+    host folder, writable from the guest) gets can_jobs.json and the guest's output. Returns
+    {"boot": VmResult, "results": [exit.json dicts or None], "output": text}. Raises
+    sil.transport.vm.VmError when the VM is not prepared."""
+    from sil.transport.vm import CanVm
+    work = pathlib.Path(work_dir).resolve()
+    cmd, dirs = prepare_jobs(jobs, work, rwdirs, ifname)
+    boot = CanVm(build_dir).run(cmd, rwdirs=sorted(dirs), timeout=timeout)
     results = []
     for j in jobs:
         f = pathlib.Path(j["run_dir"]) / "exit.json"
         results.append(json.loads(f.read_text()) if f.is_file() else None)
-    out = (work / "can_batch.out")
+    out = work / "can_batch.out"
     return {"boot": boot, "results": results,
             "output": out.read_text(errors="replace") if out.is_file() else boot.output}
 

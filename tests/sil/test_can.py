@@ -6,11 +6,16 @@ Inside the one boot, in a row:
     wrong length / unknown IDs counted, round-trip time, frames/s);
   - interop with can-utils: candump records the C port's frames (decoded here with cantools),
     cansend injects good and bad frames that the C port decodes or counts;
-  - the tracker SIL over vcan1 for both laws (node: C loop + SocketCAN port; plant: python-can +
-    cantools), whose per-iteration MSE must equal navctl-track's bit for bit, with a candump log
-    of the bus that holds every frame the node counted.
+  - on vcan1, one guest Python (sil/transport/can_batch.py) playing the plant for a row of
+    SIL runs of navctl-node --transport can: the tracker for both laws (per-iteration MSE equal
+    to navctl-track's bit for bit; candump's bus log holds every frame the node counted),
+    cansend injections while the node runs (unknown ID, wrong length, bad CRC, stale seq:
+    counted, results unchanged), frame faults (one frame dropped: re-sent, same results; all
+    dropped: plant lost, safe command, exit 4; interface down: exit 5), the planner (paths
+    equal to navctl-plan's) and the C plant twin.
 Host-side checks (no VM): the Python codec and CRC.
 """
+import json
 import os
 import pathlib
 import shlex
@@ -79,29 +84,28 @@ def test_fast_codec_equals_cantools():
                 {k: (cb.bits(v) if isinstance(v, float) else v) for k, v in db_.items()}
 
 
-def _node_cmd(bindir, harness, law, log, ifname="vcan1"):
-    """navctl-node if it speaks CAN already, else the test harness (the same loop and port)."""
-    node = bindir / "navctl-node"
-    try:
-        helptext = subprocess.run([str(node), "--help"], capture_output=True, text=True,
-                                  timeout=10).stdout
-    except (OSError, subprocess.TimeoutExpired):
-        helptext = ""
-    if "--transport" in helptext and "--ifname" in helptext:
-        return [str(node), "--transport", "can", "--ifname", ifname, "--law", law,
-                "--iterations", str(ITERATIONS), "--log", str(log)]
-    return [str(harness), "--ifname", ifname, "--law", law, "--iterations", str(ITERATIONS),
-            "--log", str(log)]
+JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
+        "plan_concave", "c_plant")
+PLAN_SCENARIO, PLAN_METHOD = "concave", "conv_vt"
+
+
+def _track_exp(law, iterations=ITERATIONS, **kw):
+    from sil import track
+    return track.effective({}, {"law": law, "iterations": iterations, **kw})
 
 
 @pytest.fixture(scope="module")
 def vm_run(bindir):
-    """One VM boot running every CAN command; returns (work dir, {name: CommandResult}, boot)."""
+    """One VM boot running every CAN command: the port checks (shell, vcan0), then ONE guest
+    Python (sil/transport/can_batch.py) playing the plant for every SIL job in a row on vcan1:
+    the tracker for both laws, cansend injections, frame faults, the planner, the C plant.
+    Returns (work dir, {name: CommandResult}, boot, {job: (run_dir, exit.json)})."""
+    from sil import can_sil
+    from sil.transport import can_batch
     build = bindir.parent.parent
-    tests = build / "test" / "can"
-    check, harness = tests / "can_port_check", tests / "can_track_node"
-    for p in (check, harness):
-        assert p.exists(), f"{p} missing (make builds it: mk/can.mk)"
+    check = build / "test" / "can" / "can_port_check"
+    assert check.exists(), f"{check} missing (make builds it: mk/can.mk)"
+    assert (bindir / "navctl-node").exists() and (bindir / "navctl-tracking-plant-can").exists()
     vm = CanVm(build)
     missing = vm.missing()
     assert not missing, f"CAN VM not ready: {missing}; run: {vm.how_to_prepare()}"
@@ -112,50 +116,62 @@ def vm_run(bindir):
             f.unlink()
     codec = cb.Codec()
     q = shlex.quote
-    py = q(sys.executable)
     W = str(work)
+    IF = "vcan1"
 
     # frames for cansend: a good state, the same with a bad CRC, a short RunPlant, an unknown ID
     fid, good = codec.encode("TrackState", dict(seq=77, iteration=1, k=2, t_us=1000, y=0.125,
                                                 yd=-0.5))
     bad = bytearray(good)
     bad[30] ^= 0x01
-    # The plant (Python: slow to start under emulation) starts first, on its own vcan1, and
-    # serves both laws' runs in a row; the port checks run on vcan0 meanwhile.
-    plant = (f"{py} -m sil.plants.tracking_can --ifname vcan1 --runs {len(LAWS)} --K 500 "
-             f"--iterations {ITERATIONS} --log {W}/plant.candump --ready-file {W}/plant.ready "
-             f"--start-timeout-ms 240000 2> {W}/plant.err; echo $? > {W}/plant.rc")
+    # injected into a running tracker SIL: unknown ID, wrong length, bad CRC, stale seq (2 is
+    # long answered when they arrive; a valid frame otherwise)
+    _, stale = codec.encode("TrackState", dict(seq=2, iteration=1, k=2, t_us=0, y=9.0, yd=9.0))
+    bad_crc = bytearray(stale)
+    bad_crc[20] ^= 0x40
+    inject = [{"after_rx": 600, "cmd": f"cansend {IF} 1F0##1{stale.hex()}"},
+              {"after_rx": 700, "cmd": f"cansend {IF} 101##1{stale[:32].hex()}"},
+              {"after_rx": 800, "cmd": f"cansend {IF} 101##1{bytes(bad_crc).hex()}"},
+              {"after_rx": 900, "cmd": f"cansend {IF} 101##1{stale.hex()}"}]
+    runs = {name: work / name for name in JOBS}
+    jobs = [can_sil.track_job(_track_exp(law), runs[f"sil_{law}"], bindir, IF) for law in LAWS]
+    jobs.append(can_sil.track_job(_track_exp("conventional"), runs["inject"], bindir, IF,
+                                  inject=inject))
+    jobs.append(can_sil.track_job(_track_exp("conventional", 2), runs["drop_one"], bindir, IF,
+                                  faults={"drop_frames": [300]}))
+    jobs.append(can_sil.track_job(_track_exp("conventional", 2, timeout_ms=1500, resend_ms=100),
+                                  runs["drop_all"], bindir, IF, faults={"drop_after": 100}))
+    jobs.append(can_sil.track_job(_track_exp("conventional", 2), runs["ifdown"], bindir, IF,
+                                  faults={"ifdown_after": 100}))
+    pjob, pctx = can_sil.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["plan_concave"], bindir,
+                                  ifname=IF)
+    jobs.append(pjob)
+    jobs.append(can_sil.track_job(_track_exp("exponential", plant_impl="c"), runs["c_plant"],
+                                  bindir, IF))
+    cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
-        ("plant_start", "ip link add dev vcan1 type vcan && ip link set vcan1 mtu 72 && "
-                        "ip link set vcan1 txqueuelen 1000 && ip link set up vcan1 && "
-                        f"{{ sh -c {q(plant)} & }}"),
         ("selftest", f"{q(str(check))} vcan0 selftest"),
-        ("emit", f"timeout 20 candump -L -n 5 vcan0 > {W}/emit.candump & CD=$!; sleep 0.5; "
-                 f"{q(str(check))} vcan0 emit; wait $CD"),
+        ("emit", f"timeout 20 stdbuf -oL candump -L -n 5 vcan0 > {W}/emit.candump & CD=$!; sleep 2; "
+                 f"{q(str(check))} vcan0 emit; wait $CD"),  # sleep: candump is slow to start under load
         ("cansend", f"{q(str(check))} vcan0 recv 4 3000 > {W}/recv.out & R=$!; sleep 0.5; "
                     f"cansend vcan0 101##1{good.hex()} && cansend vcan0 101##1{bytes(bad).hex()} && "
                     f"cansend vcan0 111##1{good[:8].hex()} && cansend vcan0 1F0##1{good.hex()} && "
                     f"cansend vcan0 111#1122 && cansend vcan0 200##1{good.hex()} && "
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
+        ("sil", cmd),
     ]
-    for law in LAWS:
-        node = " ".join(q(a) for a in _node_cmd(bindir, harness, law, f"{W}/node_{law}.candump"))
-        cmds.append((f"sil_{law}",
-                     f"i=0; while [ ! -e {W}/plant.ready ] && [ $i -lt 1500 ]; do sleep 0.1; "
-                     f"i=$((i+1)); done; "
-                     f"candump -L -r 8388608 vcan1 > {W}/bus_{law}.candump & CD=$!; sleep 0.3; "
-                     f"T0=$(date +%s.%N); {node}; RC=$?; T1=$(date +%s.%N); "
-                     f"sleep 0.3; kill $CD; wait $CD; "
-                     f"echo node_rc $RC t0 $T0 t1 $T1; exit $RC"))
-    cmds.append(("plant_wait", f"i=0; while [ ! -e {W}/plant.rc ] && [ $i -lt 300 ]; do "
-                               f"sleep 0.1; i=$((i+1)); done; cat {W}/plant.err; "
-                               f"exit $(cat {W}/plant.rc)"))
-    boot, results = vm.run_many(cmds, work, timeout=300)
+    boot, results = vm.run_many(cmds, work, timeout=600, rwdirs=sorted(dirs))
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
+    print((work / "batch" / "can_batch.out").read_text() if (work / "batch" / "can_batch.out").exists() else "")
     assert not boot.timed_out, "VM timed out:\n" + boot.output[-3000:]
-    return work, res, boot
+    exits = {}
+    for name in JOBS:
+        f = runs[name] / "exit.json"
+        exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
+    exits["_plan_ctx"] = pctx
+    return work, res, boot, exits
 
 
 def _kv(line):
@@ -164,7 +180,7 @@ def _kv(line):
 
 
 def test_port_selftest_in_vm(vm_run):
-    _, res, _ = vm_run
+    _, res, _, _ = vm_run
     r = res["selftest"]
     print(r.output)
     assert r.code == 0, r.output
@@ -172,7 +188,7 @@ def test_port_selftest_in_vm(vm_run):
 
 
 def test_candump_decodes_c_frames(vm_run):
-    work, res, _ = vm_run
+    work, res, _, _ = vm_run
     assert res["emit"].code == 0, res["emit"].output
     frames = list(cb.read_candump(work / "emit.candump"))
     assert [f[2] for f in frames] == [0x100, 0x101, 0x110, 0x111, 0x120]
@@ -189,7 +205,7 @@ def test_candump_decodes_c_frames(vm_run):
 
 
 def test_cansend_frames_reach_the_c_port(vm_run):
-    _, res, _ = vm_run
+    _, res, _, _ = vm_run
     r = res["cansend"]
     assert r.code == 0, r.output
     lines = r.output.splitlines()
@@ -221,38 +237,124 @@ def _mse_lines(text):
     return got
 
 
+def _can_counters(run_dir):
+    """The node's `can IF key value ...` line and its `counters ...` line as dicts."""
+    out = (run_dir / "node.out").read_text()
+    can = next(ln for ln in out.splitlines() if ln.startswith("can "))
+    cnt = next(ln for ln in out.splitlines() if ln.startswith("counters "))
+    p = can.split()
+    return ({p[i]: int(p[i + 1]) for i in range(2, len(p) - 1, 2)},
+            {k: int(v) for k, v in _kv(cnt).items()})
+
+
+def _job(vm_run, name, node_rc=0):
+    run_dir, ex = vm_run[3][name]
+    assert ex is not None, f"{name} did not run (see {run_dir})"
+    err = (run_dir / "node.err").read_text() if (run_dir / "node.err").exists() else ""
+    assert ex["node"] == node_rc, f"{name}: node exit {ex['node']}: {err}"
+    return run_dir, ex
+
+
+def _hexes(xs):
+    return [float.hex(float(x)) for x in xs]
+
+
+def _node_mse(run_dir):
+    from sil import can_sil
+    return can_sil.analyse_track_can(run_dir, 500)
+
+
 @pytest.mark.parametrize("law", LAWS)
 def test_tracker_over_can_bit_identical(vm_run, bindir, law, tmp_path):
-    work, res, _ = vm_run
-    r = res[f"sil_{law}"]
-    print(r.output)
-    assert r.code == 0, r.output
-    can_mse = _mse_lines(r.output)
+    run_dir, ex = _job(vm_run, f"sil_{law}")
+    assert ex["plant"] == 0, ex
     ref = _track_mse(bindir, law, tmp_path)
-    assert len(can_mse) == ITERATIONS
-    # %.17g text equality is bit equality for doubles
-    assert [float.hex(float(v)) for _, v in can_mse] == [float.hex(float(v)) for _, v in ref]
-    # the bus log holds every frame the node counted (its port's own log agrees)
-    port = _kv(next(ln for ln in r.output.splitlines() if ln.startswith("port ")))
-    node_log = list(cb.read_candump(work / f"node_{law}.candump"))
-    assert len(node_log) == int(port["rx_frames"]) + int(port["tx_frames"])
-    bus = list(cb.read_candump(work / f"bus_{law}.candump"))
-    steps = ITERATIONS * 500
-    t = _kv("x " + next(ln for ln in r.output.splitlines() if ln.startswith("node_rc")))
-    print(f"{law}: {steps} steps in {float(t['t1']) - float(t['t0']):.1f} s over vcan1")
+    an = _node_mse(run_dir)
+    assert an["node_mse_agrees"] is True
+    assert _hexes(an["mse"]) == _hexes(v for _, v in ref)
+    port, cnt = _can_counters(run_dir)
+    # the node's own log and the bus log (candump) hold every frame the node counted
+    node_log = list(cb.read_candump(run_dir / "node.candump"))
+    assert len(node_log) == port["rx_frames"] + port["tx_frames"]
+    bus = list(cb.read_candump(run_dir / "bus.candump"))
     node_ids = (cb.ID_TRACK_CMD, cb.ID_RUN_NODE, cb.ID_NODE_STATUS)
-    assert sum(1 for f in bus if f[2] in node_ids) == int(port["tx_frames"])
-    assert sum(1 for f in bus if f[2] not in node_ids) == int(port["rx_frames"])
-    assert port["crc_errors"] == "0" and port["malformed"] == "0" and port["rx_dropped"] == "0"
+    assert sum(1 for f in bus if f[2] in node_ids) == port["tx_frames"]
+    assert sum(1 for f in bus if f[2] not in node_ids) == port["rx_frames"]
+    assert port["crc_errors"] == 0 and port["malformed"] == 0 and port["rx_dropped"] == 0
+    print(f"{law}: {ITERATIONS * 500} steps in {ex['seconds']:.1f} s over vcan1 (Python plant)")
     # the MSE the node sent in END_ITERATION frames, decoded from the bus log with cantools
-    arr = cb.candump_arrays(work / f"bus_{law}.candump")
+    arr = cb.candump_arrays(run_dir / "bus.candump")
     ends = arr["RunNode"]["kind"] == cb.END_ITERATION
-    mse_bus = arr["RunNode"]["mse"][ends]
-    assert [float.hex(float(x)) for x in mse_bus] == [float.hex(float(v)) for _, v in ref]
+    assert _hexes(arr["RunNode"]["mse"][ends]) == _hexes(v for _, v in ref)
+    # tools/logs.py reads the candump log as it reads an LCM log
+    from tools.logs import read_track_log
+    t = read_track_log(run_dir / "bus.candump")
+    assert sorted(t) == list(range(1, ITERATIONS + 1)) and len(t[1]["y"]) == 501
 
 
-def test_plant_served_both_runs(vm_run):
-    _, res, _ = vm_run
-    r = res["plant_wait"]
-    assert r.code == 0, r.output
-    assert "malformed 0" in r.output and "crc_errors 0" in r.output
+def test_cansend_injections_counted_and_rejected(vm_run, bindir, tmp_path):
+    """Unknown ID, wrong length, bad CRC and a stale seq injected with cansend while the node
+    runs: each counted, none changes the results."""
+    run_dir, ex = _job(vm_run, "inject")
+    port, cnt = _can_counters(run_dir)
+    assert port["unknown_id"] == 1, port
+    assert port["malformed"] == 1 and port["crc_errors"] == 1, port
+    assert cnt["stale"] == 1 and cnt["malformed"] == 2, cnt
+    ref = _track_mse(bindir, "conventional", tmp_path)
+    assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(v for _, v in ref)
+    # the bus log has the injected frames too, and every frame of the node
+    bus = list(cb.read_candump(run_dir / "bus.candump"))
+    assert sum(1 for f in bus if f[2] == 0x1F0) == 1
+
+
+def test_drop_one_frame_recovers(vm_run, bindir, tmp_path):
+    run_dir, ex = _job(vm_run, "drop_one")
+    assert ex["plant_counts"]["dropped"] == 1 and ex["plant_counts"]["duplicates"] >= 1, ex
+    _, cnt = _can_counters(run_dir)
+    assert cnt["resends"] >= 1, cnt
+    csv = tmp_path / "ref.csv"
+    subprocess.run([str(bindir / "navctl-track"), "--iterations", "2", "--csv", str(csv), "--quiet"],
+                   check=True, capture_output=True)
+    ref = [ln.split(",")[1] for ln in csv.read_text().splitlines()[1:]]
+    assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(ref)
+
+
+def test_drop_all_plant_lost_safe_command(vm_run):
+    run_dir, ex = _job(vm_run, "drop_all", node_rc=4)
+    assert "plant lost" in (run_dir / "node.err").read_text()
+    arr = cb.candump_arrays(run_dir / "bus.candump")
+    assert 2 in set(arr["TrackCmd"]["status"].tolist())  # SAFE_PLANT_LOST on the bus
+    safe = arr["TrackCmd"]["status"] == 2
+    assert set(arr["TrackCmd"]["u"][safe].tolist()) == {0.0}
+
+
+def test_interface_down_transport_error(vm_run):
+    run_dir, ex = _job(vm_run, "ifdown", node_rc=5)
+    assert (run_dir / "node.err").read_text().strip()
+
+
+def test_planner_over_can_bit_identical(vm_run, bindir, tmp_path):
+    from sil import can_sil
+    run_dir, ex = _job(vm_run, "plan_concave")
+    m = can_sil.finish_plan(vm_run[3]["_plan_ctx"], run_dir, bindir, ex, None)
+    js = tmp_path / "ref.json"
+    subprocess.run([str(bindir / "navctl-plan"), str(ROOT / "sil" / "scenarios" / f"{PLAN_SCENARIO}.json"),
+                    "--method", PLAN_METHOD, "--json", str(js)], check=True, capture_output=True)
+    ref = json.loads(js.read_text())
+    for k in ("status", "iterations", "length", "min_dist", "turns", "turns_by_deg", "Q", "n_vt",
+              "vt_steps", "path"):
+        assert m[k] == ref[k], k
+    assert m["python_metrics_agree"] is True
+    port, _ = _can_counters(run_dir)
+    assert port["crc_errors"] == 0 and port["malformed"] == 0 and port["unknown_id"] == 0
+    node_log = list(cb.read_candump(run_dir / "node.candump"))
+    bus = list(cb.read_candump(run_dir / "bus.candump"))
+    assert len(node_log) == len(bus) == port["rx_frames"] + port["tx_frames"]
+
+
+def test_c_plant_twin_over_can(vm_run, bindir, tmp_path):
+    run_dir, ex = _job(vm_run, "c_plant")
+    assert ex["plant"] == 0, ex
+    ref = _track_mse(bindir, "exponential", tmp_path)
+    assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(v for _, v in ref)
+    print(f"C plant: {ITERATIONS * 500} steps in {ex['seconds']:.1f} s")
