@@ -27,6 +27,11 @@ ALPHAS = (0.3, 0.5, 1.0, 2.0)
 SCENARIOS = ("concave", "I", "L", "U", "3D-1", "3D-2", "3D-3")
 METHODS = ("traditional", "gnron", "conv_vt", "exp_vt")
 TRACE_ITERATIONS = (1, 10, 100)
+# Over CAN (software-emulated VM) a tracking step costs about 7 ms with the Python plant and
+# about 2.5 ms with the C plant twin (the same arithmetic and bits): the default over CAN is
+# the C twin with the full 100 iterations (the report's header names the plant);
+# --plant-impl python --iterations N runs the Python plant.
+CAN_ITERATIONS = 100
 
 
 def bin_dir() -> pathlib.Path:
@@ -113,20 +118,25 @@ def main(argv: list) -> int:
     ap = argparse.ArgumentParser(prog="python -m sil reproduce", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=pathlib.Path, help="output folder (default out/reproduce-<timestamp>)")
-    ap.add_argument("--iterations", type=int, default=100, help="tracking iterations (default 100)")
+    ap.add_argument("--iterations", type=int, default=None,
+                    help=f"tracking iterations (default 100; {CAN_ITERATIONS} over CAN, see CAN_ITERATIONS)")
     ap.add_argument("--quick", action="store_true", help="a short run: 5 iterations, alpha 1 only")
     ap.add_argument("--transport", default=None,
                     help="inproc, or a SIL transport (default: lcm when available, else inproc)")
     ap.add_argument("--jobs", type=int, default=2, help="runs in parallel (default 2)")
-    ap.add_argument("--plant-impl", choices=("python", "c"), default="python",
-                    help="tracking plant process over a bus: python (default) or its C twin")
+    ap.add_argument("--plant-impl", choices=("python", "c"), default=None,
+                    help="tracking plant process over a bus: python (default) or its C twin "
+                    "(the default over CAN, see CAN_ITERATIONS)")
     ap.add_argument("--version", action="version", version=f"sil reproduce {__import__('sil').__version__}")
     args = ap.parse_args(argv)
     runners = available_transports()
     transport = args.transport or ("lcm" if "lcm" in runners else "inproc")
     if transport not in runners:
         ap.error(f"transport {transport!r} is not available (have: {', '.join(sorted(runners))})")
-    iterations = 5 if args.quick else args.iterations
+    if args.plant_impl is None:
+        args.plant_impl = "c" if transport == "can" else "python"
+    iterations = 5 if args.quick else (args.iterations if args.iterations is not None else
+                                       (CAN_ITERATIONS if transport == "can" else 100))
     if iterations < 1 or args.jobs < 1:
         ap.error("--iterations and --jobs must be >= 1")
     alphas = (1.0,) if args.quick else ALPHAS
@@ -139,7 +149,10 @@ def main(argv: list) -> int:
            [("plan", sc, m) for sc in SCENARIOS for m in METHODS]
     t0 = time.monotonic()
     results = {"transport": transport if transport == "inproc" else
-               f"{transport} (node and plant processes; tracking plant: {args.plant_impl})",
+               f"{transport} (node and plant processes; tracking plant: {args.plant_impl})"
+               + (f"; CAN FD on vcan0 in one VM boot, {iterations} tracking iterations"
+                  + (" (fewer than the paper's 100)" if iterations < 100 else "")
+                  if transport == "can" else ""),
                "tracking": {}, "plans": {}, "traces": {}}
     done = 0
     errors = []
@@ -150,14 +163,31 @@ def main(argv: list) -> int:
             return pool.submit(track_run, a, b, iterations, out / f"track-{a}-alpha{b:g}", args.plant_impl)
         return pool.submit(plan_run, a, b, out / f"plan-{a}-{b}")
 
-    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {submit(pool, j): j for j in jobs}
-        for fut in concurrent.futures.as_completed(futures):
-            kind, a, b = futures[fut]
+    def outcomes():
+        if transport == "can":  # every run in one boot of the CAN VM
+            from sil import transports
+            print(f"{len(jobs)} runs over CAN in one VM boot ...", flush=True)
+            try:
+                yield from transports.batch_can(jobs, iterations, out, args.plant_impl)
+            except Exception as exc:  # noqa: BLE001 - the VM is not ready, ...
+                for j in jobs:
+                    yield j, exc
+            return
+        with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {submit(pool, j): j for j in jobs}
+            for fut in concurrent.futures.as_completed(futures):
+                try:
+                    yield futures[fut], fut.result()
+                except Exception as exc:  # noqa: BLE001
+                    yield futures[fut], exc
+
+    if True:
+        for (kind, a, b), r in outcomes():
             done += 1
             label = f"track {a} alpha {b:g}" if kind == "track" else f"plan {a} {b}"
             try:
-                r = fut.result()
+                if isinstance(r, Exception):
+                    raise r
             except Exception as exc:  # a failed run is reported, the others go on
                 errors.append(f"{label}: {exc}")
                 print(f"[{done:2d}/{len(jobs)}] {label}: FAILED ({exc})", flush=True)

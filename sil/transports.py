@@ -41,12 +41,52 @@ def plan_lcm(scenario: str, method: str, run_dir: pathlib.Path) -> dict:
     return m
 
 
+def batch_can(jobs: list, iterations: int, out: pathlib.Path, plant_impl: str = "python") -> list:
+    """The whole reproduction over CAN in ONE boot of the CAN VM (sil/can_sil.py): jobs are
+    reproduce's ("track", law, alpha) / ("plan", scenario, method); returns [(job, metrics or
+    the exception)], tracking metrics with the traces of the plotted iterations."""
+    from sil import ROOT, can_sil, track
+    import sys
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    from tools.logs import read_track_log
+    tr, pl = [], []
+    for kind, a, b in jobs:
+        if kind == "track":
+            exp = track.effective({}, {"law": a, "alpha": b, "iterations": iterations,
+                                       "plant_impl": plant_impl})
+            tr.append((exp, out / f"track-{a}-alpha{b:g}"))
+        else:
+            pl.append((a, b, out / f"plan-{a}-{b}", None))
+    tms, pms, info = can_sil.run_batch_can(tr, pl, _bin_dir(), work_dir=out, rwdirs=[out])
+    res, ti, pi = [], iter(tms), iter(pms)
+    for job in jobs:
+        m = next(ti) if job[0] == "track" else next(pi)
+        ok = (0, 3) if job[0] == "track" else (0, 1)
+        if m.get("exit_code") not in ok:
+            res.append((job, RuntimeError(f"node exit {m.get('exit_code')} ({m.get('status')}): "
+                                          f"{m.get('error', '')}".strip())))
+            continue
+        if job[0] == "track":
+            log = pathlib.Path(out / f"track-{job[1]}-alpha{job[2]:g}") / "node.candump"
+            t = read_track_log(log) if log.is_file() else {}
+            m["traces"] = {}
+            for n in sorted(set(TRACE_ITERATIONS) | {iterations}):
+                if n in t:
+                    yd_next = list(t[n]["yd_next"])
+                    m["traces"][n] = (list(t[n]["y"]), [0.5] + yd_next[:-1] if yd_next else [])
+        res.append((job, m))
+    return res
+
+
 def _available() -> dict:
     runners = {}
     try:
         from sil import track  # noqa: F401
         from sil import plan  # noqa: F401
         runners["lcm"] = (track_lcm, plan_lcm)
+        # over CAN the runs go to one VM boot together (reproduce calls batch_can)
+        runners["can"] = (None, None)
     except ImportError:
         pass
     return runners

@@ -1,0 +1,91 @@
+"""make bench: the SIL over CAN FD (vcan0 inside the CAN VM, software emulation): lockstep
+steps per second of navctl-node --transport can with the C plant twin
+(navctl-tracking-plant-can) and with the Python plant (sil/plants/tracking_can.py), against a
+bare C frame ping-pong on the same vcan0 in the same VM boot (can_port_check selftest: a
+64-byte command and a 64-byte state through the kernel per round trip). The figures are the
+ratios to the ping-pong's round trips per second (target >= 0.5 with the C plant).
+
+    python -m tools.bench.can --bin build/host/bin      (or run(bin_dir) from tools/bench/run.py)
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+ITERATIONS = 4
+K = 500
+
+
+def measure(bin_dir) -> dict:
+    """One VM boot: the ping-pong, then a C-plant and a Python-plant run. Returns the figures
+    ({"pingpong": {...}, "c": {...}, "python": {...}}) or {"skipped": reason}."""
+    from sil import can_sil, track
+    from sil.transport import can_batch
+    from sil.transport.vm import CanVm
+    bin_dir = pathlib.Path(bin_dir).resolve()
+    build = bin_dir.parent.parent
+    check = build / "test" / "can" / "can_port_check"
+    vm = CanVm(build)
+    miss = vm.missing()
+    if miss or not check.exists():
+        return {"skipped": "; ".join(miss) or f"{check} not built"}
+    work = build / "bench-can"
+    jobs = []
+    for impl in ("c", "python"):
+        exp = track.effective({}, {"iterations": ITERATIONS, "plant_impl": impl})
+        jobs.append(can_sil.track_job(exp, work / impl, bin_dir, "vcan0"))
+    cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work])
+    boot, res = vm.run_many([("pingpong", f"{check} vcan0 selftest"), ("sil", cmd)], work,
+                            timeout=900, rwdirs=sorted(dirs))
+    out = {"boot_s": boot.seconds}
+    pp = next((ln.split() for ln in res[0].output.splitlines() if ln.startswith("rtt_us")), None)
+    if pp is None:
+        return {"skipped": "the ping-pong did not run: " + res[0].output[-300:]}
+    p50 = float(pp[pp.index("p50") + 1])
+    out["pingpong"] = {"p50_us": p50, "p99_us": float(pp[pp.index("p99") + 1]),
+                       "max_us": float(pp[pp.index("max") + 1]), "per_s": 1e6 / p50}
+    for impl in ("c", "python"):
+        f = work / impl / "exit.json"
+        ex = json.loads(f.read_text()) if f.is_file() else None
+        if not ex or ex.get("node") != 0 or not ex.get("node_seconds"):
+            out[impl] = {"error": f"run failed: {ex}"}
+            continue
+        steps = ITERATIONS * K
+        out[impl] = {"steps": steps, "wall_s": ex["node_seconds"],
+                     "per_s": steps / ex["node_seconds"]}
+    return out
+
+
+def run(bin_dir) -> None:
+    """Prints the CAN table (tools/bench/run.py)."""
+    print("## SIL over CAN FD (vcan0 in the CAN VM, software emulation): lockstep rate")
+    r = measure(bin_dir)
+    if "skipped" in r:
+        print(f"(skipped: {r['skipped']})")
+        return
+    pp = r["pingpong"]
+    print(f"{'what':34s} {'per second':>11s} {'ratio':>6s}  notes")
+    print(f"{'bare C frame ping-pong':34s} {pp['per_s']:11.0f} {1.0:6.2f}  "
+          f"p50 {pp['p50_us']:.0f} us, p99 {pp['p99_us']:.0f} us, max {pp['max_us']:.0f} us "
+          "(rate = 1 / p50)")
+    for impl, label, note in (("c", "SIL steps, C plant twin", " (target ratio >= 0.5)"),
+                              ("python", "SIL steps, Python plant", "")):
+        x = r[impl]
+        if "error" in x:
+            print(f"{label:34s} {'-':>11s} {'-':>6s}  {x['error']}")
+            continue
+        print(f"{label:34s} {x['per_s']:11.0f} {x['per_s'] / pp['per_s']:6.2f}  "
+              f"{x['steps']} steps in {x['wall_s']:.2f} s{note}")
+    print(f"(one VM boot: {r['boot_s']:.0f} s)")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--bin", type=pathlib.Path, default=ROOT / "build" / "host" / "bin")
+    run(ap.parse_args().bin)
