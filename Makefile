@@ -1,7 +1,7 @@
 # navctl - the one entry point.
 #   make          build the firmware core and the host programs (build/host/bin)
 #   make test     set up (apt packages, .venv), build, run every test
-#   make sil      the main job (see README.md)
+#   make sil      the main job (see README.md); TRANSPORT=can runs it over CAN FD in a VM
 #   make bench    benchmarks that print figures
 #   make clean    remove build/
 # Set-up runs only what is missing: a second run does no network work.
@@ -135,6 +135,7 @@ test-py: all venv
 test: setup
 	@$(MAKE) --no-print-directory all $(UNIT_BINS) $(ASAN_BINS)
 	@$(MAKE) --no-print-directory check-core
+	@$(MAKE) --no-print-directory -k lint
 	@$(MAKE) --no-print-directory test-unit
 	@$(MAKE) --no-print-directory test-asan
 	@$(MAKE) --no-print-directory test-variants
@@ -143,8 +144,9 @@ test: setup
 	@$(MAKE) --no-print-directory test-py
 
 # ---------------------------------------------------------------- main job, benchmarks
+TRANSPORT ?= lcm
 sil: setup all
-	$(PY) -m sil reproduce
+	$(PY) -m sil reproduce --transport $(TRANSPORT)
 
 bench: setup all $(BENCH_BINS) cross
 	$(PY) tools/bench/run.py --bin $(HOST)/bin

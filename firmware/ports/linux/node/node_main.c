@@ -179,7 +179,7 @@ int main(int argc, char **argv)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
         if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
-        if ((r = cli_opt(argc, argv, &i, "--mode", &v)) != 0) continue; /* track (checked above) */
+        if (cli_opt(argc, argv, &i, "--mode", &v) != 0) continue; /* track (checked above) */
         int matched = 0;
         for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
             r = cli_opt(argc, argv, &i, reals[j].name, &v);

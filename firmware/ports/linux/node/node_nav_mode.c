@@ -283,7 +283,8 @@ static int encode_result(const node_plan_result_t *r)
     o.seq = (int32_t)r->seq;
     o.t_us = r->t_us;
     o.exit_code = r->exit_code;
-    o.status = r->finished ? (int8_t)r->status : NAVCTL_PLANNER_RESULT_T_PLAN_UNFINISHED;
+    o.status = (int8_t)NAVCTL_PLANNER_RESULT_T_PLAN_UNFINISHED;
+    if (r->finished) { o.status = (int8_t)r->status; }
     o.planner_error = (int32_t)r->planner_error;
     o.iterations = clamp_i32(r->metrics.iterations);
     o.n_points = clamp_i32((long)r->metrics.n_points);
