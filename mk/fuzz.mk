@@ -5,11 +5,12 @@
 FUZZ_SECONDS ?= 60
 FUZZ_DIR := $(BUILD)/fuzz
 FUZZ_NAMES := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
-FUZZ_LIB_SRC := $(CORE_SRC) firmware/ports/linux/json.c firmware/ports/linux/scenario.c firmware/ports/linux/cli.c
+FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) firmware/ports/linux/json.c firmware/ports/linux/scenario.c \
+               firmware/ports/linux/cli.c firmware/ports/linux/can/can_frames.c $(CAN_GEN_C)
 CLANG ?= clang-14
 FUZZ_CFLAGS := -std=c11 -Wall -Wextra -Werror -ffp-contract=off -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) -Itests/fuzz \
-               -DMFAC_K_CAPACITY=64u
+               $(CAN_CPPFLAGS) -DMFAC_K_CAPACITY=64u
 FUZZ_APT := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 
 $(FUZZ_DIR)/lf/obj/%.o: %.c
@@ -21,7 +22,7 @@ $(FUZZ_DIR)/lf/fuzz_%: $(FUZZ_DIR)/lf/obj/tests/fuzz/fuzz_%.o $(call obj,$(FUZZ_
 
 $(FUZZ_DIR)/replay/obj/%.o: %.c
 	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -Itests/fuzz -DMFAC_K_CAPACITY=64u -c $< -o $@
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Itests/fuzz -DMFAC_K_CAPACITY=64u -c $< -o $@
 
 $(FUZZ_DIR)/replay/fuzz_%: $(FUZZ_DIR)/replay/obj/tests/fuzz/fuzz_%.o $(FUZZ_DIR)/replay/obj/tests/fuzz/replay.o \
                            $(call obj,$(FUZZ_DIR)/replay,$(FUZZ_LIB_SRC))

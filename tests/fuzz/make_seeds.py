@@ -40,6 +40,13 @@ def main() -> None:
     for i in range(24):
         write("tracker", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 600))))
         write("planner", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 600))))
+    for i in range(16):
+        write("learned", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(4, 400))))
+        write("can_node", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 800))))
+    write("learned", "unchanged", bytes([10, 1, 1, 255]))              # the saved state must load
+    write("learned", "one-flip", bytes([10, 0, 0, 200, 0, 20, 1]))     # one byte changed: refused
+    # plant answers only (op 96..223, y small): a run that completes
+    write("can_node", "answers", bytes([2, 0, 0]) + bytes([100, 170, 0, 8] * 200))
     # defaults, then a long run of plausible steps (selector >= 160: small values)
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
