@@ -20,9 +20,9 @@ import argparse
 import math
 import struct
 import sys
-import time
 
 from sil import scenario as scenario_mod
+from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
 
 # Channel names: the same as msgs/navctl/channels.h
 CH_PLAN_CMD = "NAVCTL_PLAN_CMD"        # planner_command_t, node -> plant
@@ -117,7 +117,7 @@ class Robot:
 
 
 # ------------------------------------------------------------------ the plant process
-class RobotProcess:
+class RobotProcess(LcmLockstep):
     """The protocol side of the robot plant (transport: sil.transport.lcm_bus.Bus)."""
 
     def __init__(self, bus, msgs, robot: Robot, experiment_id: str, step_us: int):
@@ -126,39 +126,14 @@ class RobotProcess:
         self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
         self.hash = lb.fnv1a64(self.text)
         self.step_us = step_us
-        self.have_last = False
-        self.last_seq = 0
-        self.reply = None  # (channel, bytes)
-        self.started = self.mismatch = self.stopped = False
+        self._init_lockstep()  # reply: (channel, bytes)
         self.j = 0
-        self.t_us = 0
-        self.first_sample = True
         self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
                            moves=0, collisions=0, over_capacity=0)
         self._run_size = len(msgs.run_control_t().encode())
         self._cmd_size = len(msgs.planner_command_t().encode())
         bus.subscribe(lb.CH_RUN_NODE, self.on_run)
         bus.subscribe(CH_PLAN_CMD, self.on_cmd)
-
-    def _send_reply(self):
-        self.bus.publish(*self.reply)
-        self.counts["tx"] += 1
-
-    def _new_request(self, seq: int) -> bool:
-        if self.have_last and seq == self.last_seq:
-            self.counts["duplicates"] += 1
-            self._send_reply()
-            return False
-        if self.have_last and not self.lb.seq_lt(self.last_seq, seq):
-            self.counts["stale"] += 1
-            return False
-        return True
-
-    def _commit(self, seq: int, channel: str, msg):
-        self.reply = (channel, msg.encode())
-        self.have_last = True
-        self.last_seq = seq
-        self._send_reply()
 
     def _ack(self, seq: int, code: int):
         a = self.m.run_control_t()
@@ -192,34 +167,19 @@ class RobotProcess:
             self.counts["collisions"] += 1
         return s
 
-    def _advance_clock(self):
-        if self.first_sample:
-            self.first_sample = False
-        else:
-            self.t_us += self.step_us
-
     def on_run(self, channel, data):
         self.counts["rx"] += 1
         R = self.m.run_control_t
-        try:
-            if len(data) != self._run_size:
-                raise ValueError("wrong size")
-            r = R.decode(data)
-        except Exception:  # noqa: BLE001 - anything undecodable is malformed
-            self.counts["malformed"] += 1
+        r = self._decode(data, R, self._run_size)
+        if r is None:
             return
         seq = r.seq & 0xFFFFFFFF
         if not self._new_request(seq):
             return
         if r.kind == R.START:
-            peer = r.config_hash & 0xFFFFFFFFFFFFFFFF
-            if peer != self.hash:
-                self.mismatch = True
-                sys.stderr.write(f"robot plant: configuration mismatch: node hash {peer:016x}, plant "
-                                 f"hash {self.hash:016x}; the plant hashed \"{self.text}\". Node and "
-                                 "plant must be started with the same dim, start, goal and experiment "
-                                 "id. Stopping.\n")
-            self.started = not self.mismatch
+            self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "robot plant",
+                             ". Node and plant must be started with the same dim, start, goal "
+                             "and experiment id. Stopping.")
             self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK))
         elif r.kind == R.BEGIN_ITERATION:
             if not self.started or r.iteration < 1:
@@ -243,12 +203,8 @@ class RobotProcess:
     def on_cmd(self, channel, data):
         self.counts["rx"] += 1
         C = self.m.planner_command_t
-        try:
-            if len(data) != self._cmd_size:
-                raise ValueError("wrong size")
-            c = C.decode(data)
-        except Exception:  # noqa: BLE001
-            self.counts["malformed"] += 1
+        c = self._decode(data, C, self._cmd_size)
+        if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
         if not self._new_request(seq):
@@ -302,45 +258,13 @@ def main(argv=None) -> int:
     except (ValueError, scenario_mod.ScenarioError) as exc:
         sys.stderr.write(f"robot plant: {args.scenario}: {exc}\n")
         return 2
-    from sil.transport import lcm_bus, netns
-    url = args.lcm_url or lcm_bus.DEFAULT_URL
-    if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
-        sys.stderr.write("robot plant: refusing LCM udpm outside a private network namespace "
-                         "(run through `python -m sil plan`)\n")
-        return 5
-    import pathlib
-    msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
-    bus = lcm_bus.Bus(url, args.log)
+    opened = lcm_open("robot plant", args, "plan")
+    if isinstance(opened, int):
+        return opened
+    msgs, bus = opened
     proc = RobotProcess(bus, msgs, Robot(scn, radius), args.experiment_id, args.step_us)
-    import signal
-
-    def _stop(_sig, _frame):
-        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
-    signal.signal(signal.SIGTERM, _stop)
-    code = 0
-    if args.ready_file:
-        open(args.ready_file, "w").close()
-    last_rx = time.monotonic()
-    try:
-        while not proc.stopped:
-            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
-            idle = time.monotonic() - last_rx
-            if idle >= limit:
-                sys.stderr.write(f"robot plant: node lost: no request for {limit * 1000:.0f} ms\n")
-                code = 4
-                break
-            before = proc.counts["rx"]
-            bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
-            if proc.counts["rx"] != before:
-                last_rx = time.monotonic()
-    except KeyboardInterrupt:
-        code = 5
-    finally:
-        bus.close()
-    if code == 0 and proc.mismatch:
-        code = 6
-    c = proc.counts
-    sys.stderr.write(f"robot plant: exit {code} " + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    code = serve_lcm("robot plant", proc, bus, args)
+    write_exit("robot plant", code, proc.counts)
     return code
 
 

@@ -17,11 +17,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 
 from sil import scenario as scenario_mod
+from sil.plants._process import Lockstep, serve_can, write_exit
 from sil.plants.robot import SOURCE_CAPACITY, Robot, plan_config_text
-from sil.plants.tracking_can import fnv1a64, seq_lt
+from sil.plants.tracking_can import fnv1a64
 from sil.transport import can_bus as cb
 
 ID_PLAN_CMD, ID_PLAN_STATE, ID_PLAN_SOURCES, ID_PLAN_VT = 0x102, 0x103, 0x104, 0x105
@@ -50,7 +50,7 @@ def state_frames(codec: cb.Codec, seq: int, t_us: int, j: int, dim: int, positio
     return out
 
 
-class RobotCanPlant:
+class RobotCanPlant(Lockstep):
     """The protocol side of the robot plant over a CanBus-like object (send(id, data))."""
 
     def __init__(self, bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
@@ -59,13 +59,8 @@ class RobotCanPlant:
         self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
         self.hash = fnv1a64(self.text)
         self.step_us = step_us
-        self.have_last = False
-        self.last_seq = 0
-        self.reply = []  # [(id, payload), ...]
-        self.started = self.mismatch = self.stopped = False
+        self._init_lockstep([])  # reply: [(id, payload), ...]
         self.j = 0
-        self.t_us = 0
-        self.first_sample = True
         self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
                            crc_errors=0, unknown_id=0, info=0, moves=0, collisions=0,
                            over_capacity=0)
@@ -76,20 +71,7 @@ class RobotCanPlant:
             self.counts["tx"] += 1
 
     def _commit(self, seq: int, frames: list):
-        self.reply = frames
-        self.have_last = True
-        self.last_seq = seq
-        self._send_reply()
-
-    def _new_request(self, seq: int) -> bool:
-        if self.have_last and seq == self.last_seq:
-            self.counts["duplicates"] += 1
-            self._send_reply()
-            return False
-        if self.have_last and not seq_lt(self.last_seq, seq):
-            self.counts["stale"] += 1
-            return False
-        return True
+        self._store(seq, frames)
 
     def _ack(self, seq: int, code: int):
         return [self.codec.encode("RunPlant", dict(
@@ -109,12 +91,6 @@ class RobotCanPlant:
         if len(src) > SOURCE_CAPACITY:  # n_sources says how many were sensed
             pass
         return frames
-
-    def _advance_clock(self):
-        if self.first_sample:
-            self.first_sample = False
-        else:
-            self.t_us += self.step_us
 
     def on_frame(self, frame_id: int, data: bytes) -> None:
         """Handles one received frame."""
@@ -155,13 +131,9 @@ class RobotCanPlant:
             return
         kind = s["kind"]
         if kind == cb.START:
-            if s["config_hash"] != self.hash:
-                self.mismatch = True
-                sys.stderr.write(f"robot plant (CAN): configuration mismatch: node hash "
-                                 f"{s['config_hash']:016x}, plant hash {self.hash:016x}; the plant "
-                                 f"hashed \"{self.text}\". Node and plant must be started with the "
-                                 "same dim, start, goal and experiment id. Stopping.\n")
-            self.started = not self.mismatch
+            self._check_hash(s["config_hash"], "robot plant (CAN)",
+                             ". Node and plant must be started with the same dim, start, goal "
+                             "and experiment id. Stopping.")
             self._commit(seq, self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
         elif kind == cb.BEGIN_ITERATION:
             if not self.started or s["iteration"] < 1:
@@ -218,34 +190,9 @@ def main(argv=None) -> int:
     except Exception as exc:  # noqa: BLE001 - python-can raises several types
         sys.stderr.write(f"robot plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5
-    proc = RobotCanPlant(bus, cb.Codec(), Robot(scn, radius), args.experiment_id, args.step_us)
-    if args.ready_file:
-        open(args.ready_file, "w").close()
-    code = 0
-    last_rx = time.monotonic()
-    try:
-        while not proc.stopped:
-            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
-            idle = time.monotonic() - last_rx
-            if idle >= limit:
-                sys.stderr.write(f"robot plant (CAN): node lost: no request for {limit * 1000:.0f} ms\n")
-                code = 4
-                break
-            fr = bus.recv(min(1.0, limit - idle))
-            if fr is not None:
-                last_rx = time.monotonic()
-                proc.on_frame(*fr)
-    except KeyboardInterrupt:
-        code = 5
-    except OSError as exc:
-        sys.stderr.write(f"robot plant (CAN): transport error: {exc}\n")
-        code = 5
-    finally:
-        bus.close()
-    if code == 0 and proc.mismatch:
-        code = 6
-    sys.stderr.write(f"robot plant (CAN): exit {code} "
-                     + " ".join(f"{k} {v}" for k, v in proc.counts.items()) + "\n")
+    code, proc = serve_can("robot plant (CAN)", bus, lambda: RobotCanPlant(
+        bus, cb.Codec(), Robot(scn, radius), args.experiment_id, args.step_us), args)
+    write_exit("robot plant (CAN)", code, proc.counts)
     return code
 
 

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+
 PI = 3.14159265358979323846  # the same double as the C twin's PLANT_PI
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 
@@ -190,7 +192,7 @@ def parse_corrupt_bytes(text: str):
 
 
 # ------------------------------------------------------------------ the plant process
-class PlantProcess:
+class PlantProcess(LcmLockstep):
     """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
 
     nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
@@ -208,14 +210,9 @@ class PlantProcess:
         self.yd = np.zeros(K + 3)
         for k in range(1, K + 3):
             self.yd[k] = yd_next(k)
-        self.have_last = False
-        self.last_seq = 0
-        self.reply = None  # (channel, bytes)
-        self.started = self.mismatch = self.stopped = False
+        self._init_lockstep()  # reply: (channel, bytes)
         self.n = self.k = 0
         self.y = 0.0
-        self.t_us = 0
-        self.first_sample = True
         self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0)
         self._run_size = len(msgs.run_control_t().encode())
         self._cmd_size = len(msgs.tracker_command_t().encode())
@@ -231,22 +228,6 @@ class PlantProcess:
         else:
             self.bus.publish(*self.reply)
         self.counts["tx"] += 1
-
-    def _new_request(self, seq: int) -> bool:
-        if self.have_last and seq == self.last_seq:
-            self.counts["duplicates"] += 1
-            self._send_reply()
-            return False
-        if self.have_last and not self.lb.seq_lt(self.last_seq, seq):
-            self.counts["stale"] += 1
-            return False
-        return True
-
-    def _commit(self, seq: int, channel: str, msg):
-        self.reply = (channel, msg.encode())
-        self.have_last = True
-        self.last_seq = seq
-        self._send_reply()
 
     def _ack(self, seq: int, code: int):
         a = self.m.run_control_t()
@@ -269,34 +250,19 @@ class PlantProcess:
         s.yd = self._yd(self.k)
         return s
 
-    def _advance_clock(self):
-        if self.first_sample:
-            self.first_sample = False
-        else:
-            self.t_us += self.step_us
-
     def on_run(self, channel, data):
         self.counts["rx"] += 1
         R = self.m.run_control_t
-        try:
-            if len(data) != self._run_size:
-                raise ValueError("wrong size")
-            r = R.decode(data)
-        except Exception:
-            self.counts["malformed"] += 1
+        r = self._decode(data, R, self._run_size)
+        if r is None:
             return
         seq = r.seq & 0xFFFFFFFF
         if not self._new_request(seq):
             return
         if r.kind == R.START:
-            peer = r.config_hash & 0xFFFFFFFFFFFFFFFF
-            if peer != self.hash:
-                self.mismatch = True
-                sys.stderr.write(f"tracking plant: configuration mismatch: node hash {peer:016x}, plant "
-                                 f"hash {self.hash:016x}; the plant hashed \"{self.text}\". Node and "
-                                 "plant must be started with the same K, iterations and experiment "
-                                 "id. Stopping.\n")
-            self.started = not self.mismatch
+            self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "tracking plant",
+                             ". Node and plant must be started with the same K, iterations and "
+                             "experiment id. Stopping.")
             reply = self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK)
             self._commit(seq, self.lb.CH_RUN_PLANT, reply)
         elif r.kind == R.BEGIN_ITERATION:
@@ -320,12 +286,8 @@ class PlantProcess:
 
     def on_cmd(self, channel, data):
         self.counts["rx"] += 1
-        try:
-            if len(data) != self._cmd_size:
-                raise ValueError("wrong size")
-            c = self.m.tracker_command_t.decode(data)
-        except Exception:
-            self.counts["malformed"] += 1
+        c = self._decode(data, self.m.tracker_command_t, self._cmd_size)
+        if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
         if not self._new_request(seq):
@@ -397,56 +359,20 @@ def main(argv=None) -> int:
     except ValueError as exc:
         sys.stderr.write(f"tracking plant: {exc}\n")
         return 2
-    from sil.transport import lcm_bus, netns
-    url = args.lcm_url or lcm_bus.DEFAULT_URL
-    if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
-        sys.stderr.write("tracking plant: refusing LCM udpm outside a private network namespace "
-                         "(run through `python -m sil track`)\n")
-        return 5
-    import pathlib
-    msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
-    bus = lcm_bus.Bus(url, args.log)
+    opened = lcm_open("tracking plant", args, "track")
+    if isinstance(opened, int):
+        return opened
+    msgs, bus = opened
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
     proc.nan_at = nan_at
     proc.faults = faults
-    import signal
-
-    def _stop(_sig, _frame):
-        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
-    signal.signal(signal.SIGTERM, _stop)
-    code = 0
-    if args.ready_file:
-        open(args.ready_file, "w").close()
-    last_rx = time.monotonic()
     try:
-        while not proc.stopped:
-            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
-            idle = time.monotonic() - last_rx
-            if idle >= limit:
-                sys.stderr.write(f"tracking plant: node lost: no request for {limit * 1000:.0f} ms\n")
-                code = 4
-                break
-            before = proc.counts["rx"]
-            bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
-            if proc.counts["rx"] != before:
-                last_rx = time.monotonic()
-        if proc.stopped and faults is not None:  # answer re-sent STOPs while they come
-            quiet = time.monotonic()
-            while time.monotonic() - quiet < faults.linger_s:
-                before = proc.counts["rx"]
-                bus.handle_timeout(50)
-                if proc.counts["rx"] != before:
-                    quiet = time.monotonic()
-    except KeyboardInterrupt:
-        code = 5
+        code = serve_lcm("tracking plant", proc, bus, args,
+                         linger_s=faults.linger_s if faults is not None else None)
     finally:
-        bus.close()
         if faults is not None:
             faults.close()
-    if code == 0 and proc.mismatch:
-        code = 6
-    c = dict(proc.counts, **(faults.counts if faults is not None else {}))
-    sys.stderr.write(f"tracking plant: exit {code} " + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    write_exit("tracking plant", code, dict(proc.counts, **(faults.counts if faults is not None else {})))
     return code
 
 

@@ -12,34 +12,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
+from sil.plants._process import Lockstep, serve_can, write_exit
 from sil.plants.tracking import TrackingPlant, yd_next
 from sil.transport import can_bus as cb
-
-TRACK_CONFIG_TAG = "navctl.track/1"  # msgs/navctl/channels.h
-
-
-def fnv1a64(text: str) -> int:
-    """FNV-1a 64 of text's UTF-8 bytes (node_fnv1a64 in C)."""
-    h = 0xcbf29ce484222325
-    for b in text.encode():
-        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return h
+# the node protocol's hash, serial numbers and configuration text (the same as navctl-node's)
+from sil.transport.lcm_bus import TRACK_CONFIG_TAG, fnv1a64, seq_lt, track_config_text  # noqa: F401
 
 
-def track_config_text(K: int, iterations: int, experiment_id: str) -> str:
-    """The configuration text node and plant hash (the same as navctl-node builds)."""
-    return f"{TRACK_CONFIG_TAG};K={K};iterations={iterations};experiment={experiment_id}"
-
-
-def seq_lt(a: int, b: int) -> bool:
-    """Serial-number arithmetic (RFC 1982, 32 bits): a precedes b."""
-    d = (b - a) & 0xFFFFFFFF
-    return d != 0 and d < 0x80000000
-
-
-class CanPlant:
+class CanPlant(Lockstep):
     """The protocol side of the plant over a CanBus-like object (send(id, data), recv(t))."""
 
     def __init__(self, bus, codec: cb.Codec, plant: TrackingPlant, K: int, iterations: int,
@@ -52,14 +33,9 @@ class CanPlant:
         self.yd = [0.0] * (K + 3)
         for k in range(1, K + 3):
             self.yd[k] = yd_next(k)
-        self.have_last = False
-        self.last_seq = 0
-        self.reply = None  # (id, payload)
-        self.started = self.mismatch = self.stopped = False
+        self._init_lockstep()  # reply: (id, payload)
         self.n = self.k = 0
         self.y = 0.0
-        self.t_us = 0
-        self.first_sample = True
         self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
                            crc_errors=0, unknown_id=0, status=0)
 
@@ -69,10 +45,7 @@ class CanPlant:
         self.counts["tx"] += 1
 
     def _commit(self, seq: int, name: str, fields: dict):
-        self.reply = self.codec.encode(name, fields)
-        self.have_last = True
-        self.last_seq = seq
-        self._send_reply()
+        self._store(seq, self.codec.encode(name, fields))
 
     def _ack(self, seq: int, code: int) -> dict:
         return dict(seq=seq, t_us=self.t_us, kind=cb.ACK, config_hash=self.hash,
@@ -81,22 +54,6 @@ class CanPlant:
     def _state(self, seq: int) -> dict:
         yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
         return dict(seq=seq, t_us=self.t_us, iteration=self.n, k=self.k, y=self.y, yd=yd)
-
-    def _advance_clock(self):
-        if self.first_sample:
-            self.first_sample = False
-        else:
-            self.t_us += self.step_us
-
-    def _new_request(self, seq: int) -> bool:
-        if self.have_last and seq == self.last_seq:
-            self.counts["duplicates"] += 1
-            self._send_reply()
-            return False
-        if self.have_last and not seq_lt(self.last_seq, seq):
-            self.counts["stale"] += 1
-            return False
-        return True
 
     # ------------------------------------------------------------ input
     def on_frame(self, frame_id: int, data: bytes) -> None:
@@ -127,13 +84,9 @@ class CanPlant:
             return
         kind = s["kind"]
         if kind == cb.START:
-            if s["config_hash"] != self.hash:
-                self.mismatch = True
-                sys.stderr.write(f"tracking plant (CAN): configuration mismatch: node hash "
-                                 f"{s['config_hash']:016x}, plant hash {self.hash:016x}; the plant "
-                                 f"hashed \"{self.text}\". Node and plant must be started with "
-                                 "the same K, iterations and experiment id. Stopping.\n")
-            self.started = not self.mismatch
+            self._check_hash(s["config_hash"], "tracking plant (CAN)",
+                             ". Node and plant must be started with the same K, iterations and "
+                             "experiment id. Stopping.")
             self._commit(seq, "RunPlant",
                          self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
         elif kind == cb.BEGIN_ITERATION:
@@ -194,43 +147,9 @@ def main(argv=None) -> int:
     def new_run():
         return CanPlant(bus, codec, plant, args.K, args.iterations, args.experiment_id,
                         args.step_us)
-    proc = new_run()
-    if args.ready_file:
-        open(args.ready_file, "w").close()
-    code = 0
-    runs_done = 0
-    last_rx = time.monotonic()
-    try:
-        while True:
-            if proc.stopped:
-                runs_done += 1
-                if proc.mismatch or runs_done >= args.runs:
-                    break
-                proc = new_run()
-                last_rx = time.monotonic()
-            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
-            idle = time.monotonic() - last_rx
-            if idle >= limit:
-                sys.stderr.write(f"tracking plant (CAN): node lost: no request for "
-                                 f"{limit * 1000:.0f} ms\n")
-                code = 4
-                break
-            fr = bus.recv(min(1.0, limit - idle))
-            if fr is not None:
-                last_rx = time.monotonic()
-                proc.on_frame(*fr)
-    except KeyboardInterrupt:
-        code = 5
-    except OSError as exc:
-        sys.stderr.write(f"tracking plant (CAN): transport error: {exc}\n")
-        code = 5
-    finally:
-        bus.close()
-    if code == 0 and proc.mismatch:
-        code = 6
+    code, proc = serve_can("tracking plant (CAN)", bus, new_run, args, args.runs)
     c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()})
-    sys.stderr.write(f"tracking plant (CAN): exit {code} "
-                     + " ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    write_exit("tracking plant (CAN)", code, c)
     return code
 
 

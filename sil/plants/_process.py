@@ -1,0 +1,181 @@
+"""The lockstep plant process skeleton that every plant shares (sil/plants/tracking.py, robot.py,
+mecanum.py over LCM; tracking_can.py, robot_can.py over CAN FD): only plumbing, no plant
+arithmetic.
+
+- Lockstep: the request/reply rules. Each request is answered once with the request's seq; a
+  request whose seq was just answered gets the stored reply again (the plant never steps
+  twice); older seqs are ignored. Subclasses send a stored reply with `_send_reply`.
+- serve_lcm / serve_can: the process main loop (ready file, node-lost time-outs, SIGTERM,
+  closing the bus, exit codes 0 stopped, 4 node lost, 5 transport error, 6 mismatch).
+- lcm_open: the LCM udpm namespace guard, the generated types and the bus with its event log.
+"""
+import sys
+import time
+
+from sil.transport.lcm_bus import seq_lt
+
+
+class Lockstep:
+    """Request/reply state of a plant process (module text). `reply` is what `_send_reply`
+    sends again for a duplicate seq; its form is the transport's."""
+
+    def _init_lockstep(self, reply=None):
+        self.have_last = False
+        self.last_seq = 0
+        self.reply = reply
+        self.started = self.mismatch = self.stopped = False
+        self.t_us = 0
+        self.first_sample = True
+
+    def _send_reply(self):
+        raise NotImplementedError
+
+    def _new_request(self, seq: int) -> bool:
+        if self.have_last and seq == self.last_seq:
+            self.counts["duplicates"] += 1
+            self._send_reply()
+            return False
+        if self.have_last and not seq_lt(self.last_seq, seq):
+            self.counts["stale"] += 1
+            return False
+        return True
+
+    def _store(self, seq: int, reply):
+        self.reply = reply
+        self.have_last = True
+        self.last_seq = seq
+        self._send_reply()
+
+    def _advance_clock(self):
+        if self.first_sample:
+            self.first_sample = False
+        else:
+            self.t_us += self.step_us
+
+    def _check_hash(self, peer: int, who: str, advice: str = "") -> None:
+        """START: a node hash other than ours is a mismatch (written to stderr with advice)."""
+        if peer != self.hash:
+            self.mismatch = True
+            sys.stderr.write(f"{who}: configuration mismatch: node hash {peer:016x}, plant "
+                             f"hash {self.hash:016x}; the plant hashed \"{self.text}\"{advice}\n")
+        self.started = not self.mismatch
+
+
+class LcmLockstep(Lockstep):
+    """Lockstep over sil.transport.lcm_bus.Bus: reply = (channel, bytes)."""
+
+    def _send_reply(self):
+        self.bus.publish(*self.reply)
+        self.counts["tx"] += 1
+
+    def _commit(self, seq: int, channel: str, msg):
+        self._store(seq, (channel, msg.encode()))
+
+    def _decode(self, data, lcm_type, size: int):
+        """The message, or None (counted malformed) if data is not one of lcm_type."""
+        try:
+            if len(data) != size:
+                raise ValueError("wrong size")
+            return lcm_type.decode(data)
+        except Exception:  # noqa: BLE001 - anything undecodable is malformed
+            self.counts["malformed"] += 1
+            return None
+
+
+def write_exit(who: str, code: int, counts: dict) -> None:
+    sys.stderr.write(f"{who}: exit {code} " + " ".join(f"{k} {v}" for k, v in counts.items()) + "\n")
+
+
+def lcm_open(who: str, args, runner: str):
+    """(msgs, bus) for a plant's args (lcm_url, bin, log), or the exit code 5 when LCM udpm
+    is asked for outside a private network namespace."""
+    from sil.transport import lcm_bus, netns
+    url = args.lcm_url or lcm_bus.DEFAULT_URL
+    if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
+        sys.stderr.write(f"{who}: refusing LCM udpm outside a private network namespace "
+                         f"(run through `python -m sil {runner}`)\n")
+        return 5
+    import pathlib
+    msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
+    return msgs, lcm_bus.Bus(url, args.log)
+
+
+def serve_lcm(who: str, proc, bus, args, linger_s=None) -> int:
+    """The LCM plant main loop until STOP, node lost or SIGTERM; closes the bus. args:
+    ready_file, timeout_ms, start_timeout_ms. With linger_s, re-sent requests after STOP are
+    answered while they come (until linger_s of quiet)."""
+    import signal
+
+    def _stop(_sig, _frame):
+        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
+    signal.signal(signal.SIGTERM, _stop)
+    code = 0
+    if args.ready_file:
+        open(args.ready_file, "w").close()
+    last_rx = time.monotonic()
+    try:
+        while not proc.stopped:
+            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
+            idle = time.monotonic() - last_rx
+            if idle >= limit:
+                sys.stderr.write(f"{who}: node lost: no request for {limit * 1000:.0f} ms\n")
+                code = 4
+                break
+            before = proc.counts["rx"]
+            bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
+            if proc.counts["rx"] != before:
+                last_rx = time.monotonic()
+        if proc.stopped and linger_s is not None:  # answer re-sent STOPs while they come
+            quiet = time.monotonic()
+            while time.monotonic() - quiet < linger_s:
+                before = proc.counts["rx"]
+                bus.handle_timeout(50)
+                if proc.counts["rx"] != before:
+                    quiet = time.monotonic()
+    except KeyboardInterrupt:
+        code = 5
+    finally:
+        bus.close()
+    if code == 0 and proc.mismatch:
+        code = 6
+    return code
+
+
+def serve_can(who: str, bus, new_run, args, runs: int = 1):
+    """The CAN plant main loop: serves `runs` node runs in a row (each a fresh new_run(),
+    from its own START) until the last STOP, a mismatch, node lost or a transport error;
+    closes the bus. args: ready_file, timeout_ms, start_timeout_ms. Returns (code, proc)."""
+    proc = new_run()
+    if args.ready_file:
+        open(args.ready_file, "w").close()
+    code = 0
+    runs_done = 0
+    last_rx = time.monotonic()
+    try:
+        while True:
+            if proc.stopped:
+                runs_done += 1
+                if proc.mismatch or runs_done >= runs:
+                    break
+                proc = new_run()
+                last_rx = time.monotonic()
+            limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
+            idle = time.monotonic() - last_rx
+            if idle >= limit:
+                sys.stderr.write(f"{who}: node lost: no request for {limit * 1000:.0f} ms\n")
+                code = 4
+                break
+            fr = bus.recv(min(1.0, limit - idle))
+            if fr is not None:
+                last_rx = time.monotonic()
+                proc.on_frame(*fr)
+    except KeyboardInterrupt:
+        code = 5
+    except OSError as exc:
+        sys.stderr.write(f"{who}: transport error: {exc}\n")
+        code = 5
+    finally:
+        bus.close()
+    if code == 0 and proc.mismatch:
+        code = 6
+    return code, proc
