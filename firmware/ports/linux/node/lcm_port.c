@@ -14,6 +14,9 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
+#include "navctl_nav_command_t.h"
+#include "navctl_nav_lap_t.h"
+#include "navctl_nav_state_t.h"
 #include "navctl_node_status_t.h"
 #include "navctl_planner_command_t.h"
 #include "navctl_planner_result_t.h"
@@ -24,21 +27,36 @@
 
 #define RING_CAP 64u          /* inputs decoded by one lcm_handle before the loop takes them */
 #define PLAN_RING_CAP 16u     /* planner inputs (a state is about 6 kB) */
+#define NAV_RING_CAP 16u      /* navigation inputs (each holds a planner input) */
 #define TX_BUF_BYTES 2048u    /* larger than every encoded message (checked at encode time) */
+
+typedef enum { PORT_TRACK, PORT_PLAN, PORT_NAV } port_mode_t;
+
+/* Bookkeeping of one receive ring (the slots live beside it). */
+typedef struct {
+    uint32_t head, count, cap;
+} ring_t;
 
 static struct {
     const char *prog;
     lcm_t *lcm;
     lcm_eventlog_t *log;
+    port_mode_t mode;          /* which ring the inputs go to */
     node_msg_t ring[RING_CAP];
-    uint32_t head, count;
-    bool plan;                 /* planner mode: inputs go to plan_ring */
+    ring_t rx;
     node_plan_in_t plan_ring[PLAN_RING_CAP];
-    uint32_t plan_head, plan_count;
+    ring_t plan_rx;
     node_plan_in_t plan_in;    /* the input handed out by the last plan wait */
+    node_nav_in_t nav_ring[NAV_RING_CAP];
+    ring_t nav_rx;
+    node_nav_in_t nav_in;      /* the input handed out by the last navigation wait */
     bool error;                /* a log write failed inside the receive handler */
     lcm_port_stats_t stats;
-} g_port;
+} g_port = {
+    .rx = { 0u, 0u, RING_CAP },
+    .plan_rx = { 0u, 0u, PLAN_RING_CAP },
+    .nav_rx = { 0u, 0u, NAV_RING_CAP },
+};
 
 static uint8_t g_tx[TX_BUF_BYTES];
 static volatile sig_atomic_t g_interrupted;
@@ -114,14 +132,38 @@ bool lcm_port_network_ok(const char *prog, const char *url)
     return ok;
 }
 
+/* Reserves the next slot of r: true and *idx set, else false (full: counted as dropped). */
+static bool ring_put(ring_t *r, uint32_t *idx)
+{
+    if (r->count >= r->cap) {
+        g_port.stats.rx_dropped += 1u;
+        return false;
+    }
+    *idx = (r->head + r->count) % r->cap;
+    r->count += 1u;
+    return true;
+}
+
+/* Takes the oldest slot of r: true and *idx set, else false (empty). */
+static bool ring_take(ring_t *r, uint32_t *idx)
+{
+    if (r->count == 0u) return false;
+    *idx = r->head;
+    r->head = (r->head + 1u) % r->cap;
+    r->count -= 1u;
+    return true;
+}
+
 static void push_input(const node_msg_t *m)
 {
-    if (g_port.count >= RING_CAP) {
-        g_port.stats.rx_dropped += 1u;
-        return;
-    }
-    g_port.ring[(g_port.head + g_port.count) % RING_CAP] = *m;
-    g_port.count += 1u;
+    uint32_t idx;
+    if (ring_put(&g_port.rx, &idx)) g_port.ring[idx] = *m;
+}
+
+/* Logs a received message (a failed write is reported by the next wait). */
+static void log_rx(const lcm_recv_buf_t *rb, const char *channel)
+{
+    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
 }
 
 /* Decodes a run_control_t of exactly its size into *out; false if malformed. */
@@ -143,53 +185,16 @@ static bool decode_run(const lcm_recv_buf_t *rb, node_run_msg_t *out)
     return true;
 }
 
-static void on_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
-{
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
-    node_msg_t m;
-    m.kind = decode_run(rb, &m.u.run) ? NODE_MSG_RUN : NODE_MSG_MALFORMED;
-    push_input(&m);
-}
-
-/* ---------------------------------------------------------------- planner mode inputs */
-
-/* The next free slot of the planner ring, or NULL (then counted as dropped). */
-static node_plan_in_t *plan_slot(void)
-{
-    if (g_port.plan_count >= PLAN_RING_CAP) {
-        g_port.stats.rx_dropped += 1u;
-        return NULL;
-    }
-    node_plan_in_t *m = &g_port.plan_ring[(g_port.plan_head + g_port.plan_count) % PLAN_RING_CAP];
-    g_port.plan_count += 1u;
-    return m;
-}
-
-static void on_plan_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
-{
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
-    node_plan_in_t *m = plan_slot();
-    if (m == NULL) return;
-    m->kind = decode_run(rb, &m->u.run) ? NODE_PLAN_MSG_RUN : NODE_PLAN_MSG_MALFORMED;
-}
-
 static navctl_planner_state_t g_rx_state; /* decode buffer (6 kB: off the stack) */
 
-static void on_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
+/* Decodes a planner_state_t of exactly its size into *d; false if malformed (*d untouched). */
+static bool decode_plan_state(const lcm_recv_buf_t *rb, node_plan_state_t *d)
 {
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
-    node_plan_in_t *m = plan_slot();
-    if (m == NULL) return;
     navctl_planner_state_t *s = &g_rx_state;
-    m->kind = NODE_PLAN_MSG_MALFORMED;
     const int n = navctl_planner_state_t_decode(rb->data, 0, (int)rb->data_size, s);
     if (!(n >= 0 && (uint32_t)n == rb->data_size && s->j >= 0 && s->n_sources >= 0 &&
           (s->dim == 2 || s->dim == 3) && (s->collision == 0 || s->collision == 1)))
-        return;
-    node_plan_state_t *d = &m->u.state;
+        return false;
     d->seq = (uint32_t)s->seq;
     d->t_us = s->t_us;
     d->j = (uint32_t)s->j;
@@ -203,13 +208,22 @@ static void on_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *u
     for (uint32_t k = 0u; k < rows; k++) {
         for (int i = 0; i < 3; i++) d->sources[k][i] = (navctl_real_t)s->sources[k][i];
     }
-    m->kind = NODE_PLAN_MSG_STATE;
+    return true;
+}
+
+static void on_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_msg_t m;
+    m.kind = decode_run(rb, &m.u.run) ? NODE_MSG_RUN : NODE_MSG_MALFORMED;
+    push_input(&m);
 }
 
 static void on_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
 {
     (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_port.error = true;
+    log_rx(rb, channel);
     navctl_tracker_state_t s;
     node_msg_t m;
     m.kind = NODE_MSG_MALFORMED;
@@ -226,10 +240,112 @@ static void on_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
     push_input(&m);
 }
 
-static bool port_open(const char *prog, const char *url, const char *log_path, bool plan)
+/* ---------------------------------------------------------------- planner mode inputs */
+
+/* The next free slot of the planner ring, or NULL (then counted as dropped). */
+static node_plan_in_t *plan_slot(void)
+{
+    uint32_t idx;
+    return ring_put(&g_port.plan_rx, &idx) ? &g_port.plan_ring[idx] : NULL;
+}
+
+static void on_plan_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_plan_in_t *m = plan_slot();
+    if (m == NULL) return;
+    m->kind = decode_run(rb, &m->u.run) ? NODE_PLAN_MSG_RUN : NODE_PLAN_MSG_MALFORMED;
+}
+
+static void on_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_plan_in_t *m = plan_slot();
+    if (m == NULL) return;
+    m->kind = decode_plan_state(rb, &m->u.state) ? NODE_PLAN_MSG_STATE : NODE_PLAN_MSG_MALFORMED;
+}
+
+/* ---------------------------------------------------------------- navigation mode inputs */
+
+/* The next free slot of the navigation ring, or NULL (then counted as dropped). */
+static node_nav_in_t *nav_slot(void)
+{
+    uint32_t idx;
+    return ring_put(&g_port.nav_rx, &idx) ? &g_port.nav_ring[idx] : NULL;
+}
+
+static void on_nav_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_nav_in_t *m = nav_slot();
+    if (m == NULL) return;
+    m->kind = NODE_NAV_MSG_MALFORMED;
+    if (!decode_run(rb, &m->plan.u.run)) return;
+    m->plan.kind = NODE_PLAN_MSG_RUN;
+    m->kind = NODE_NAV_MSG_PLAN;
+}
+
+static void on_nav_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_nav_in_t *m = nav_slot();
+    if (m == NULL) return;
+    m->kind = NODE_NAV_MSG_MALFORMED;
+    if (!decode_plan_state(rb, &m->plan.u.state)) return;
+    m->plan.kind = NODE_PLAN_MSG_STATE;
+    m->kind = NODE_NAV_MSG_PLAN;
+}
+
+static void on_nav_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)user;
+    log_rx(rb, channel);
+    node_nav_in_t *m = nav_slot();
+    if (m == NULL) return;
+    navctl_nav_state_t s;
+    m->kind = NODE_NAV_MSG_MALFORMED;
+    const int n = navctl_nav_state_t_decode(rb->data, 0, (int)rb->data_size, &s);
+    if (!(n >= 0 && (uint32_t)n == rb->data_size && s.lap >= 0 && s.k >= 0 &&
+          (s.collision == 0 || s.collision == 1)))
+        return;
+    node_nav_state_t *d = &m->nav;
+    d->seq = (uint32_t)s.seq;
+    d->t_us = s.t_us;
+    d->lap = (uint32_t)s.lap;
+    d->k = (uint32_t)s.k;
+    d->position[0] = (navctl_real_t)s.position[0];
+    d->position[1] = (navctl_real_t)s.position[1];
+    d->clearance = (navctl_real_t)s.clearance;
+    d->collision = s.collision != 0;
+    m->kind = NODE_NAV_MSG_STATE;
+}
+
+/* Subscribes to the plant channels of g_port.mode; false if one failed. */
+static bool subscribe(void)
+{
+    lcm_t *l = g_port.lcm;
+    switch (g_port.mode) {
+    case PORT_PLAN:
+        return lcm_subscribe(l, NAVCTL_CH_RUN_PLANT, on_plan_run, NULL) != NULL &&
+               lcm_subscribe(l, NAVCTL_CH_PLAN_STATE, on_plan_state, NULL) != NULL;
+    case PORT_NAV:
+        return lcm_subscribe(l, NAVCTL_CH_RUN_PLANT, on_nav_run, NULL) != NULL &&
+               lcm_subscribe(l, NAVCTL_CH_PLAN_STATE, on_nav_plan_state, NULL) != NULL &&
+               lcm_subscribe(l, NAVCTL_CH_NAV_STATE, on_nav_state, NULL) != NULL;
+    default:
+        return lcm_subscribe(l, NAVCTL_CH_RUN_PLANT, on_run, NULL) != NULL &&
+               lcm_subscribe(l, NAVCTL_CH_TRACK_STATE, on_state, NULL) != NULL;
+    }
+}
+
+static bool port_open(const char *prog, const char *url, const char *log_path, port_mode_t mode)
 {
     g_port.prog = prog;
-    g_port.plan = plan;
+    g_port.mode = mode;
     if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
     if (!lcm_port_network_ok(prog, url)) return false;
     struct sigaction sa;
@@ -247,16 +363,13 @@ static bool port_open(const char *prog, const char *url, const char *log_path, b
     }
     g_port.lcm = lcm_create(url);
     if (g_port.lcm == NULL) {
-        fprintf(stderr, "%s: lcm_create(%s) failed (see LCM's message above)\n", prog, url);
+        /* (the navigation mode's message has always been the short one) */
+        fprintf(stderr, "%s: lcm_create(%s) failed%s\n", prog, url,
+                mode == PORT_NAV ? "" : " (see LCM's message above)");
         lcm_port_close();
         return false;
     }
-    const bool sub_ok = plan
-        ? (lcm_subscribe(g_port.lcm, NAVCTL_CH_RUN_PLANT, on_plan_run, NULL) != NULL &&
-           lcm_subscribe(g_port.lcm, NAVCTL_CH_PLAN_STATE, on_plan_state, NULL) != NULL)
-        : (lcm_subscribe(g_port.lcm, NAVCTL_CH_RUN_PLANT, on_run, NULL) != NULL &&
-           lcm_subscribe(g_port.lcm, NAVCTL_CH_TRACK_STATE, on_state, NULL) != NULL);
-    if (!sub_ok) {
+    if (!subscribe()) {
         fprintf(stderr, "%s: lcm_subscribe failed\n", prog);
         lcm_port_close();
         return false;
@@ -266,12 +379,17 @@ static bool port_open(const char *prog, const char *url, const char *log_path, b
 
 bool lcm_port_open(const char *prog, const char *url, const char *log_path)
 {
-    return port_open(prog, url, log_path, false);
+    return port_open(prog, url, log_path, PORT_TRACK);
 }
 
 bool lcm_port_open_plan(const char *prog, const char *url, const char *log_path)
 {
-    return port_open(prog, url, log_path, true);
+    return port_open(prog, url, log_path, PORT_PLAN);
+}
+
+bool lcm_port_open_nav(const char *prog, const char *url, const char *log_path)
+{
+    return port_open(prog, url, log_path, PORT_NAV);
 }
 
 static int encode_run(const node_run_msg_t *m)
@@ -403,6 +521,59 @@ static const char *encode_plan(const node_plan_msg_t *m, int *len)
     }
 }
 
+/* Encodes a navigation-mode output m into g_tx (as encode). */
+static const char *encode_nav(const node_nav_msg_t *m, int *len)
+{
+    *len = -1;
+    switch (m->kind) {
+    case NODE_NAV_MSG_PLAN:
+        return encode_plan(&m->u.plan, len);
+    case NODE_NAV_MSG_RUN:
+        *len = encode_run(&m->u.run);
+        return NAVCTL_CH_RUN_NODE;
+    case NODE_NAV_MSG_CMD: {
+        const node_nav_cmd_t *c = &m->u.cmd;
+        navctl_nav_command_t o;
+        o.seq = (int32_t)c->seq;
+        o.t_us = c->t_us;
+        o.lap = (int32_t)c->lap;
+        o.k = (int32_t)c->k;
+        for (int i = 0; i < 2; i++) {
+            o.u[i] = (double)c->u[i];
+            o.setpoint[i] = (double)c->setpoint[i];
+            o.ref[i] = (double)c->ref[i];
+        }
+        o.status = (int8_t)c->status;
+        o.saturated = (int8_t)c->saturated;
+        *len = navctl_nav_command_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
+        return NAVCTL_CH_NAV_CMD;
+    }
+    case NODE_NAV_MSG_LAP: {
+        const node_nav_lap_t *l = &m->u.lap;
+        navctl_nav_lap_t o;
+        o.seq = (int32_t)l->seq;
+        o.t_us = l->t_us;
+        o.lap = (int32_t)l->lap;
+        o.K = (int32_t)l->K;
+        o.steps = (int32_t)l->steps;
+        o.status = (int8_t)l->status;
+        for (int i = 0; i < 2; i++) {
+            o.mse[i] = (double)l->mse[i];
+            o.max_abs_e[i] = (double)l->max_abs_e[i];
+        }
+        o.min_clearance = (double)l->min_clearance;
+        o.saturated_steps = (int32_t)l->saturated_steps;
+        *len = navctl_nav_lap_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
+        return NAVCTL_CH_NAV_LAP;
+    }
+    case NODE_NAV_MSG_STATUS:
+        *len = encode_status(&m->u.status);
+        return NAVCTL_CH_NODE_STATUS;
+    default:
+        return NULL;
+    }
+}
+
 /* Publishes and logs the len bytes of g_tx on ch. */
 static int publish_tx(const char *ch, int len)
 {
@@ -438,6 +609,15 @@ static int port_plan_send(void *ctx, const node_plan_msg_t *m)
     if (g_port.lcm == NULL) return -1;
     int len;
     const char *ch = encode_plan(m, &len);
+    return publish_tx(ch, len);
+}
+
+static int port_nav_send(void *ctx, const node_nav_msg_t *m)
+{
+    (void)ctx;
+    if (g_port.lcm == NULL) return -1;
+    int len;
+    const char *ch = encode_nav(m, &len);
     return publish_tx(ch, len);
 }
 
@@ -477,45 +657,57 @@ static int pump(int64_t deadline_us)
     return 1;
 }
 
-static int port_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
+/* Waits until deadline_us for an input on r: 1 with *idx its slot, 0 at the deadline, -1 on
+ * an error (reported) or once interrupted. The navigation mode stops on a signal before it
+ * hands out inputs already queued; the other modes hand those out first. */
+static int wait_slot(ring_t *r, int64_t deadline_us, uint32_t *idx)
 {
-    (void)ctx;
-    in->kind = NODE_MSG_NONE;
     for (;;) {
         if (g_port.error) {
             fprintf(stderr, "%s: writing the event log failed\n", g_port.prog);
             return -1;
         }
-        if (g_port.count > 0u) {
-            *in = g_port.ring[g_port.head];
-            g_port.head = (g_port.head + 1u) % RING_CAP;
-            g_port.count -= 1u;
-            return 1;
-        }
-        const int r = pump(deadline_us);
-        if (r <= 0) return r;
+        if (g_port.mode == PORT_NAV && g_interrupted) return -1;
+        if (ring_take(r, idx)) return 1;
+        const int rc = pump(deadline_us);
+        if (rc <= 0) return rc;
     }
+}
+
+static int port_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
+{
+    (void)ctx;
+    in->kind = NODE_MSG_NONE;
+    uint32_t idx;
+    const int r = wait_slot(&g_port.rx, deadline_us, &idx);
+    if (r == 1) *in = g_port.ring[idx];
+    return r;
 }
 
 static int port_plan_wait(void *ctx, int64_t deadline_us, const node_plan_in_t **in)
 {
     (void)ctx;
     *in = NULL;
-    for (;;) {
-        if (g_port.error) {
-            fprintf(stderr, "%s: writing the event log failed\n", g_port.prog);
-            return -1;
-        }
-        if (g_port.plan_count > 0u) {
-            g_port.plan_in = g_port.plan_ring[g_port.plan_head];
-            g_port.plan_head = (g_port.plan_head + 1u) % PLAN_RING_CAP;
-            g_port.plan_count -= 1u;
-            *in = &g_port.plan_in;
-            return 1;
-        }
-        const int r = pump(deadline_us);
-        if (r <= 0) return r;
+    uint32_t idx;
+    const int r = wait_slot(&g_port.plan_rx, deadline_us, &idx);
+    if (r == 1) {
+        g_port.plan_in = g_port.plan_ring[idx];
+        *in = &g_port.plan_in;
     }
+    return r;
+}
+
+static int port_nav_wait(void *ctx, int64_t deadline_us, const node_nav_in_t **in)
+{
+    (void)ctx;
+    *in = NULL;
+    uint32_t idx;
+    const int r = wait_slot(&g_port.nav_rx, deadline_us, &idx);
+    if (r == 1) {
+        g_port.nav_in = g_port.nav_ring[idx];
+        *in = &g_port.nav_in;
+    }
+    return r;
 }
 
 static int64_t port_now(void *ctx)
@@ -540,6 +732,14 @@ void lcm_port_plan_transport(node_plan_transport_t *tp)
     tp->now_us = port_now;
 }
 
+void lcm_port_nav_transport(node_nav_transport_t *tp)
+{
+    tp->ctx = NULL;
+    tp->send = port_nav_send;
+    tp->wait = port_nav_wait;
+    tp->now_us = port_now;
+}
+
 bool lcm_port_interrupted(void)
 {
     return g_interrupted != 0;
@@ -550,7 +750,7 @@ int lcm_port_pump_now(void *ctx)
     (void)ctx;
     if (g_port.lcm == NULL) return -1;
     int n = 0;
-    while (g_port.count < RING_CAP && !g_port.error) {
+    while (g_port.rx.count < RING_CAP && !g_port.error) {
         struct pollfd pfd;
         pfd.fd = lcm_get_fileno(g_port.lcm);
         pfd.events = POLLIN;

@@ -10,6 +10,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "node_nav.h"
 #include "node_plan.h"
 #include "transport.h"
 
@@ -33,6 +34,13 @@ bool lcm_port_open_plan(const char *prog, const char *url, const char *log_path)
 
 /* Fills *tp with the planner-mode transport functions (valid after lcm_port_open_plan). */
 void lcm_port_plan_transport(node_plan_transport_t *tp);
+
+/* As lcm_port_open for the navigation mode: subscribes to the mecanum robot plant's channels
+ * (NAVCTL_RUN_PLANT, NAVCTL_PLAN_STATE, NAVCTL_NAV_STATE). */
+bool lcm_port_open_nav(const char *prog, const char *url, const char *log_path);
+
+/* Fills *tp with the navigation-mode transport functions (valid after lcm_port_open_nav). */
+void lcm_port_nav_transport(node_nav_transport_t *tp);
 
 /* True once SIGINT or SIGTERM arrived (the port then reports a transport error to the loop). */
 bool lcm_port_interrupted(void);

@@ -1,45 +1,27 @@
 /*
  * node_nav_mode.c - `navctl-node --mode navigate`: plan with the APF against the plant's map
  * (firmware/loop/node_plan through firmware/loop/node_nav), then drive the plan with two
- * ILC-MFAC channels over N laps, in lockstep with the mecanum robot plant over LCM. The LCM
- * side (subscriptions, codecs, event log) is this file's own; lcm_port.c provides the network
- * check and the clock. Exit: 0 done, 1 plan did not reach the goal, 2 bad option or
+ * ILC-MFAC channels over N laps, in lockstep with the mecanum robot plant over LCM
+ * (lcm_port.c: subscriptions, codecs, event log). Exit: 0 done, 1 plan did not reach the goal, 2 bad option or
  * configuration, 3 tracker error, 4 plant lost, 5 transport error (or interrupted),
  * 6 configuration mismatch, 7 safety stop (clearance below the margin or collision).
  */
 #include "node_nav_mode.h"
 
-#include <errno.h>
 #include <inttypes.h>
-#include <poll.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-
-#include <lcm/eventlog.h>
-#include <lcm/lcm.h>
 
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
-#include "navctl_nav_command_t.h"
-#include "navctl_nav_lap_t.h"
-#include "navctl_nav_state_t.h"
-#include "navctl_node_status_t.h"
-#include "navctl_planner_command_t.h"
-#include "navctl_planner_result_t.h"
-#include "navctl_planner_state_t.h"
-#include "navctl_run_control_t.h"
 #include "node_nav.h"
 #include "scenario.h"
 
 static node_nav_t g_nav; /* ~120 kB: static storage, owned by this port */
 
 #define MAX_SETS 64
-#define RING_CAP 16u
-#define TX_BYTES 2048u
 
 typedef struct {
     const char *url;
@@ -52,414 +34,6 @@ typedef struct {
     int quiet;
     char config_text[768];
 } nav_opts_t;
-
-/* ---------------------------------------------------------------- LCM side */
-
-static struct {
-    lcm_t *lcm;
-    lcm_eventlog_t *log;
-    node_nav_in_t ring[RING_CAP];
-    uint32_t head, count;
-    node_nav_in_t in;          /* handed out by the last wait */
-    bool error;
-    uint32_t rx_dropped;
-    uint32_t log_errors;
-} g_lp;
-
-static uint8_t g_tx[TX_BYTES];
-static navctl_planner_state_t g_rx_plan; /* decode buffer (6 kB) */
-static volatile sig_atomic_t g_stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
-
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + (int64_t)(ts.tv_nsec / 1000);
-}
-
-static bool log_event(const char *channel, const void *data, uint32_t size, int64_t utime)
-{
-    if (g_lp.log == NULL) return true;
-    lcm_eventlog_event_t ev;
-    ev.eventnum = 0;
-    ev.timestamp = utime;
-    ev.channellen = (int32_t)strlen(channel);
-    ev.datalen = (int32_t)size;
-    ev.channel = (char *)channel;
-    ev.data = (void *)data;
-    if (lcm_eventlog_write_event(g_lp.log, &ev) != 0) {
-        g_lp.log_errors += 1u;
-        return false;
-    }
-    return true;
-}
-
-static node_nav_in_t *slot(void)
-{
-    if (g_lp.count >= RING_CAP) {
-        g_lp.rx_dropped += 1u;
-        return NULL;
-    }
-    node_nav_in_t *m = &g_lp.ring[(g_lp.head + g_lp.count) % RING_CAP];
-    g_lp.count += 1u;
-    return m;
-}
-
-static void on_run(const lcm_recv_buf_t *rb, const char *channel, void *user)
-{
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_lp.error = true;
-    node_nav_in_t *m = slot();
-    if (m == NULL) return;
-    navctl_run_control_t r;
-    const int n = navctl_run_control_t_decode(rb->data, 0, (int)rb->data_size, &r);
-    m->kind = NODE_NAV_MSG_MALFORMED;
-    if (!(n >= 0 && (uint32_t)n == rb->data_size && r.kind >= NODE_RUN_START && r.kind <= NODE_RUN_STOP))
-        return;
-    node_run_msg_t *o = &m->plan.u.run;
-    o->seq = (uint32_t)r.seq;
-    o->t_us = r.t_us;
-    o->kind = (node_run_kind_t)r.kind;
-    o->config_hash = (uint64_t)r.config_hash;
-    o->iteration = (uint32_t)r.iteration;
-    o->K = (uint32_t)r.K;
-    o->code = r.code;
-    o->mse = (navctl_real_t)r.mse;
-    o->max_abs_e = (navctl_real_t)r.max_abs_e;
-    m->plan.kind = NODE_PLAN_MSG_RUN;
-    m->kind = NODE_NAV_MSG_PLAN;
-}
-
-static void on_plan_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
-{
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_lp.error = true;
-    node_nav_in_t *m = slot();
-    if (m == NULL) return;
-    navctl_planner_state_t *s = &g_rx_plan;
-    m->kind = NODE_NAV_MSG_MALFORMED;
-    const int n = navctl_planner_state_t_decode(rb->data, 0, (int)rb->data_size, s);
-    if (!(n >= 0 && (uint32_t)n == rb->data_size && s->j >= 0 && s->n_sources >= 0 &&
-          (s->dim == 2 || s->dim == 3) && (s->collision == 0 || s->collision == 1)))
-        return;
-    node_plan_state_t *d = &m->plan.u.state;
-    d->seq = (uint32_t)s->seq;
-    d->t_us = s->t_us;
-    d->j = (uint32_t)s->j;
-    d->dim = s->dim;
-    for (int i = 0; i < 3; i++) d->position[i] = (navctl_real_t)s->position[i];
-    d->clearance = (navctl_real_t)s->clearance;
-    d->goal_clearance = (navctl_real_t)s->goal_clearance;
-    d->collision = s->collision != 0;
-    d->n_sources = (uint32_t)s->n_sources;
-    const uint32_t rows = d->n_sources < APF_SOURCE_CAPACITY ? d->n_sources : APF_SOURCE_CAPACITY;
-    for (uint32_t k = 0u; k < rows; k++) {
-        for (int i = 0; i < 3; i++) d->sources[k][i] = (navctl_real_t)s->sources[k][i];
-    }
-    m->plan.kind = NODE_PLAN_MSG_STATE;
-    m->kind = NODE_NAV_MSG_PLAN;
-}
-
-static void on_nav_state(const lcm_recv_buf_t *rb, const char *channel, void *user)
-{
-    (void)user;
-    if (!log_event(channel, rb->data, rb->data_size, rb->recv_utime)) g_lp.error = true;
-    node_nav_in_t *m = slot();
-    if (m == NULL) return;
-    navctl_nav_state_t s;
-    m->kind = NODE_NAV_MSG_MALFORMED;
-    const int n = navctl_nav_state_t_decode(rb->data, 0, (int)rb->data_size, &s);
-    if (!(n >= 0 && (uint32_t)n == rb->data_size && s.lap >= 0 && s.k >= 0 &&
-          (s.collision == 0 || s.collision == 1)))
-        return;
-    node_nav_state_t *d = &m->nav;
-    d->seq = (uint32_t)s.seq;
-    d->t_us = s.t_us;
-    d->lap = (uint32_t)s.lap;
-    d->k = (uint32_t)s.k;
-    d->position[0] = (navctl_real_t)s.position[0];
-    d->position[1] = (navctl_real_t)s.position[1];
-    d->clearance = (navctl_real_t)s.clearance;
-    d->collision = s.collision != 0;
-    m->kind = NODE_NAV_MSG_STATE;
-}
-
-static bool lp_open(const char *url, const char *log_path)
-{
-    if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
-    if (!lcm_port_network_ok("navctl-node", url)) return false;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    if (log_path != NULL) {
-        g_lp.log = lcm_eventlog_create(log_path, "w");
-        if (g_lp.log == NULL) {
-            fprintf(stderr, "navctl-node: cannot create the event log %s: %s\n", log_path, strerror(errno));
-            return false;
-        }
-    }
-    g_lp.lcm = lcm_create(url);
-    if (g_lp.lcm == NULL) {
-        fprintf(stderr, "navctl-node: lcm_create(%s) failed\n", url);
-        return false;
-    }
-    if (lcm_subscribe(g_lp.lcm, NAVCTL_CH_RUN_PLANT, on_run, NULL) == NULL ||
-        lcm_subscribe(g_lp.lcm, NAVCTL_CH_PLAN_STATE, on_plan_state, NULL) == NULL ||
-        lcm_subscribe(g_lp.lcm, NAVCTL_CH_NAV_STATE, on_nav_state, NULL) == NULL) {
-        fprintf(stderr, "navctl-node: lcm_subscribe failed\n");
-        return false;
-    }
-    return true;
-}
-
-static bool lp_close(void)
-{
-    bool ok = g_lp.log_errors == 0u;
-    if (g_lp.lcm != NULL) {
-        lcm_destroy(g_lp.lcm);
-        g_lp.lcm = NULL;
-    }
-    if (g_lp.log != NULL) {
-        if (fflush(g_lp.log->f) != 0) ok = false;
-        lcm_eventlog_destroy(g_lp.log);
-        g_lp.log = NULL;
-    }
-    return ok;
-}
-
-static int encode_run(const node_run_msg_t *m)
-{
-    navctl_run_control_t r;
-    r.seq = (int32_t)m->seq;
-    r.t_us = m->t_us;
-    r.kind = (int8_t)m->kind;
-    r.config_hash = (int64_t)m->config_hash;
-    r.iteration = (int32_t)m->iteration;
-    r.K = (int32_t)m->K;
-    r.code = m->code;
-    r.mse = (double)m->mse;
-    r.max_abs_e = (double)m->max_abs_e;
-    return navctl_run_control_t_encode(g_tx, 0, (int)sizeof g_tx, &r);
-}
-
-static int encode_status(const node_status_msg_t *s)
-{
-    navctl_node_status_t st;
-    st.seq = (int32_t)s->seq;
-    st.t_us = s->t_us;
-    st.state = (int8_t)s->phase;
-    st.iteration = (int32_t)s->iteration;
-    st.k = (int32_t)s->k;
-    st.exit_code = s->exit_code;
-    st.rx = (int32_t)s->counters.rx;
-    st.tx = (int32_t)s->counters.tx;
-    st.resends = (int32_t)s->counters.resends;
-    st.duplicates = (int32_t)s->counters.duplicates;
-    st.stale = (int32_t)s->counters.stale;
-    st.unexpected = (int32_t)s->counters.unexpected;
-    st.malformed = (int32_t)s->counters.malformed;
-    st.timeouts = (int32_t)s->counters.timeouts;
-    return navctl_node_status_t_encode(g_tx, 0, (int)sizeof g_tx, &st);
-}
-
-static int32_t clamp_i32(long v)
-{
-    return v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : (int32_t)v);
-}
-
-static int encode_result(const node_plan_result_t *r)
-{
-    navctl_planner_result_t o;
-    memset(&o, 0, sizeof o);
-    o.seq = (int32_t)r->seq;
-    o.t_us = r->t_us;
-    o.exit_code = r->exit_code;
-    o.status = (int8_t)NAVCTL_PLANNER_RESULT_T_PLAN_UNFINISHED;
-    if (r->finished) { o.status = (int8_t)r->status; }
-    o.planner_error = (int32_t)r->planner_error;
-    o.iterations = clamp_i32(r->metrics.iterations);
-    o.n_points = clamp_i32((long)r->metrics.n_points);
-    o.length = (double)r->metrics.length;
-    o.min_dist = (double)r->metrics.min_clear;
-    o.turn_deg = (double)r->turn_deg;
-    o.turns = clamp_i32(r->metrics.turns);
-    for (int i = 0; i < 5; i++) o.turns_by_deg[i] = clamp_i32(r->metrics.turns_fixed[i]);
-    o.Q = (double)r->metrics.Q;
-    o.n_vt = clamp_i32(r->metrics.n_vt);
-    const size_t nst = r->metrics.n_vt_stored < 256u ? r->metrics.n_vt_stored : 256u;
-    o.n_vt_stored = (int32_t)nst;
-    for (size_t i = 0; i < nst; i++) o.vt_steps[i] = clamp_i32(r->vt_steps[i]);
-    o.collisions = (int32_t)r->collisions;
-    o.first_collision_j = clamp_i32(r->first_collision_j);
-    return navctl_planner_result_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
-}
-
-static const char *encode_plan(const node_plan_msg_t *m, int *len)
-{
-    *len = -1;
-    switch (m->kind) {
-    case NODE_PLAN_MSG_RUN:
-        *len = encode_run(&m->u.run);
-        return NAVCTL_CH_RUN_NODE;
-    case NODE_PLAN_MSG_CMD: {
-        const node_plan_cmd_t *c = &m->u.cmd;
-        navctl_planner_command_t o;
-        o.seq = (int32_t)c->seq;
-        o.t_us = c->t_us;
-        o.j = (int32_t)c->j;
-        o.dim = (int8_t)c->dim;
-        for (int i = 0; i < 3; i++) {
-            o.next[i] = (double)c->next[i];
-            o.vt[i] = (double)c->vt[i];
-        }
-        o.status = (int8_t)c->status;
-        o.vt_active = c->vt_active ? 1 : 0;
-        o.vt_created = c->vt_created ? 1 : 0;
-        *len = navctl_planner_command_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
-        return NAVCTL_CH_PLAN_CMD;
-    }
-    case NODE_PLAN_MSG_STATUS:
-        *len = encode_status(&m->u.status);
-        return NAVCTL_CH_NODE_STATUS;
-    case NODE_PLAN_MSG_RESULT:
-        *len = encode_result(&m->u.result);
-        return NAVCTL_CH_PLAN_RESULT;
-    default:
-        return NULL;
-    }
-}
-
-static const char *encode(const node_nav_msg_t *m, int *len)
-{
-    *len = -1;
-    switch (m->kind) {
-    case NODE_NAV_MSG_PLAN:
-        return encode_plan(&m->u.plan, len);
-    case NODE_NAV_MSG_RUN:
-        *len = encode_run(&m->u.run);
-        return NAVCTL_CH_RUN_NODE;
-    case NODE_NAV_MSG_CMD: {
-        const node_nav_cmd_t *c = &m->u.cmd;
-        navctl_nav_command_t o;
-        o.seq = (int32_t)c->seq;
-        o.t_us = c->t_us;
-        o.lap = (int32_t)c->lap;
-        o.k = (int32_t)c->k;
-        for (int i = 0; i < 2; i++) {
-            o.u[i] = (double)c->u[i];
-            o.setpoint[i] = (double)c->setpoint[i];
-            o.ref[i] = (double)c->ref[i];
-        }
-        o.status = (int8_t)c->status;
-        o.saturated = (int8_t)c->saturated;
-        *len = navctl_nav_command_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
-        return NAVCTL_CH_NAV_CMD;
-    }
-    case NODE_NAV_MSG_LAP: {
-        const node_nav_lap_t *l = &m->u.lap;
-        navctl_nav_lap_t o;
-        o.seq = (int32_t)l->seq;
-        o.t_us = l->t_us;
-        o.lap = (int32_t)l->lap;
-        o.K = (int32_t)l->K;
-        o.steps = (int32_t)l->steps;
-        o.status = (int8_t)l->status;
-        for (int i = 0; i < 2; i++) {
-            o.mse[i] = (double)l->mse[i];
-            o.max_abs_e[i] = (double)l->max_abs_e[i];
-        }
-        o.min_clearance = (double)l->min_clearance;
-        o.saturated_steps = (int32_t)l->saturated_steps;
-        *len = navctl_nav_lap_t_encode(g_tx, 0, (int)sizeof g_tx, &o);
-        return NAVCTL_CH_NAV_LAP;
-    }
-    case NODE_NAV_MSG_STATUS:
-        *len = encode_status(&m->u.status);
-        return NAVCTL_CH_NODE_STATUS;
-    default:
-        return NULL;
-    }
-}
-
-static int lp_send(void *ctx, const node_nav_msg_t *m)
-{
-    (void)ctx;
-    if (g_lp.lcm == NULL) return -1;
-    int len;
-    const char *ch = encode(m, &len);
-    if (ch == NULL) return 0;
-    if (len < 0) {
-        fprintf(stderr, "navctl-node: encoding a message failed\n");
-        return -1;
-    }
-    if (lcm_publish(g_lp.lcm, ch, g_tx, (unsigned)len) != 0) {
-        fprintf(stderr, "navctl-node: lcm_publish on %s failed\n", ch);
-        return -1;
-    }
-    if (!log_event(ch, g_tx, (uint32_t)len, wall_us())) {
-        fprintf(stderr, "navctl-node: writing the event log failed\n");
-        return -1;
-    }
-    return 0;
-}
-
-static int lp_wait(void *ctx, int64_t deadline_us, const node_nav_in_t **in)
-{
-    (void)ctx;
-    *in = NULL;
-    for (;;) {
-        if (g_lp.error) {
-            fprintf(stderr, "navctl-node: writing the event log failed\n");
-            return -1;
-        }
-        if (g_stop) return -1;
-        if (g_lp.count > 0u) {
-            g_lp.in = g_lp.ring[g_lp.head];
-            g_lp.head = (g_lp.head + 1u) % RING_CAP;
-            g_lp.count -= 1u;
-            *in = &g_lp.in;
-            return 1;
-        }
-        const int64_t now = lcm_port_now_us();
-        if (now >= deadline_us) return 0;
-        const int64_t ms64 = (deadline_us - now + 999) / 1000;
-        const int ms = ms64 > 60000 ? 60000 : (int)ms64;
-        struct pollfd pfd;
-        pfd.fd = lcm_get_fileno(g_lp.lcm);
-        pfd.events = POLLIN;
-        pfd.revents = 0;
-        const int r = poll(&pfd, 1, ms);
-        if (r < 0) {
-            if (errno == EINTR) continue;
-            fprintf(stderr, "navctl-node: poll: %s\n", strerror(errno));
-            return -1;
-        }
-        if (r == 0) continue;
-        if (pfd.revents & (POLLERR | POLLNVAL)) {
-            fprintf(stderr, "navctl-node: the LCM socket reported an error\n");
-            return -1;
-        }
-        if (lcm_handle(g_lp.lcm) != 0) {
-            fprintf(stderr, "navctl-node: lcm_handle failed\n");
-            return -1;
-        }
-    }
-}
-
-static int64_t lp_now(void *ctx)
-{
-    (void)ctx;
-    return lcm_port_now_us();
-}
 
 /* ---------------------------------------------------------------- program */
 
@@ -760,14 +334,15 @@ int node_nav_main(int argc, char **argv)
         fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
         return NODE_EXIT_USAGE;
     }
-    if (!lp_open(o.url, o.log_path)) {
-        (void)lp_close();
+    if (!lcm_port_open_nav("navctl-node", o.url, o.log_path)) {
+        (void)lcm_port_close();
         return NODE_EXIT_TRANSPORT;
     }
-    node_nav_transport_t tp = { NULL, lp_send, lp_wait, lp_now };
+    node_nav_transport_t tp;
+    lcm_port_nav_transport(&tp);
     int code = node_nav_run(&g_nav, &tp, on_event, &o);
-    if (g_stop) fprintf(stderr, "navctl-node: interrupted; the robot was stopped\n");
-    if (!lp_close()) {
+    if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; the robot was stopped\n");
+    if (!lcm_port_close()) {
         fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
         if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
     }
@@ -784,6 +359,6 @@ int node_nav_main(int argc, char **argv)
     printf("counters rx %" PRIu32 " tx %" PRIu32 " resends %" PRIu32 " duplicates %" PRIu32
            " stale %" PRIu32 " unexpected %" PRIu32 " malformed %" PRIu32 " timeouts %" PRIu32
            " rx_dropped %" PRIu32 "\n", c->rx, c->tx, c->resends, c->duplicates, c->stale,
-           c->unexpected, c->malformed, c->timeouts, g_lp.rx_dropped);
+           c->unexpected, c->malformed, c->timeouts, lcm_port_stats().rx_dropped);
     return code;
 }
