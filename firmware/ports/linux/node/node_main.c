@@ -16,6 +16,7 @@
 #include "lcm_port.h"
 #include "mfac.h"
 #include "node.h"
+#include "node_common.h"
 #include "node_nav_mode.h"
 #include "node_plan_mode.h"
 #include "node_ext.h"
@@ -25,12 +26,7 @@ static node_ext_t g_ext; /* real-time mode and learned-state options (node_ext.h
 static can_port_t g_can; /* --transport can: the SocketCAN port (can_port.h) */
 
 typedef struct {
-    const char *url;
-    const char *log_path;
-    const char *experiment_id;
-    int quiet;
-    int can;              /* --transport can */
-    const char *ifname;   /* --ifname (default vcan0) */
+    node_cli_t cli;       /* the options the modes share (node_common.h) */
     char config_text[512];
 } node_opts_t;
 
@@ -47,35 +43,22 @@ static void usage(FILE *f)
         "                                   tracker parameters (SPEC defaults 1 1 0.2 1 2 0.4 0.4 0.01)\n"
         "  --K N                            steps per iteration (default 500, max %u)\n"
         "  --iterations N                   iterations to run (default 100)\n"
-        "  --diverge-limit Y                |y| above this ends the run as diverged (default 1e6)\n"
-        "protocol and transport:\n"
-        "  --lcm-url URL                    LCM URL (default %s; udpm only in a\n"
-        "                                   private network namespace)\n"
-        "  --transport lcm|can              the plant's bus (default lcm); can: CAN FD frames of\n"
-        "                                   msgs/navctl.dbc on a SocketCAN interface\n"
-        "  --ifname NAME                    the CAN FD interface for --transport can (default vcan0)\n"
-        "  --log FILE                       the node's own log of every message in and out (LCM\n"
-        "                                   event log; candump -L format with --transport can)\n"
-        "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
-        "  --timeout-ms N                   plant lost after N ms without an answer (default 5000)\n"
-        "  --experiment-id ID               experiment identity, part of the hashed configuration\n"
-        "                                   (default empty; the plant must be given the same)\n"
-        "  --seq0 N                         first sequence number, 0..4294967295 (default 1)\n"
-        "  --quiet                          print only the summary lines\n"
+        "  --diverge-limit Y                |y| above this ends the run as diverged (default 1e6)\n",
+        MFAC_K_CAPACITY);
+    node_usage_protocol(f);
+    fprintf(f,
         "  --mode track|plan                what the node runs (default track)\n"
         "  --help, --version\n"
         "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\".\n"
         "exit status: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost,\n"
         "             5 transport error or interrupted, 6 configuration mismatch\n",
-        MFAC_K_CAPACITY, NAVCTL_DEFAULT_LCM_URL, NAVCTL_TRACK_CONFIG_TAG);
+        NAVCTL_TRACK_CONFIG_TAG);
     node_ext_usage(f);
 }
 
 static int bad(const char *msg, const char *arg)
 {
-    fprintf(stderr, "navctl-node: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
-    fprintf(stderr, "(navctl-node --help lists the options)\n");
-    return NODE_EXIT_USAGE;
+    return node_usage_error(NULL, msg, arg);
 }
 
 static const char *law_name(const node_t *nd)
@@ -88,7 +71,7 @@ static void on_event(void *ctx, const node_t *nd, node_event_t ev)
     const node_opts_t *o = ctx;
     switch (ev) {
     case NODE_EV_ITERATION_END:
-        if (!o->quiet)
+        if (!o->cli.quiet)
             printf("iteration %u mse %.17g max_abs_e %.17g\n", nd->iteration,
                    (double)nd->last_mse, (double)nd->last_max_abs_e);
         break;
@@ -163,160 +146,74 @@ int main(int argc, char **argv)
     cfg.seq0 = 1u;
     cfg.resend_us = 200000;
     cfg.timeout_us = 5000000;
-    node_opts_t o = { NULL, NULL, "", 0, 0, "vcan0", { 0 } };
+    static node_opts_t o;
+    node_cli_init(&o.cli, NULL, &cfg.resend_us, &cfg.timeout_us, &cfg.seq0);
     node_ext_init(&g_ext);
 
-    struct { const char *name; navctl_real_t *dst; } reals[] = {
-        { "--alpha", &cfg.tracker.alpha }, { "--eta", &cfg.tracker.eta },
-        { "--rho", &cfg.tracker.rho }, { "--lambda", &cfg.tracker.lambda },
-        { "--mu", &cfg.tracker.mu }, { "--beta", &cfg.tracker.beta },
-        { "--phi1", &cfg.tracker.phi1 }, { "--eps", &cfg.tracker.eps },
-        { "--diverge-limit", &cfg.diverge_limit },
-    };
+    const node_real_opt_t reals[] = { { "--diverge-limit", &cfg.diverge_limit } };
     for (int i = 1; i < argc; ++i) {
         const char *v = NULL;
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
-        if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
+        if (strcmp(argv[i], "--quiet") == 0) { o.cli.quiet = 1; continue; }
         if (cli_opt(argc, argv, &i, "--mode", &v) != 0) continue; /* track (checked above) */
-        int matched = 0;
-        for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
-            r = cli_opt(argc, argv, &i, reals[j].name, &v);
-            if (r < 0) return bad("missing value for", reals[j].name);
-            if (r > 0) {
-                double d;
-                if (!cli_parse_double(v, &d)) {
-                    fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: %s\n",
-                            reals[j].name + 2, v);
-                    return NODE_EXIT_USAGE;
-                }
-                *reals[j].dst = (navctl_real_t)d;
-                matched = 1;
-                break;
+        if ((r = node_opt_tracker(argc, argv, &i, NULL, &cfg.tracker, reals, 1u)) == 0 &&
+            (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0 &&
+            (r = node_opt_can(argc, argv, &i, &o.cli)) == 0) {
+            long l;
+            if ((r = cli_opt(argc, argv, &i, "--iterations", &v)) != 0) {
+                if (r < 0) return bad("missing value for", "--iterations");
+                if (!cli_parse_long(v, 1, 1000000L, &l)) return bad("invalid --iterations (1..1000000)", v);
+                cfg.iterations = (uint32_t)l;
+            } else if ((r = node_ext_opt(argc, argv, &i, &g_ext)) != 0) {
+                if (r < 0) return NODE_EXIT_USAGE;
+            } else {
+                return bad("unknown option", argv[i]);
             }
         }
-        if (matched) continue;
-        long l;
-        if ((r = cli_opt(argc, argv, &i, "--law", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--law");
-            if (strcmp(v, "conventional") == 0) cfg.tracker.law = MFAC_LAW_CONVENTIONAL;
-            else if (strcmp(v, "exponential") == 0) cfg.tracker.law = MFAC_LAW_EXPONENTIAL;
-            else return bad("invalid parameter law (conventional|exponential)", v);
-        } else if ((r = cli_opt(argc, argv, &i, "--K", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--K");
-            if (!cli_parse_long(v, 0, 1000000000L, &l)) return bad("invalid parameter K", v);
-            cfg.tracker.K = (uint32_t)l;
-        } else if ((r = cli_opt(argc, argv, &i, "--iterations", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--iterations");
-            if (!cli_parse_long(v, 1, 1000000L, &l)) return bad("invalid --iterations (1..1000000)", v);
-            cfg.iterations = (uint32_t)l;
-        } else if ((r = cli_opt(argc, argv, &i, "--resend-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--resend-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --resend-ms (1..3600000)", v);
-            cfg.resend_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--timeout-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--timeout-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --timeout-ms (1..3600000)", v);
-            cfg.timeout_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--seq0", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--seq0");
-            if (!cli_parse_long(v, 0, 4294967295L, &l)) return bad("invalid --seq0 (0..4294967295)", v);
-            cfg.seq0 = (uint32_t)l;
-        } else if ((r = cli_opt(argc, argv, &i, "--lcm-url", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--lcm-url");
-            o.url = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--log");
-            o.log_path = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--transport", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--transport");
-            if (strcmp(v, "lcm") != 0 && strcmp(v, "can") != 0) return bad("invalid --transport (lcm|can)", v);
-            o.can = strcmp(v, "can") == 0;
-        } else if ((r = cli_opt(argc, argv, &i, "--ifname", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--ifname");
-            if (v[0] == '\0' || strlen(v) >= CAN_PORT_IFNAME_MAX) return bad("invalid --ifname (1..15 characters)", v);
-            o.ifname = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--experiment-id");
-            if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
-                return bad("invalid --experiment-id (at most 128 characters, no ; = or newline)", v);
-            o.experiment_id = v;
-        } else if ((r = node_ext_opt(argc, argv, &i, &g_ext)) != 0) {
-            if (r < 0) return NODE_EXIT_USAGE;
-        } else {
-            return bad("unknown option", argv[i]);
-        }
+        if (r < 0) return NODE_EXIT_USAGE;
     }
 
     const char *param = NULL;
     navctl_status_t s = node_validate(&cfg, &param);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: invalid parameter %s: %s\n", param ? param : "?",
-                navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
+    if (s != NAVCTL_OK) return node_invalid(s, param);
     const int tn = snprintf(o.config_text, sizeof o.config_text, "%s;K=%" PRIu32 ";iterations=%"
                             PRIu32 ";experiment=%s", NAVCTL_TRACK_CONFIG_TAG, cfg.tracker.K,
-                            cfg.iterations, o.experiment_id);
+                            cfg.iterations, o.cli.experiment_id);
     if (tn < 0 || (size_t)tn >= sizeof o.config_text) return bad("configuration text too long", NULL);
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)tn);
     s = node_configure(&g_node, &cfg);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
-    if (o.can && g_ext.rt.period_us > 0)
+    if (s != NAVCTL_OK) return node_refused(s);
+    if (o.cli.can && g_ext.rt.period_us > 0)
         return bad("--period-us (real-time mode) is not available with --transport can (lockstep only)", NULL);
     const int ext_rc = node_ext_prepare(&g_ext, &g_node); /* learned state: before the loop */
     if (ext_rc != 0) return ext_rc;
 
     node_transport_t tp;
     int code;
-    lcm_port_stats_t ps = { 0u, 0u };
-    if (o.can) {
-        can_port_handle_signals();
-        if (can_port_open(&g_can, "navctl-node", o.ifname, CAN_ROLE_NODE, o.log_path) != 0)
-            return NODE_EXIT_TRANSPORT;
+    uint32_t rx_dropped = 0u;
+    if (o.cli.can) {
+        if (!node_can_open(&g_can, &o.cli)) return NODE_EXIT_TRANSPORT;
         can_port_transport(&g_can, &tp);
         code = node_run(&g_node, &tp, on_event, &o);
-        if (can_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
-        const can_port_stats_t cs = g_can.stats;
-        if (can_port_close(&g_can) != 0) {
-            fprintf(stderr, "navctl-node: the CAN log %s is incomplete\n", o.log_path);
-            if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
-        }
-        ps.rx_dropped = cs.rx_dropped;
-        printf("can %s rx_frames %" PRIu32 " tx_frames %" PRIu32 " rx_inputs %" PRIu32 " malformed %"
-               PRIu32 " crc_errors %" PRIu32 " unknown_id %" PRIu32 " error_frames %" PRIu32
-               " enobufs %" PRIu32 " rx_dropped %" PRIu32 "\n", o.ifname, cs.rx_frames, cs.tx_frames,
-               cs.rx_inputs, cs.malformed, cs.crc_errors, cs.unknown_id, cs.error_frames, cs.enobufs,
-               cs.rx_dropped);
+        code = node_can_finish(&g_can, &o.cli, code, "safe command u = 0 sent", false, NULL, &rx_dropped);
     } else {
-        if (!lcm_port_open("navctl-node", o.url, o.log_path)) {
+        if (!lcm_port_open("navctl-node", o.cli.url, o.cli.log_path)) {
             lcm_port_close();
             return NODE_EXIT_TRANSPORT;
         }
         lcm_port_transport(&tp);
         node_ext_transport(&g_ext, &tp, lcm_port_pump_now); /* real-time mode wraps it */
         code = node_run(&g_node, &tp, on_event, &o);
-        if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command u = 0 sent\n");
-        ps = lcm_port_stats();
-        if (!lcm_port_close()) {
-            fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
-            if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
-        }
+        code = node_lcm_finish(&o.cli, code, "safe command u = 0 sent", false, &rx_dropped);
     }
     code = node_ext_finish(&g_ext, &g_node, code); /* real-time report, --save-state */
 
-    const node_counters_t *c = &g_node.counters;
     printf("status %s law %s alpha %.17g iterations_done %" PRIu32 " final_mse %.17g hash %016"
            PRIx64 "\n", status_word(code), law_name(&g_node), (double)cfg.tracker.alpha,
            g_node.iterations_done, g_node.iterations_done > 0u ? (double)g_node.last_mse : 0.0,
            cfg.config_hash);
-    printf("counters rx %" PRIu32 " tx %" PRIu32 " resends %" PRIu32 " duplicates %" PRIu32
-           " stale %" PRIu32 " unexpected %" PRIu32 " malformed %" PRIu32 " timeouts %" PRIu32
-           " rx_dropped %" PRIu32 "\n", c->rx, c->tx, c->resends, c->duplicates, c->stale,
-           c->unexpected, c->malformed, c->timeouts, ps.rx_dropped);
+    node_print_counters(&g_node.counters, rx_dropped);
     return code;
 }

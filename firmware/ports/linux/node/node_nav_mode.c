@@ -16,22 +16,14 @@
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
+#include "node_common.h"
 #include "node_nav.h"
 #include "scenario.h"
 
 static node_nav_t g_nav; /* ~120 kB: static storage, owned by this port */
 
-#define MAX_SETS 64
-
 typedef struct {
-    const char *url;
-    const char *log_path;
-    const char *experiment_id;
-    const char *task_path;
-    const char *method;
-    const char *sets[MAX_SETS];
-    int n_sets;
-    int quiet;
+    node_cli_t cli;       /* the options the modes share (node_common.h) */
     char config_text[768];
 } nav_opts_t;
 
@@ -72,25 +64,15 @@ static void usage(FILE *f)
 
 static int bad(const char *msg, const char *arg)
 {
-    fprintf(stderr, "navctl-node: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
-    fprintf(stderr, "(navctl-node --mode navigate --help lists the options)\n");
-    return NODE_EXIT_USAGE;
-}
-
-static uint64_t bits(navctl_real_t x)
-{
-    double d = (double)x;
-    uint64_t u;
-    memcpy(&u, &d, sizeof u);
-    return u;
+    return node_usage_error("navigate", msg, arg);
 }
 
 static bool config_text(char *buf, size_t n, const node_nav_config_t *c, const char *id)
 {
-    const int w = snprintf(buf, n, "%s;dim=2;start=%016" PRIx64 ",%016" PRIx64 ";goal=%016" PRIx64
-                           ",%016" PRIx64 ";K=%" PRIu32 ";laps=%" PRIu32 ";experiment=%s",
-                           NAVCTL_NAV_CONFIG_TAG, bits(c->plan.start[0]), bits(c->plan.start[1]),
-                           bits(c->plan.goal[0]), bits(c->plan.goal[1]), c->tracker.K, c->laps, id);
+    int w = node_config_points(buf, n, NAVCTL_NAV_CONFIG_TAG, 2, c->plan.start, c->plan.goal);
+    if (w >= 0)
+        w += snprintf(buf + w, n - (size_t)w, ";K=%" PRIu32 ";laps=%" PRIu32 ";experiment=%s",
+                      c->tracker.K, c->laps, id);
     return w >= 0 && (size_t)w < n;
 }
 
@@ -114,13 +96,13 @@ static void on_event(void *ctx, const node_nav_t *nn, node_event_t ev)
     const nav_opts_t *o = ctx;
     switch (ev) {
     case NODE_EV_STARTED:
-        if (!o->quiet)
+        if (!o->cli.quiet)
             printf("plan reached after %" PRIu32 " iterations: %" PRIu32 " points, length %.17g; "
                    "tracking %" PRIu32 " laps of K = %" PRIu32 "\n", nn->planner.j, nn->n_path,
                    (double)nn->path_length, nn->cfg.laps, nn->cfg.tracker.K);
         break;
     case NODE_EV_ITERATION_END:
-        if (!o->quiet && nn->stage == 1 && nn->last_lap.lap == nn->lap)
+        if (!o->cli.quiet && nn->stage == 1 && nn->last_lap.lap == nn->lap)
             printf("lap %" PRIu32 " mse_x %.17g mse_y %.17g max_x %.17g max_y %.17g min_clearance "
                    "%.17g\n", nn->lap, (double)nn->last_lap.mse[0], (double)nn->last_lap.mse[1],
                    (double)nn->last_lap.max_abs_e[0], (double)nn->last_lap.max_abs_e[1],
@@ -157,51 +139,6 @@ static void on_event(void *ctx, const node_nav_t *nn, node_event_t ev)
     fflush(stdout);
 }
 
-static int load_task(const nav_opts_t *o, node_nav_config_t *cfg)
-{
-    apf_method_t method;
-    if (!scenario_method(o->method, &method))
-        return bad("--method: unknown method (traditional|gnron|conv_vt|exp_vt)", o->method);
-    char err[512];
-    scenario_t s;
-    if (!scenario_load(o->task_path, &s, err, sizeof err)) {
-        fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-        return NODE_EXIT_USAGE;
-    }
-    int rc = NODE_EXIT_DONE;
-    if (s.n_points > 0u || s.n_cyls > 0u) {
-        fprintf(stderr, "navctl-node: %s: %s: the node is not given obstacles (the plant holds the "
-                "map)\n", o->task_path, s.n_points > 0u ? "points" : "cylinders");
-        rc = NODE_EXIT_USAGE;
-    }
-    if (rc == NODE_EXIT_DONE && s.dim != 2) {
-        fprintf(stderr, "navctl-node: %s: dim: navigation is 2D\n", o->task_path);
-        rc = NODE_EXIT_USAGE;
-    }
-    for (int k = 0; rc == NODE_EXIT_DONE && k < o->n_sets; k++) {
-        if (!scenario_set(&s, o->sets[k], err, sizeof err)) {
-            fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-            rc = NODE_EXIT_USAGE;
-        }
-    }
-    if (rc == NODE_EXIT_DONE) {
-        s.planner.method = method;
-        if (!scenario_check(&s, err, sizeof err)) {
-            fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-            rc = NODE_EXIT_USAGE;
-        }
-    }
-    if (rc == NODE_EXIT_DONE) {
-        cfg->plan.planner = s.planner;
-        for (int i = 0; i < 3; i++) {
-            cfg->plan.start[i] = i < s.dim ? s.start[i] : NV_R(0.0);
-            cfg->plan.goal[i] = i < s.dim ? s.goal[i] : NV_R(0.0);
-        }
-    }
-    scenario_free(&s);
-    return rc;
-}
-
 int node_nav_main(int argc, char **argv)
 {
     static node_nav_config_t cfg;
@@ -218,13 +155,9 @@ int node_nav_main(int argc, char **argv)
     cfg.resend_us = 200000;
     cfg.timeout_us = 5000000;
     static nav_opts_t o;
-    o.experiment_id = "";
+    node_cli_init(&o.cli, "navigate", &cfg.resend_us, &cfg.timeout_us, &cfg.seq0);
 
-    struct { const char *name; navctl_real_t *dst; } reals[] = {
-        { "--alpha", &cfg.tracker.alpha }, { "--eta", &cfg.tracker.eta },
-        { "--rho", &cfg.tracker.rho }, { "--lambda", &cfg.tracker.lambda },
-        { "--mu", &cfg.tracker.mu }, { "--beta", &cfg.tracker.beta },
-        { "--phi1", &cfg.tracker.phi1 }, { "--eps", &cfg.tracker.eps },
+    const node_real_opt_t reals[] = {
         { "--u-max", &cfg.u_max }, { "--margin", &cfg.clearance_margin },
         { "--diverge-limit", &cfg.diverge_limit },
     };
@@ -234,46 +167,15 @@ int node_nav_main(int argc, char **argv)
         long l;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
-        if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
-        int matched = 0;
-        for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
-            r = cli_opt(argc, argv, &i, reals[j].name, &v);
-            if (r < 0) return bad("missing value for", reals[j].name);
-            if (r > 0) {
-                double d;
-                if (!cli_parse_double(v, &d)) {
-                    fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: %s\n",
-                            reals[j].name + 2, v);
-                    return NODE_EXIT_USAGE;
-                }
-                *reals[j].dst = (navctl_real_t)d;
-                matched = 1;
-                break;
-            }
+        if (strcmp(argv[i], "--quiet") == 0) { o.cli.quiet = 1; continue; }
+        if ((r = node_opt_tracker(argc, argv, &i, "navigate", &cfg.tracker, reals,
+                                  sizeof reals / sizeof reals[0])) != 0) {
+            if (r < 0) return NODE_EXIT_USAGE;
+            continue;
         }
-        if (matched) continue;
         if ((r = cli_opt(argc, argv, &i, "--mode", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--mode");
             if (strcmp(v, "navigate") != 0) return bad("invalid --mode here (navigate)", v);
-        } else if ((r = cli_opt(argc, argv, &i, "--task", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--task");
-            o.task_path = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--method", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--method");
-            o.method = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--set", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--set");
-            if (o.n_sets >= MAX_SETS) return bad("too many --set options (at most 64)", v);
-            o.sets[o.n_sets++] = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--law", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--law");
-            if (strcmp(v, "conventional") == 0) cfg.tracker.law = MFAC_LAW_CONVENTIONAL;
-            else if (strcmp(v, "exponential") == 0) cfg.tracker.law = MFAC_LAW_EXPONENTIAL;
-            else return bad("invalid parameter law (conventional|exponential)", v);
-        } else if ((r = cli_opt(argc, argv, &i, "--K", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--K");
-            if (!cli_parse_long(v, 0, 1000000000L, &l)) return bad("invalid parameter K", v);
-            cfg.tracker.K = (uint32_t)l;
         } else if ((r = cli_opt(argc, argv, &i, "--laps", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--laps");
             if (!cli_parse_long(v, 1, 1000000L, &l)) return bad("invalid --laps (1..1000000)", v);
@@ -288,64 +190,34 @@ int node_nav_main(int argc, char **argv)
             if (strcmp(v, "on") == 0) cfg.ref_feedforward = true;
             else if (strcmp(v, "off") == 0) cfg.ref_feedforward = false;
             else return bad("invalid --feedforward (on|off)", v);
-        } else if ((r = cli_opt(argc, argv, &i, "--resend-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--resend-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --resend-ms (1..3600000)", v);
-            cfg.resend_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--timeout-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--timeout-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --timeout-ms (1..3600000)", v);
-            cfg.timeout_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--seq0", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--seq0");
-            if (!cli_parse_long(v, 0, 4294967295L, &l)) return bad("invalid --seq0 (0..4294967295)", v);
-            cfg.seq0 = (uint32_t)l;
-        } else if ((r = cli_opt(argc, argv, &i, "--lcm-url", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--lcm-url");
-            o.url = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--log");
-            o.log_path = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--experiment-id");
-            if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
-                return bad("invalid --experiment-id (at most 128 characters, no ; = or newline)", v);
-            o.experiment_id = v;
-        } else {
+        } else if ((r = node_opt_task(argc, argv, &i, &o.cli)) == 0 &&
+                   (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0) {
             return bad("unknown option (navigation mode)", argv[i]);
         }
+        if (r < 0) return NODE_EXIT_USAGE;
     }
-    if (o.task_path == NULL) return bad("--task FILE is required in navigation mode", NULL);
-    if (o.method == NULL) return bad("--method is required (traditional|gnron|conv_vt|exp_vt)", NULL);
-    int rc = load_task(&o, &cfg);
+    if (o.cli.task_path == NULL) return bad("--task FILE is required in navigation mode", NULL);
+    if (o.cli.method == NULL) return bad("--method is required (traditional|gnron|conv_vt|exp_vt)", NULL);
+    int rc = node_load_task(&o.cli, "(the plant holds the map)", "navigation is 2D",
+                            &cfg.plan.planner, cfg.plan.start, cfg.plan.goal);
     if (rc != NODE_EXIT_DONE) return rc;
     const char *param = NULL;
     navctl_status_t s = node_nav_validate(&cfg, &param);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: invalid parameter %s: %s\n", param ? param : "?",
-                navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
-    if (!config_text(o.config_text, sizeof o.config_text, &cfg, o.experiment_id))
+    if (s != NAVCTL_OK) return node_invalid(s, param);
+    if (!config_text(o.config_text, sizeof o.config_text, &cfg, o.cli.experiment_id))
         return bad("configuration text too long", NULL);
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)strlen(o.config_text));
     s = node_nav_configure(&g_nav, &cfg);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
-    if (!lcm_port_open_nav("navctl-node", o.url, o.log_path)) {
+    if (s != NAVCTL_OK) return node_refused(s);
+    if (!lcm_port_open_nav("navctl-node", o.cli.url, o.cli.log_path)) {
         (void)lcm_port_close();
         return NODE_EXIT_TRANSPORT;
     }
     node_nav_transport_t tp;
     lcm_port_nav_transport(&tp);
+    uint32_t rx_dropped = 0u;
     int code = node_nav_run(&g_nav, &tp, on_event, &o);
-    if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; the robot was stopped\n");
-    if (!lcm_port_close()) {
-        fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
-        if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
-    }
+    code = node_lcm_finish(&o.cli, code, "the robot was stopped", false, &rx_dropped);
     node_status_msg_t st;
     node_nav_get_status(&g_nav, &st);
     printf("status %s law %s laps_done %" PRIu32 " path_points %" PRIu32 " path_length %.17g "
@@ -355,10 +227,6 @@ int node_nav_main(int argc, char **argv)
            g_nav.laps_done, g_nav.n_path, (double)g_nav.path_length, (double)g_nav.min_clearance,
            g_nav.collisions, g_nav.last_lap.lap, (double)g_nav.last_lap.mse[0],
            (double)g_nav.last_lap.mse[1], cfg.config_hash);
-    const node_counters_t *c = &st.counters;
-    printf("counters rx %" PRIu32 " tx %" PRIu32 " resends %" PRIu32 " duplicates %" PRIu32
-           " stale %" PRIu32 " unexpected %" PRIu32 " malformed %" PRIu32 " timeouts %" PRIu32
-           " rx_dropped %" PRIu32 "\n", c->rx, c->tx, c->resends, c->duplicates, c->stale,
-           c->unexpected, c->malformed, c->timeouts, lcm_port_stats().rx_dropped);
+    node_print_counters(&st.counters, rx_dropped);
     return code;
 }

@@ -18,6 +18,7 @@
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
+#include "node_common.h"
 #include "node_plan.h"
 #include "scenario.h"
 
@@ -25,19 +26,8 @@ static node_plan_t g_plan; /* ~7 kB: static storage, owned by this port */
 static can_port_t g_can; /* --transport can */
 static can_plan_port_t g_can_plan; /* its planner framing (~6.5 kB) */
 
-#define MAX_SETS 64
-
 typedef struct {
-    const char *url;
-    const char *log_path;
-    const char *experiment_id;
-    const char *task_path;
-    const char *method;
-    const char *sets[MAX_SETS];
-    int n_sets;
-    int quiet;
-    int can;              /* --transport can */
-    const char *ifname;   /* --ifname (default vcan0) */
+    node_cli_t cli;       /* the options the modes share (node_common.h) */
     char config_text[512];
 } plan_opts_t;
 
@@ -54,57 +44,29 @@ static void usage(FILE *f)
         "                                   start, goal, planner) with no points or cylinders\n"
         "  --method traditional|gnron|conv_vt|exp_vt\n"
         "  --set NAME=VALUE                 override a planner key of the task (repeatable, as\n"
-        "                                   navctl-plan --set)\n"
-        "protocol and transport:\n"
-        "  --lcm-url URL                    LCM URL (default %s; udpm only in a\n"
-        "                                   private network namespace)\n"
-        "  --transport lcm|can              the plant's bus (default lcm); can: CAN FD frames of\n"
-        "                                   msgs/navctl.dbc on a SocketCAN interface\n"
-        "  --ifname NAME                    the CAN FD interface for --transport can (default vcan0)\n"
-        "  --log FILE                       the node's own log of every message in and out (LCM\n"
-        "                                   event log; candump -L format with --transport can)\n"
-        "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
-        "  --timeout-ms N                   plant lost after N ms without an answer (default 5000)\n"
-        "  --experiment-id ID               experiment identity, part of the hashed configuration\n"
-        "                                   (default empty; the plant must be given the same)\n"
-        "  --seq0 N                         first sequence number, 0..4294967295 (default 1)\n"
-        "  --quiet                          print only the summary lines\n"
+        "                                   navctl-plan --set)\n");
+    node_usage_protocol(f);
+    fprintf(f,
         "  --help, --version\n"
         "The configuration hash is FNV-1a 64 of \"%s;dim=<d>;start=<x>,..;goal=<x>,..;\n"
         "experiment=<ID>\", each coordinate as the 16 hex digits of its IEEE-754 double bits.\n"
         "exit status: 0 reached, 1 not reached (stuck or max_steps), 2 bad option, configuration\n"
         "             or planner error, 4 plant lost, 5 transport error or interrupted,\n"
         "             6 configuration mismatch\n",
-        NAVCTL_DEFAULT_LCM_URL, NAVCTL_PLAN_CONFIG_TAG);
+        NAVCTL_PLAN_CONFIG_TAG);
 }
 
 static int bad(const char *msg, const char *arg)
 {
-    fprintf(stderr, "navctl-node: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
-    fprintf(stderr, "(navctl-node --mode plan --help lists the options)\n");
-    return NODE_EXIT_USAGE;
-}
-
-static uint64_t bits(navctl_real_t x)
-{
-    double d = (double)x;
-    uint64_t u;
-    memcpy(&u, &d, sizeof u);
-    return u;
+    return node_usage_error("plan", msg, arg);
 }
 
 /* The hashed configuration text (see usage); false if it does not fit. */
 static bool config_text(char *buf, size_t n, int dim, const navctl_real_t *start,
                         const navctl_real_t *goal, const char *id)
 {
-    int w = snprintf(buf, n, "%s;dim=%d;start=", NAVCTL_PLAN_CONFIG_TAG, dim);
-    for (int e = 0; e < 2 && w >= 0 && (size_t)w < n; e++) {
-        const navctl_real_t *v = e == 0 ? start : goal;
-        if (e == 1) w += snprintf(buf + w, n - (size_t)w, ";goal=");
-        for (int i = 0; i < dim && w >= 0 && (size_t)w < n; i++)
-            w += snprintf(buf + w, n - (size_t)w, "%s%016" PRIx64, i ? "," : "", bits(v[i]));
-    }
-    if (w >= 0 && (size_t)w < n) w += snprintf(buf + w, n - (size_t)w, ";experiment=%s", id);
+    int w = node_config_points(buf, n, NAVCTL_PLAN_CONFIG_TAG, dim, start, goal);
+    if (w >= 0) w += snprintf(buf + w, n - (size_t)w, ";experiment=%s", id);
     return w >= 0 && (size_t)w < n;
 }
 
@@ -128,7 +90,7 @@ static void on_event(void *ctx, const node_plan_t *np, node_event_t ev)
     const plan_opts_t *o = ctx;
     switch (ev) {
     case NODE_EV_ITERATION_END:
-        if (!o->quiet)
+        if (!o->cli.quiet)
             printf("plan over after %" PRIu32 " iterations: %s\n", np->j,
                    np->status == APF_REACHED ? "reached" : np->status == APF_STUCK ? "stuck" : "max_steps");
         break;
@@ -157,49 +119,6 @@ static void on_event(void *ctx, const node_plan_t *np, node_event_t ev)
     fflush(stdout);
 }
 
-/* Loads the task file (no obstacles), applies the overrides and the method, validates. */
-static int load_task(const plan_opts_t *o, node_plan_config_t *cfg)
-{
-    apf_method_t method;
-    if (!scenario_method(o->method, &method))
-        return bad("--method: unknown method (traditional|gnron|conv_vt|exp_vt)", o->method);
-    char err[512];
-    scenario_t s;
-    if (!scenario_load(o->task_path, &s, err, sizeof err)) {
-        fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-        return NODE_EXIT_USAGE;
-    }
-    int rc = NODE_EXIT_DONE;
-    if (s.n_points > 0u || s.n_cyls > 0u) {
-        fprintf(stderr, "navctl-node: %s: %s: the node is not given obstacles (the plant senses "
-                "them); pass a task without points and cylinders\n", o->task_path,
-                s.n_points > 0u ? "points" : "cylinders");
-        rc = NODE_EXIT_USAGE;
-    }
-    for (int k = 0; rc == NODE_EXIT_DONE && k < o->n_sets; k++) {
-        if (!scenario_set(&s, o->sets[k], err, sizeof err)) {
-            fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-            rc = NODE_EXIT_USAGE;
-        }
-    }
-    if (rc == NODE_EXIT_DONE) {
-        s.planner.method = method;
-        if (!scenario_check(&s, err, sizeof err)) {
-            fprintf(stderr, "navctl-node: %s: %s\n", o->task_path, err);
-            rc = NODE_EXIT_USAGE;
-        }
-    }
-    if (rc == NODE_EXIT_DONE) {
-        cfg->planner = s.planner;
-        for (int i = 0; i < 3; i++) {
-            cfg->start[i] = i < s.dim ? s.start[i] : NV_R(0.0);
-            cfg->goal[i] = i < s.dim ? s.goal[i] : NV_R(0.0);
-        }
-    }
-    scenario_free(&s);
-    return rc;
-}
-
 int node_plan_main(int argc, char **argv)
 {
     node_plan_config_t cfg;
@@ -208,121 +127,58 @@ int node_plan_main(int argc, char **argv)
     cfg.resend_us = 200000;
     cfg.timeout_us = 5000000;
     static plan_opts_t o; /* zeroed; config_text is large */
-    o.experiment_id = "";
-    o.ifname = "vcan0";
+    node_cli_init(&o.cli, "plan", &cfg.resend_us, &cfg.timeout_us, &cfg.seq0);
 
     for (int i = 1; i < argc; ++i) {
         const char *v = NULL;
         int r;
-        long l;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-node"); return 0; }
-        if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
+        if (strcmp(argv[i], "--quiet") == 0) { o.cli.quiet = 1; continue; }
         if ((r = cli_opt(argc, argv, &i, "--mode", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--mode");
             if (strcmp(v, "plan") != 0) return bad("invalid --mode here (plan)", v);
-        } else if ((r = cli_opt(argc, argv, &i, "--task", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--task");
-            o.task_path = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--method", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--method");
-            o.method = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--set", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--set");
-            if (o.n_sets >= MAX_SETS) return bad("too many --set options (at most 64)", v);
-            o.sets[o.n_sets++] = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--resend-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--resend-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --resend-ms (1..3600000)", v);
-            cfg.resend_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--timeout-ms", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--timeout-ms");
-            if (!cli_parse_long(v, 1, 3600000L, &l)) return bad("invalid --timeout-ms (1..3600000)", v);
-            cfg.timeout_us = (int64_t)l * 1000;
-        } else if ((r = cli_opt(argc, argv, &i, "--seq0", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--seq0");
-            if (!cli_parse_long(v, 0, 4294967295L, &l)) return bad("invalid --seq0 (0..4294967295)", v);
-            cfg.seq0 = (uint32_t)l;
-        } else if ((r = cli_opt(argc, argv, &i, "--lcm-url", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--lcm-url");
-            o.url = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--log", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--log");
-            o.log_path = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--transport", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--transport");
-            if (strcmp(v, "lcm") != 0 && strcmp(v, "can") != 0) return bad("invalid --transport (lcm|can)", v);
-            o.can = strcmp(v, "can") == 0;
-        } else if ((r = cli_opt(argc, argv, &i, "--ifname", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--ifname");
-            if (v[0] == '\0' || strlen(v) >= CAN_PORT_IFNAME_MAX) return bad("invalid --ifname (1..15 characters)", v);
-            o.ifname = v;
-        } else if ((r = cli_opt(argc, argv, &i, "--experiment-id", &v)) != 0) {
-            if (r < 0) return bad("missing value for", "--experiment-id");
-            if (strlen(v) > 128u || strpbrk(v, ";=\n") != NULL)
-                return bad("invalid --experiment-id (at most 128 characters, no ; = or newline)", v);
-            o.experiment_id = v;
-        } else {
+        } else if ((r = node_opt_task(argc, argv, &i, &o.cli)) == 0 &&
+                   (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0 &&
+                   (r = node_opt_can(argc, argv, &i, &o.cli)) == 0) {
             return bad("unknown option (planner mode)", argv[i]);
         }
+        if (r < 0) return NODE_EXIT_USAGE;
     }
-    if (o.task_path == NULL) return bad("--task FILE is required in planner mode", NULL);
-    if (o.method == NULL) return bad("--method is required (traditional|gnron|conv_vt|exp_vt)", NULL);
-    int rc = load_task(&o, &cfg);
+    if (o.cli.task_path == NULL) return bad("--task FILE is required in planner mode", NULL);
+    if (o.cli.method == NULL) return bad("--method is required (traditional|gnron|conv_vt|exp_vt)", NULL);
+    int rc = node_load_task(&o.cli, "(the plant senses them); pass a task without points and "
+                            "cylinders", NULL, &cfg.planner, cfg.start, cfg.goal);
     if (rc != NODE_EXIT_DONE) return rc;
 
     const char *param = NULL;
     navctl_status_t s = node_plan_validate(&cfg, &param);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: invalid parameter %s: %s\n", param ? param : "?",
-                navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
+    if (s != NAVCTL_OK) return node_invalid(s, param);
     const int dim = cfg.planner.dim;
-    if (!config_text(o.config_text, sizeof o.config_text, dim, cfg.start, cfg.goal, o.experiment_id))
+    if (!config_text(o.config_text, sizeof o.config_text, dim, cfg.start, cfg.goal, o.cli.experiment_id))
         return bad("configuration text too long", NULL);
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)strlen(o.config_text));
     s = node_plan_configure(&g_plan, &cfg);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-node: %s\n", navctl_status_str(s));
-        return NODE_EXIT_USAGE;
-    }
+    if (s != NAVCTL_OK) return node_refused(s);
 
     node_plan_transport_t tp;
     int code;
-    lcm_port_stats_t ps = { 0u, 0u };
-    if (o.can) {
-        can_port_handle_signals();
-        if (can_port_open(&g_can, "navctl-node", o.ifname, CAN_ROLE_NODE, o.log_path) != 0)
-            return NODE_EXIT_TRANSPORT;
+    uint32_t rx_dropped = 0u;
+    if (o.cli.can) {
+        if (!node_can_open(&g_can, &o.cli)) return NODE_EXIT_TRANSPORT;
         can_plan_port_init(&g_can_plan, &g_can);
         can_plan_port_transport(&g_can_plan, &tp);
         code = node_plan_run(&g_plan, &tp, on_event, &o);
-        if (can_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command (hold) sent\n");
-        const can_port_stats_t cs = g_can.stats;
-        if (can_port_close(&g_can) != 0) {
-            fprintf(stderr, "navctl-node: the CAN log %s is incomplete\n", o.log_path);
-            if (code == NODE_EXIT_DONE || code == NODE_EXIT_UNREACHED) code = NODE_EXIT_TRANSPORT;
-        }
-        ps.rx_dropped = cs.rx_dropped;
-        printf("can %s rx_frames %" PRIu32 " tx_frames %" PRIu32 " rx_inputs %" PRIu32 " malformed %"
-               PRIu32 " crc_errors %" PRIu32 " unknown_id %" PRIu32 " error_frames %" PRIu32
-               " enobufs %" PRIu32 " rx_dropped %" PRIu32 " stray %" PRIu32 "\n", o.ifname,
-               cs.rx_frames, cs.tx_frames, cs.rx_inputs, cs.malformed, cs.crc_errors, cs.unknown_id,
-               cs.error_frames, cs.enobufs, cs.rx_dropped, g_can_plan.rx.stray);
+        code = node_can_finish(&g_can, &o.cli, code, "safe command (hold) sent", true,
+                               &g_can_plan.rx.stray, &rx_dropped);
     } else {
-        if (!lcm_port_open_plan("navctl-node", o.url, o.log_path)) {
+        if (!lcm_port_open_plan("navctl-node", o.cli.url, o.cli.log_path)) {
             lcm_port_close();
             return NODE_EXIT_TRANSPORT;
         }
         lcm_port_plan_transport(&tp);
         code = node_plan_run(&g_plan, &tp, on_event, &o);
-        if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; safe command (hold) sent\n");
-        ps = lcm_port_stats();
-        if (!lcm_port_close()) {
-            fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o.log_path);
-            if (code == NODE_EXIT_DONE || code == NODE_EXIT_UNREACHED) code = NODE_EXIT_TRANSPORT;
-        }
+        code = node_lcm_finish(&o.cli, code, "safe command (hold) sent", true, &rx_dropped);
     }
 
     node_plan_result_t res;
@@ -332,10 +188,6 @@ int node_plan_main(int argc, char **argv)
            "n_vt %ld collisions %" PRIu32 " hash %016" PRIx64 "\n", status_name(&g_plan, code),
            scenario_method_name(cfg.planner.method), m->iterations, (double)m->length,
            (double)m->min_clear, m->turns, (double)m->Q, m->n_vt, res.collisions, cfg.config_hash);
-    const node_counters_t *c = &g_plan.counters;
-    printf("counters rx %" PRIu32 " tx %" PRIu32 " resends %" PRIu32 " duplicates %" PRIu32
-           " stale %" PRIu32 " unexpected %" PRIu32 " malformed %" PRIu32 " timeouts %" PRIu32
-           " rx_dropped %" PRIu32 "\n", c->rx, c->tx, c->resends, c->duplicates, c->stale,
-           c->unexpected, c->malformed, c->timeouts, ps.rx_dropped);
+    node_print_counters(&g_plan.counters, rx_dropped);
     return code;
 }
