@@ -29,9 +29,10 @@ from typing import Optional
 
 from sil import ROOT
 from sil import plan as plan_mod
+from sil import runner
 from sil import scenario as scenario_mod
 from sil.plants import mecanum
-from sil.transport import lcm_bus, netns
+from sil.transport import lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
 LAWS = ("conventional", "exponential")
@@ -192,9 +193,8 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
             bin_dir: pathlib.Path, url: str = lcm_bus.DEFAULT_URL) -> dict:
     """One law: node and mecanum plant in a private namespace into run_dir; returns metrics."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
-                 "plant.ready", "metrics.json"):
-        (run_dir / name).unlink(missing_ok=True)
+    runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
+                           "plant.ready", "metrics.json"))
     exp_id = experiment_id(exp, scn, law)
     task = plan_mod.task_of(scn)
     (run_dir / "task.json").write_text(json.dumps(task, indent=1) + "\n")
@@ -219,14 +219,8 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
         node += ["--set", f"{k}={v}"]
     for k, v in exp["plant"].items():
         plant += ["--param", f"{k}={v!r}"]
-    procs = [
-        {"name": "plant", "argv": plant, "stdout": str(run_dir / "plant.out"),
-         "stderr": str(run_dir / "plant.err"), "ready_file": str(run_dir / "plant.ready")},
-        {"name": "node", "argv": node, "stdout": str(run_dir / "node.out"),
-         "stderr": str(run_dir / "node.err")},
-    ]
     t0 = time.monotonic()
-    node_rc, plant_rc, error = plan_mod._launch(run_dir, procs)  # noqa: SLF001 (same package)
+    node_rc, plant_rc, error = runner.launch(run_dir, runner.procs(run_dir, plant, node))
     wall = time.monotonic() - t0
     an = analyse(run_dir, bin_dir, scn, exp["K"])
     lg = an["plan"]
@@ -378,10 +372,7 @@ def main(argv: list) -> int:
     if not (bin_dir / "navctl-node").is_file():
         sys.stderr.write(f"sil navigate: navctl-node not built in {bin_dir} (run make)\n")
         return 2
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        sys.stderr.write(f"sil navigate: {exc}\n")
+    if runner.enter_namespace("sil navigate") is not None:
         return 5
     run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-"))
     try:

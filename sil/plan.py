@@ -17,14 +17,14 @@ import hashlib
 import json
 import math
 import pathlib
-import subprocess
 import sys
 import tempfile
 import time
 from typing import Optional
 
+from sil import runner
 from sil import scenario as scenario_mod
-from sil.transport import lcm_bus, netns
+from sil.transport import lcm_bus
 
 STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
@@ -89,34 +89,6 @@ def _json_num(x):
     return x
 
 
-def _launch(run_dir: pathlib.Path, procs: list) -> tuple:
-    """Runs procs (plant first) in a private namespace through lcm_bus.launch; returns
-    (node exit code, plant exit code, error text or None)."""
-    spec = {"dir": str(run_dir), "primary": "node", "grace_s": 3.0, "procs": procs}
-    (run_dir / "launch.json").write_text(json.dumps(spec, indent=1) + "\n")
-    node_rc, plant_rc, error = None, None, None
-    try:
-        cmd = netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
-                          str(run_dir / "launch.json")])
-        p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-        try:
-            out, err = p.communicate()
-        except KeyboardInterrupt:
-            p.terminate()
-            out, err = p.communicate()
-        if (run_dir / "exit.json").is_file():
-            rcs = json.loads((run_dir / "exit.json").read_text())
-            node_rc, plant_rc = rcs.get("node"), rcs.get("plant")
-        else:
-            error = (err or out or "").strip() or f"the namespace launcher exited {p.returncode}"
-            node_rc = 5
-    except netns.NetnsUnavailable as exc:
-        error = str(exc)
-        node_rc = 5
-    return node_rc, plant_rc, error
-
-
 def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str,
             log_name: str = "node.lcmlog") -> dict:
     """The run from the node's log: the node's reported metrics (planner_result_t), the path
@@ -166,9 +138,8 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
-                 "plant.ready", "metrics.json"):
-        (run_dir / name).unlink(missing_ok=True)
+    runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
+                           "plant.ready", "metrics.json"))
     radius = scn.planner["Po"] if sense_radius is None else float(sense_radius)
     exp_id = experiment_id(scn, radius)
     overrides = dict(overrides or {})
@@ -188,14 +159,8 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
              "--bin", str(bin_dir)]
     for k, v in overrides.items():
         plant += ["--set", f"{k}={v}"]
-    procs = [
-        {"name": "plant", "argv": plant, "stdout": str(run_dir / "plant.out"),
-         "stderr": str(run_dir / "plant.err"), "ready_file": str(run_dir / "plant.ready")},
-        {"name": "node", "argv": node, "stdout": str(run_dir / "node.out"),
-         "stderr": str(run_dir / "node.err")},
-    ]
     t0 = time.monotonic()
-    node_rc, plant_rc, error = _launch(run_dir, procs)
+    node_rc, plant_rc, error = runner.launch(run_dir, runner.procs(run_dir, plant, node))
     wall = time.monotonic() - t0
     return finish_scenario(scn, method, run_dir, bin_dir, config, exp_id, node_rc, plant_rc, error,
                            wall, plant_impl)
@@ -341,10 +306,7 @@ def main(argv: list) -> int:
             sys.stderr.write(f"sil plan: {exc}\n")
             return 5
         return _report(args, scn, m)
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        sys.stderr.write(f"sil plan: {exc}\n")
+    if runner.enter_namespace("sil plan") is not None:
         return 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
                      args.resend_ms, args.timeout_ms, args.sense_radius)

@@ -13,13 +13,13 @@ import math
 import os
 import pathlib
 import shlex
-import subprocess
 import sys
 import tempfile
 import time
 from typing import Dict, List, Optional
 
-from sil.transport import lcm_bus, netns
+from sil import runner
+from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
 TRACKER_KEYS = {
@@ -260,43 +260,14 @@ def run_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: Optional[pathlib.P
     run_dir.mkdir(parents=True, exist_ok=True)
     if node_prefix is None:
         node_prefix = shlex.split(os.environ.get("NAVCTL_NODE_PREFIX", ""))
-    for name in ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid", "plant.ready",
-                 "realtime.json"):
-        (run_dir / name).unlink(missing_ok=True)
+    runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
+                           "plant.ready", "realtime.json"))
     exp_id = experiment_id(exp)
     (run_dir / "config.json").write_text(json.dumps({**exp, "experiment_id": exp_id}, indent=1) + "\n")
-    spec = {
-        "dir": str(run_dir), "primary": "node", "grace_s": 3.0,
-        "procs": [
-            {"name": "plant", "argv": plant_argv(bin_dir, exp, run_dir, exp_id, url),
-             "stdout": str(run_dir / "plant.out"), "stderr": str(run_dir / "plant.err"),
-             "ready_file": str(run_dir / "plant.ready")},
-            {"name": "node", "argv": list(node_prefix) + node_argv(bin_dir, exp, run_dir, exp_id, url),
-             "stdout": str(run_dir / "node.out"), "stderr": str(run_dir / "node.err")},
-        ],
-    }
-    (run_dir / "launch.json").write_text(json.dumps(spec, indent=1) + "\n")
+    procs = runner.procs(run_dir, plant_argv(bin_dir, exp, run_dir, exp_id, url),
+                         list(node_prefix) + node_argv(bin_dir, exp, run_dir, exp_id, url))
     t0 = time.monotonic()
-    node_rc, plant_rc, error = None, None, None
-    try:
-        cmd = netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
-                          str(run_dir / "launch.json")])
-        p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-        try:
-            out, err = p.communicate()
-        except KeyboardInterrupt:
-            p.terminate()
-            out, err = p.communicate()
-        if (run_dir / "exit.json").is_file():
-            rcs = json.loads((run_dir / "exit.json").read_text())
-            node_rc, plant_rc = rcs.get("node"), rcs.get("plant")
-        else:
-            error = (err or out or "").strip() or f"the namespace launcher exited {p.returncode}"
-            node_rc = 5
-    except netns.NetnsUnavailable as exc:
-        error = str(exc)
-        node_rc = 5
+    node_rc, plant_rc, error = runner.launch(run_dir, procs)
     wall = time.monotonic() - t0
     return finish_experiment(exp, run_dir, bin_dir, exp_id, node_rc, plant_rc, error, wall)
 
@@ -404,10 +375,7 @@ def main(argv: list) -> int:
             sys.stderr.write(f"sil track: {exc}\n")
             return 5
     else:
-        try:
-            netns.unshare_prefix()
-        except netns.NetnsUnavailable as exc:
-            sys.stderr.write(f"sil track: {exc}\n")
+        if runner.enter_namespace("sil track") is not None:
             return 5
         m = run_experiment(exp, run_dir, bin_dir)
     if m.get("error"):

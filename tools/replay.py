@@ -25,6 +25,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from sil import runner  # noqa: E402
 from sil.transport import lcm_bus, netns  # noqa: E402
 
 REQUESTS = (lcm_bus.CH_RUN_NODE, lcm_bus.CH_TRACK_CMD)
@@ -164,15 +165,9 @@ def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
                            lcm_bus.DEFAULT_URL) + ["--seq0", str(seq0)]
     plant = [sys.executable, "-m", "tools.replay", "serve", str(log), str(bin_dir),
              str(out / "plant.ready"), str(out / "replay_plant.lcmlog")]
-    spec = {"dir": str(out), "primary": "node", "grace_s": 3.0, "procs": [
-        {"name": "plant", "argv": plant, "stdout": str(out / "plant.out"),
-         "stderr": str(out / "plant.err"), "ready_file": str(out / "plant.ready")},
-        {"name": "node", "argv": node, "stdout": str(out / "node.out"),
-         "stderr": str(out / "node.err")}]}
-    (out / "launch.json").write_text(json.dumps(spec, indent=1) + "\n")
-    subprocess.run(netns.wrap([sys.executable, "-m", "sil.transport.lcm_bus", "launch",
-                               str(out / "launch.json")]), env=netns.child_env(),
-                   capture_output=True, text=True, timeout=600)
+    spec = runner.write_spec(out, runner.procs(out, plant, node))
+    subprocess.run(runner.launch_cmd(spec), env=netns.child_env(), capture_output=True, text=True,
+                   timeout=600)
     if not (out / "exit.json").is_file():
         raise RuntimeError(f"the replay did not run (see {out})")
     rc = json.loads((out / "exit.json").read_text()).get("node")
