@@ -135,6 +135,117 @@ static void test_save_needs_an_iteration_boundary(void **st)
     assert_true(BUF[0] == 'N' && BUF[1] == 'V' && BUF[2] == 'M' && BUF[3] == 'F');
 }
 
+/* CRC-32 (IEEE, reflected) as the format states: the test forges buffers with a valid CRC. */
+static uint32_t crc32_ref(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; ++i) {
+        c ^= p[i];
+        for (int b = 0; b < 8; ++b) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static void reseal(uint8_t *buf, size_t len)
+{
+    const uint32_t c = crc32_ref(buf, len - 4u);
+    for (int i = 0; i < 4; ++i) buf[len - 4u + (size_t)i] = (uint8_t)(c >> (8 * i));
+}
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; ++i) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* Header fields are checked even when the CRC is right (a forged or buggy writer). */
+static void test_header_fields_checked_behind_a_valid_crc(void **st)
+{
+    (void)st;
+    const size_t len = saved_after(2, MFAC_LAW_CONVENTIONAL); /* K = 20 */
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    c.K = 20;
+    static uint8_t keep[sizeof BUF];
+    memcpy(keep, BUF, len);
+    struct { size_t off; uint32_t v; int width; navctl_status_t want; } cases[] = {
+        { 6, 4u ^ 8u ^ (uint32_t)sizeof(navctl_real_t), 1, NAVCTL_E_MISMATCH }, /* other real size */
+        { 8, 1u, 4, NAVCTL_E_CORRUPT },                        /* K < 2 */
+        { 8, MFAC_K_CAPACITY + 1u, 4, NAVCTL_E_CORRUPT },      /* K > capacity */
+        { 8, 21u, 4, NAVCTL_E_CORRUPT },                       /* K disagrees with the length */
+        { 12, 0u, 4, NAVCTL_E_CORRUPT },                       /* no iteration learned */
+        { 12, 0xFFFFFFFFu, 4, NAVCTL_E_CORRUPT },              /* iteration count would wrap */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        memcpy(BUF, keep, len);
+        if (cases[i].width == 1) BUF[cases[i].off] = (uint8_t)cases[i].v;
+        else put32(&BUF[cases[i].off], cases[i].v);
+        reseal(BUF, len);
+        assert_int_equal(mfac_configure(&B, &c), NAVCTL_OK);
+        memcpy(&SNAP, &B, sizeof B);
+        assert_int_equal(mfac_load_state(&B, BUF, len), cases[i].want);
+        assert_memory_equal(&B, &SNAP, sizeof B);
+    }
+    /* a non-finite learned value behind a valid CRC */
+    memcpy(BUF, keep, len);
+    const navctl_real_t inf = (navctl_real_t)INFINITY;
+    memcpy(&BUF[len - 4u - sizeof inf], &inf, sizeof inf);
+    reseal(BUF, len);
+    assert_int_equal(mfac_load_state(&B, BUF, len), NAVCTL_E_CORRUPT);
+    memcpy(BUF, keep, len);
+    assert_int_equal(mfac_load_state(&B, BUF, len), NAVCTL_OK);
+}
+
+static void test_null_and_state_errors(void **st)
+{
+    (void)st;
+    size_t len = 0;
+    double mse, mx, u = 0.0;
+    mfac_config_default(NULL); /* no effect, no crash */
+    assert_int_equal(mfac_reset(NULL), NAVCTL_E_NULL);
+    assert_int_equal(mfac_state_size(NULL), 0u);
+    assert_int_equal(mfac_iterations_done(NULL), 0u);
+    assert_int_equal(mfac_save_state(NULL, BUF, sizeof BUF, &len), NAVCTL_E_NULL);
+    assert_int_equal(mfac_save_state(&A, BUF, sizeof BUF, NULL), NAVCTL_E_NULL);
+    assert_int_equal(mfac_load_state(NULL, BUF, 10), NAVCTL_E_NULL);
+    assert_int_equal(mfac_load_state(&A, NULL, 10), NAVCTL_E_NULL);
+    assert_int_equal(mfac_last_metrics(NULL, &mse, &mx), NAVCTL_E_NULL);
+    assert_int_equal(mfac_last_metrics(&A, NULL, &mx), NAVCTL_E_NULL);
+    assert_int_equal(navctl_mse((const navctl_real_t *)BUF, 1, 1.0, NULL, &mx), NAVCTL_E_NULL);
+    memset(&B, 0, sizeof B); /* never configured */
+    assert_int_equal(mfac_state_size(&B), 0u);
+    assert_int_equal(mfac_save_state(&B, BUF, sizeof BUF, &len), NAVCTL_E_STATE);
+    assert_int_equal(mfac_load_state(&B, BUF, sizeof BUF), NAVCTL_E_STATE);
+    assert_int_equal(mfac_last_metrics(&B, &mse, &mx), NAVCTL_E_STATE);
+    assert_int_equal(mfac_saturate(&B, 1.0, &u), NAVCTL_E_STATE);
+    assert_int_equal(mfac_saturate(NULL, 1.0, &u), NAVCTL_E_NULL);
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    c.K = 5;
+    assert_int_equal(mfac_configure(&B, &c), NAVCTL_OK);
+    assert_int_equal(mfac_saturate(&B, 1.0, NULL), NAVCTL_E_NULL);
+    assert_int_equal(mfac_saturate(&B, 1.0, &u), NAVCTL_E_STATE); /* no step yet */
+    assert_int_equal(mfac_step(&B, 0.0, 0.5, &u), NAVCTL_OK);
+    memcpy(&SNAP, &B, sizeof B);
+    assert_int_equal(mfac_saturate(&B, 0.0, &u), NAVCTL_E_RANGE);
+    assert_int_equal(mfac_saturate(&B, -1.0, &u), NAVCTL_E_RANGE);
+    assert_int_equal(mfac_saturate(&B, (navctl_real_t)NAN, &u), NAVCTL_E_RANGE);
+    assert_memory_equal(&B, &SNAP, sizeof B);
+    assert_int_equal(mfac_saturate(&B, 1.0, &u), NAVCTL_OK);
+}
+
+static void test_end_iteration_overflowing_error_refused(void **st)
+{
+    (void)st;
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    c.K = 2;
+    assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+    double u;
+    assert_int_equal(mfac_step(&A, 0.0, 0.5, &u), NAVCTL_OK);
+    assert_int_equal(mfac_step(&A, 0.1, 1.5e308, &u), NAVCTL_OK); /* yd[3] = 1.5e308 */
+    memcpy(&SNAP, &A, sizeof A);
+    /* e[K+1] = yd[K+1] - y[K+1] = 1.5e308 - (-1.5e308) overflows */
+    assert_int_equal(mfac_end_iteration(&A, -1.5e308), NAVCTL_E_NUMERIC);
+    assert_memory_equal(&A, &SNAP, sizeof A);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -142,6 +253,9 @@ int main(void)
         cmocka_unit_test(test_every_corrupted_byte_is_refused),
         cmocka_unit_test(test_other_configuration_is_a_mismatch),
         cmocka_unit_test(test_save_needs_an_iteration_boundary),
+        cmocka_unit_test(test_header_fields_checked_behind_a_valid_crc),
+        cmocka_unit_test(test_null_and_state_errors),
+        cmocka_unit_test(test_end_iteration_overflowing_error_refused),
     };
     return cmocka_run_group_tests_name("mfac_state", tests, NULL, NULL);
 }
