@@ -21,6 +21,23 @@ def root() -> pathlib.Path:
     return ROOT
 
 
+def need_private_netns():
+    """Enters a private network namespace for the SIL (netns.unshare_prefix), or
+    environment_missing when there is none."""
+    from sil.transport import netns
+    try:
+        netns.unshare_prefix()
+    except netns.NetnsUnavailable as exc:
+        environment_missing(f"no private network namespace here: {exc}")
+
+
+@pytest.fixture(scope="module")
+def need_netns():
+    """A module's SIL tests need a private network namespace: pytestmark =
+    pytest.mark.usefixtures("need_netns")."""
+    need_private_netns()
+
+
 def environment_missing(reason: str):
     """A test's environment is missing (no private namespace, a tool not installed): fails in
     CI (CI=true), where the Makefile installs everything, and skips on a developer's machine."""

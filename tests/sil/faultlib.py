@@ -18,6 +18,14 @@ def env_for(bindir):
     return e
 
 
+def track_mse(bindir, *args):
+    """The per-iteration MSE column of navctl-track (the in-process reference)."""
+    p = subprocess.run([str(bindir / "navctl-track"), *args, "--quiet", "--csv", "/dev/stdout"],
+                       capture_output=True, text=True, timeout=60)
+    rows = [r.split(",") for r in p.stdout.splitlines() if r and r[0].isdigit()]
+    return [float(r[1]) for r in rows]
+
+
 def proc(run_dir, name, argv, ready=False):
     p = {"name": name, "argv": [str(a) for a in argv], "stdout": str(run_dir / f"{name}.out"),
          "stderr": str(run_dir / f"{name}.err")}

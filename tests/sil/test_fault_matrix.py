@@ -9,10 +9,9 @@ import sys
 
 import pytest
 
-from conftest import ROOT, environment_missing
+from conftest import ROOT, need_private_netns
 
 from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes
-from sil.transport import netns
 
 
 def _faults_tool():
@@ -25,10 +24,7 @@ def _faults_tool():
 
 @pytest.fixture(scope="module")
 def tool():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
+    need_private_netns()
     return _faults_tool()
 
 

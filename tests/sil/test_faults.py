@@ -11,28 +11,17 @@ import time
 
 import pytest
 
-from conftest import environment_missing
-
-from sil.transport import lcm_bus, netns
+from sil.transport import lcm_bus
 
 import faultlib as fl
 
 INJECT = str(fl.HERE / "fault_inject.py")
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
-def track_mse(bindir, *args):
-    p = subprocess.run([str(bindir / "navctl-track"), *args, "--quiet", "--csv", "/dev/stdout"],
-                       capture_output=True, text=True, timeout=60)
-    rows = [r.split(",") for r in p.stdout.splitlines() if r and r[0].isdigit()]
-    return [float(r[1]) for r in rows]
+track_mse = fl.track_mse
 
 
 # ------------------------------------------------------------------ plant stopped too long

@@ -10,18 +10,10 @@ import sys
 
 import pytest
 
-from conftest import environment_missing
-
 from sil import track
-from sil.transport import netns
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
 def run(bindir, out, **kw):

@@ -10,21 +10,14 @@ import sys
 
 import pytest
 
-from conftest import environment_missing
 from sil import navigate
 from sil.plants import mecanum
-from sil.transport import netns
 from tools.report_nav import build_nav_section, verdict
 
 SCENARIOS_2D = ("concave", "I", "L", "U")
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(str(exc))
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
 def default_exp(**changes) -> dict:

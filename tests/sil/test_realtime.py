@@ -15,23 +15,14 @@ import pytest
 from conftest import environment_missing
 
 from sil import track
-from sil.transport import netns
 
 import faultlib as fl
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
-def track_mse(bindir, *args):
-    p = subprocess.run([str(bindir / "navctl-track"), *args, "--quiet", "--csv", "/dev/stdout"],
-                       capture_output=True, text=True, timeout=60)
-    return [float(r.split(",")[1]) for r in p.stdout.splitlines() if r and r[0].isdigit()]
+track_mse = fl.track_mse
 
 
 def check_report(rt, out_dir):

@@ -8,20 +8,12 @@ import sys
 
 import pytest
 
-from conftest import environment_missing
-
 from sil import track
-from sil.transport import netns
 
 import faultlib as fl
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
 def replay(bindir, root, run_dir, out):

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from conftest import environment_missing
+from faultlib import env_for
 
 from sil import plan as sil_plan
 from sil import scenario as scn_mod
@@ -28,18 +28,7 @@ FLOATS = ("length", "min_dist", "turn_deg", "Q")
 INTS = ("iterations", "turns", "n_vt")
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
-
-
-def env_for(bindir):
-    e = dict(os.environ)
-    e["NAVCTL_BIN"] = str(bindir)
-    return e
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
 def hexf(x):

@@ -11,25 +11,14 @@ import time
 
 import pytest
 
-from conftest import environment_missing
+from faultlib import env_for
 
 from sil.transport import lcm_bus, netns
 
 ITER = 10  # iterations per run: enough to compare, short enough for the test budget
 
 
-@pytest.fixture(scope="module", autouse=True)
-def need_netns():
-    try:
-        netns.unshare_prefix()
-    except netns.NetnsUnavailable as exc:
-        environment_missing(f"no private network namespace here: {exc}")
-
-
-def env_for(bindir):
-    e = dict(os.environ)
-    e["NAVCTL_BIN"] = str(bindir)
-    return e
+pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 
 
 def sil(bindir, root, out, *args, check_rc=None, timeout=120):
