@@ -3,6 +3,7 @@
  * Pure: every effect is a message in node_output_t; time comes in as an argument.
  */
 #include "node.h"
+#include "lockstep.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -190,9 +191,7 @@ static void nd_go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t 
 /* Counts an answer whose seq is not the expected one. */
 static void nd_count_mismatched_seq(node_t *nd, uint32_t seq)
 {
-    if (nd->answered_any && seq == nd->prev_seq) { nd->counters.duplicates += 1u; }
-    else if (node_seq_lt(seq, nd->seq)) { nd->counters.stale += 1u; }
-    else { nd->counters.unexpected += 1u; }
+    lockstep_count_mismatched(&nd->counters, nd->answered_any, nd->prev_seq, seq, nd->seq);
 }
 
 static bool nd_waiting(const node_t *nd)
@@ -343,9 +342,7 @@ static void nd_on_tick(node_t *nd, int64_t now_us, node_output_t *out)
         out->event = NODE_EV_PLANT_LOST;
         return;
     }
-    if (now_us - nd->last_tx_us >= nd->cfg.resend_us) {
-        nd->last_tx_us = now_us;
-        nd->counters.resends += 1u;
+    if (lockstep_resend_due(&nd->last_tx_us, now_us, nd->cfg.resend_us, &nd->counters)) {
         nd_out_push(nd, out, &nd->request);
         out->resend = true;
     }
@@ -396,9 +393,8 @@ void node_step(node_t *nd, const node_msg_t *in, int64_t now_us, node_output_t *
 int64_t node_deadline_us(const node_t *nd)
 {
     if (nd == NULL || !nd_waiting(nd)) { return INT64_MAX; }
-    const int64_t a = nd->last_tx_us + nd->cfg.resend_us;
-    const int64_t b = nd->sent_us + nd->cfg.timeout_us;
-    return a < b ? a : b;
+    return lockstep_deadline_us(nd->last_tx_us, nd->cfg.resend_us, nd->sent_us,
+                                nd->cfg.timeout_us);
 }
 
 bool node_is_done(const node_t *nd)

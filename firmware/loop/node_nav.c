@@ -4,6 +4,7 @@
  * phase 2's protocol handling mirrors node.c / node_plan.c rule for rule.
  */
 #include "node_nav.h"
+#include "lockstep.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -334,9 +335,7 @@ static void plan_step(node_nav_t *nn, const node_plan_in_t *in, int64_t now_us,
 
 static void count_mismatched_seq(node_nav_t *nn, uint32_t seq)
 {
-    if (nn->answered_any && seq == nn->prev_seq) { nn->counters.duplicates += 1u; }
-    else if (node_seq_lt(seq, nn->seq)) { nn->counters.stale += 1u; }
-    else { nn->counters.unexpected += 1u; }
+    lockstep_count_mismatched(&nn->counters, nn->answered_any, nn->prev_seq, seq, nn->seq);
 }
 
 static bool waiting(const node_nav_t *nn)
@@ -507,9 +506,7 @@ static void on_tick(node_nav_t *nn, int64_t now_us, node_nav_output_t *out)
         out->event = NODE_EV_PLANT_LOST;
         return;
     }
-    if (now_us - nn->last_tx_us >= nn->cfg.resend_us) {
-        nn->last_tx_us = now_us;
-        nn->counters.resends += 1u;
+    if (lockstep_resend_due(&nn->last_tx_us, now_us, nn->cfg.resend_us, &nn->counters)) {
         out_push(nn, out, &nn->request);
         out->resend = true;
     }
@@ -580,9 +577,8 @@ int64_t node_nav_deadline_us(const node_nav_t *nn)
     if (nn == NULL || !nn->configured) { return INT64_MAX; }
     if (nn->stage == STAGE_PLAN) { return node_plan_deadline_us(&nn->planner); }
     if (!waiting(nn)) { return INT64_MAX; }
-    const int64_t a = nn->last_tx_us + nn->cfg.resend_us;
-    const int64_t b = nn->sent_us + nn->cfg.timeout_us;
-    return a < b ? a : b;
+    return lockstep_deadline_us(nn->last_tx_us, nn->cfg.resend_us, nn->sent_us,
+                                nn->cfg.timeout_us);
 }
 
 bool node_nav_is_done(const node_nav_t *nn)

@@ -4,6 +4,7 @@
  * node.c (tracking mode) rule for rule.
  */
 #include "node_plan.h"
+#include "lockstep.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -190,9 +191,7 @@ static void np_go_safe(node_plan_t *np, node_plan_output_t *out, navctl_status_t
 
 static void np_count_mismatched_seq(node_plan_t *np, uint32_t seq)
 {
-    if (np->answered_any && seq == np->prev_seq) { np->counters.duplicates += 1u; }
-    else if (node_seq_lt(seq, np->seq)) { np->counters.stale += 1u; }
-    else { np->counters.unexpected += 1u; }
+    lockstep_count_mismatched(&np->counters, np->answered_any, np->prev_seq, seq, np->seq);
 }
 
 static bool np_waiting(const node_plan_t *np)
@@ -351,9 +350,7 @@ static void np_on_tick(node_plan_t *np, int64_t now_us, node_plan_output_t *out)
         out->event = NODE_EV_PLANT_LOST;
         return;
     }
-    if (now_us - np->last_tx_us >= np->cfg.resend_us) {
-        np->last_tx_us = now_us;
-        np->counters.resends += 1u;
+    if (lockstep_resend_due(&np->last_tx_us, now_us, np->cfg.resend_us, &np->counters)) {
         np_out_push(np, out, &np->request);
         out->resend = true;
     }
@@ -405,9 +402,8 @@ void node_plan_step(node_plan_t *np, const node_plan_in_t *in, int64_t now_us,
 int64_t node_plan_deadline_us(const node_plan_t *np)
 {
     if (np == NULL || !np_waiting(np)) { return INT64_MAX; }
-    const int64_t a = np->last_tx_us + np->cfg.resend_us;
-    const int64_t b = np->sent_us + np->cfg.timeout_us;
-    return a < b ? a : b;
+    return lockstep_deadline_us(np->last_tx_us, np->cfg.resend_us, np->sent_us,
+                                np->cfg.timeout_us);
 }
 
 bool node_plan_is_done(const node_plan_t *np)
