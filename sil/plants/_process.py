@@ -71,6 +71,27 @@ class LcmLockstep(Lockstep):
     def _commit(self, seq: int, channel: str, msg):
         self._store(seq, (channel, msg.encode()))
 
+    def _request(self, data, lcm_type, size: int):
+        """A received request counted, decoded and checked against the seq rules: the message
+        to act on, or None (malformed, a duplicate answered again, or stale)."""
+        self.counts["rx"] += 1
+        msg = self._decode(data, lcm_type, size)
+        if msg is None or not self._new_request(msg.seq & 0xFFFFFFFF):
+            return None
+        return msg
+
+    def _ack(self, seq: int, code: int, iteration: int = 0, K: int = 0):
+        """The run_control_t ACK carrying the plant's hash."""
+        a = self.m.run_control_t()
+        a.seq = self.lb.to_i32(seq)
+        a.t_us = self.t_us
+        a.kind = self.m.run_control_t.ACK
+        a.config_hash = self.lb.to_i64(self.hash)
+        a.iteration = iteration
+        a.K = K
+        a.code = code
+        return a
+
     def _decode(self, data, lcm_type, size: int):
         """The message, or None (counted malformed) if data is not one of lcm_type."""
         try:

@@ -177,15 +177,6 @@ class NavPlantProcess(LcmLockstep):
         bus.subscribe(robot_mod.CH_PLAN_CMD, self.on_plan_cmd)
         bus.subscribe(CH_NAV_CMD, self.on_nav_cmd)
 
-    def _ack(self, seq: int, code: int):
-        a = self.m.run_control_t()
-        a.seq = self.lb.to_i32(seq)
-        a.t_us = self.t_us
-        a.kind = self.m.run_control_t.ACK
-        a.config_hash = self.lb.to_i64(self.hash)
-        a.code = code
-        return a
-
     def _plan_state(self, seq: int):
         r = self.probe
         s = self.m.planner_state_t()
@@ -218,14 +209,11 @@ class NavPlantProcess(LcmLockstep):
         return s
 
     def on_run(self, channel, data):
-        self.counts["rx"] += 1
         R = self.m.run_control_t
-        r = self._decode(data, R, self._run_size)
+        r = self._request(data, R, self._run_size)
         if r is None:
             return
         seq = r.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if r.kind == R.START:
             self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "mecanum plant")
             self._commit(seq, self.lb.CH_RUN_PLANT,
@@ -252,14 +240,11 @@ class NavPlantProcess(LcmLockstep):
             self.counts["unexpected"] += 1
 
     def on_plan_cmd(self, channel, data):
-        self.counts["rx"] += 1
         C = self.m.planner_command_t
-        c = self._decode(data, C, self._pcmd_size)
+        c = self._request(data, C, self._pcmd_size)
         if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if not self.started or self.phase != "plan" or c.dim != 2 or c.j < 0:
             self.counts["unexpected"] += 1
             return
@@ -275,14 +260,11 @@ class NavPlantProcess(LcmLockstep):
             self.phase = "track"
 
     def on_nav_cmd(self, channel, data):
-        self.counts["rx"] += 1
         C = self.m.nav_command_t
-        c = self._decode(data, C, self._ncmd_size)
+        c = self._request(data, C, self._ncmd_size)
         if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if not self.started or self.phase != "track" or c.k < 1:
             self.counts["unexpected"] += 1
             return

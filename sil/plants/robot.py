@@ -136,15 +136,7 @@ class RobotProcess(LcmLockstep):
         bus.subscribe(CH_PLAN_CMD, self.on_cmd)
 
     def _ack(self, seq: int, code: int):
-        a = self.m.run_control_t()
-        a.seq = self.lb.to_i32(seq)
-        a.t_us = self.t_us
-        a.kind = self.m.run_control_t.ACK
-        a.config_hash = self.lb.to_i64(self.hash)
-        a.iteration = 1
-        a.K = self.robot.dim
-        a.code = code
-        return a
+        return super()._ack(seq, code, 1, self.robot.dim)
 
     def _state(self, seq: int):
         r = self.robot
@@ -168,14 +160,11 @@ class RobotProcess(LcmLockstep):
         return s
 
     def on_run(self, channel, data):
-        self.counts["rx"] += 1
         R = self.m.run_control_t
-        r = self._decode(data, R, self._run_size)
+        r = self._request(data, R, self._run_size)
         if r is None:
             return
         seq = r.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if r.kind == R.START:
             self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "robot plant",
                              ". Node and plant must be started with the same dim, start, goal "
@@ -201,14 +190,11 @@ class RobotProcess(LcmLockstep):
             self.counts["unexpected"] += 1
 
     def on_cmd(self, channel, data):
-        self.counts["rx"] += 1
         C = self.m.planner_command_t
-        c = self._decode(data, C, self._cmd_size)
+        c = self._request(data, C, self._cmd_size)
         if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if not self.started or c.dim != self.robot.dim or c.j < 0:
             self.counts["unexpected"] += 1
             return

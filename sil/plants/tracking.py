@@ -230,15 +230,7 @@ class PlantProcess(LcmLockstep):
         self.counts["tx"] += 1
 
     def _ack(self, seq: int, code: int):
-        a = self.m.run_control_t()
-        a.seq = self.lb.to_i32(seq)
-        a.t_us = self.t_us
-        a.kind = self.m.run_control_t.ACK
-        a.config_hash = self.lb.to_i64(self.hash)
-        a.iteration = self.n
-        a.K = self.K
-        a.code = code
-        return a
+        return super()._ack(seq, code, self.n, self.K)
 
     def _state(self, seq: int):
         s = self.m.tracker_state_t()
@@ -251,14 +243,11 @@ class PlantProcess(LcmLockstep):
         return s
 
     def on_run(self, channel, data):
-        self.counts["rx"] += 1
         R = self.m.run_control_t
-        r = self._decode(data, R, self._run_size)
+        r = self._request(data, R, self._run_size)
         if r is None:
             return
         seq = r.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if r.kind == R.START:
             self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "tracking plant",
                              ". Node and plant must be started with the same K, iterations and "
@@ -285,13 +274,10 @@ class PlantProcess(LcmLockstep):
             self.counts["unexpected"] += 1
 
     def on_cmd(self, channel, data):
-        self.counts["rx"] += 1
-        c = self._decode(data, self.m.tracker_command_t, self._cmd_size)
+        c = self._request(data, self.m.tracker_command_t, self._cmd_size)
         if c is None:
             return
         seq = c.seq & 0xFFFFFFFF
-        if not self._new_request(seq):
-            return
         if not self.started or c.iteration != self.n or c.k != self.k or c.k < 1:
             self.counts["unexpected"] += 1
             return
