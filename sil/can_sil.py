@@ -75,7 +75,7 @@ def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
     from tools import candump
-    from tools.metrics import mse_and_max
+    from tools.metrics import recompute_iterations
     res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
            "counters": None, "config_hash": None, "messages": {"received": 0, "sent": 0}}
     log = pathlib.Path(run_dir) / "node.candump"
@@ -108,30 +108,25 @@ def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
         elif ch == candump.CH_TRACK_CMD and msg.status != 0:
             res["safe_commands"].append({"iteration": msg.iteration, "k": msg.k, "u": msg.u,
                                          "status": msg.status})
-    agrees = True
-    for n, node_mse, node_max in ended:
-        it = states.get(n, {})
-        if not all(k in it for k in range(1, K + 2)):
-            agrees = False
-            continue
-        errors = (it[k - 1][1] - it[k][0] for k in range(2, K + 2))
-        mse, mx = mse_and_max(errors, float(K))
-        res["mse"].append(mse)
-        res["max_abs_e"].append(mx)
-        agrees = agrees and mse == node_mse and mx == node_max
-    res["node_mse_agrees"] = agrees if ended else None
+    recompute_iterations(res, states, ended, K)
     return res
+
+
+def _outcome(result: Optional[dict], error: Optional[str]) -> tuple:
+    """(node exit code, plant exit code, seconds, error) of a job from its exit.json (result;
+    None: the run did not finish inside the VM)."""
+    if result is None and error is None:
+        error = "the run did not finish inside the VM"
+    if not result:
+        return 5, None, 0.0, error
+    return result.get("node"), result.get("plant"), result.get("seconds", 0.0), error
 
 
 def finish_track(exp: dict, run_dir, bin_dir, result: Optional[dict], error: Optional[str]) -> dict:
     """metrics.json of a CAN tracking run from its exit.json (result) and node.candump."""
     from sil import track
     run_dir = pathlib.Path(run_dir).resolve()
-    node_rc = result.get("node") if result else 5
-    plant_rc = result.get("plant") if result else None
-    wall = result.get("seconds", 0.0) if result else 0.0
-    if result is None and error is None:
-        error = "the run did not finish inside the VM"
+    node_rc, plant_rc, wall, error = _outcome(result, error)
     res = analyse_track_can(run_dir, exp["K"])
     m = track.finish_experiment(exp, run_dir, pathlib.Path(bin_dir), track.experiment_id(exp),
                                 node_rc, plant_rc, error, wall, res)
@@ -194,11 +189,7 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
     from sil import plan
     scn, method, config, exp_id = ctx
     run_dir = pathlib.Path(run_dir).resolve()
-    node_rc = result.get("node") if result else 5
-    plant_rc = result.get("plant") if result else None
-    wall = result.get("seconds", 0.0) if result else 0.0
-    if result is None and error is None:
-        error = "the run did not finish inside the VM"
+    node_rc, plant_rc, wall, error = _outcome(result, error)
     m = plan.finish_scenario(scn, method, run_dir, pathlib.Path(bin_dir), config, exp_id, node_rc,
                              plant_rc, error, wall, "python", log_name="node.candump")
     m["transport"] = "can"

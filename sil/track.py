@@ -161,7 +161,7 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
     from sil import ROOT
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
-    from tools.metrics import mse_and_max
+    from tools.metrics import recompute_iterations
     m = lcm_bus.types(bin_dir)
     log = run_dir / "node.lcmlog"
     res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
@@ -212,18 +212,7 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
                     "timeouts")}
         except Exception:  # noqa: BLE001 - a malformed message in the log (counted by the node)
             continue
-    agrees = True
-    for n, node_mse, node_max in ended:
-        it = states.get(n, {})
-        if not all(k in it for k in range(1, K + 2)):
-            agrees = False
-            continue
-        errors = (it[k - 1][1] - it[k][0] for k in range(2, K + 2))  # e[k] = yd[k] - y[k]
-        mse, mx = mse_and_max(errors, float(K))
-        res["mse"].append(mse)
-        res["max_abs_e"].append(mx)
-        agrees = agrees and mse == node_mse and mx == node_max
-    res["node_mse_agrees"] = agrees if ended else None
+    recompute_iterations(res, states, ended, K)
     return res
 
 

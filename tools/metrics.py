@@ -18,3 +18,24 @@ def mse_and_max(errors: Iterable[float], divisor: float) -> Tuple[float, float]:
     if count == 0 or not divisor > 0:
         raise ValueError("mse needs at least one error and a positive divisor")
     return total / divisor, peak
+
+
+def recompute_iterations(res: dict, states: dict, ended: list, K: int) -> None:
+    """The per-iteration check of a run's log (sil.track.analyse, its CAN twin): for each
+    iteration the node ended, ended = [(n, node mse, node max |e|), ...], whose states
+    1..K+1 are all in states = {n: {k: (y, yd)}}, appends the MSE and max |e| of
+    e[k] = yd[k] - y[k] (SPEC's sequential formula) to res["mse"] and res["max_abs_e"];
+    res["node_mse_agrees"]: every ended iteration complete and equal to the node's bit for
+    bit (None when none ended)."""
+    agrees = True
+    for n, node_mse, node_max in ended:
+        it = states.get(n, {})
+        if not all(k in it for k in range(1, K + 2)):
+            agrees = False
+            continue
+        errors = (it[k - 1][1] - it[k][0] for k in range(2, K + 2))  # e[k] = yd[k] - y[k]
+        mse, mx = mse_and_max(errors, float(K))
+        res["mse"].append(mse)
+        res["max_abs_e"].append(mx)
+        agrees = agrees and mse == node_mse and mx == node_max
+    res["node_mse_agrees"] = agrees if ended else None
