@@ -23,7 +23,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from sil.plants import tracking_can  # noqa: E402
-from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes  # noqa: E402
+from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes, parse_nan_at  # noqa: E402
 
 
 def _parser():
@@ -96,14 +96,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ours, rest = _parser().parse_known_args(argv)
     try:
-        nan_at = None
-        if ours.nan_at is not None:
-            try:
-                nan_at = tuple(int(x) for x in ours.nan_at.split(":"))
-            except ValueError:
-                nan_at = ()
-            if len(nan_at) != 2 or min(nan_at) < 1:
-                raise ValueError(f"invalid --nan-at {ours.nan_at!r} (N:K, both >= 1)")
+        nan_at = parse_nan_at(ours.nan_at)
         if ours.duplicate_every < 0:
             raise ValueError("--duplicate-every is >= 0")
         faults = AnswerFaults(ours.drop_prob, ours.drop_seed, ours.corrupt_every,

@@ -191,6 +191,19 @@ def parse_corrupt_bytes(text: str):
     return out
 
 
+def parse_nan_at(text):
+    """(N, K) from "N:K" (both >= 1), None for None; ValueError if malformed."""
+    if text is None:
+        return None
+    try:
+        nan_at = tuple(int(x) for x in text.split(":"))
+    except ValueError:
+        nan_at = ()
+    if len(nan_at) != 2 or min(nan_at) < 1:
+        raise ValueError(f"invalid --nan-at {text!r} (N:K, both >= 1)")
+    return nan_at
+
+
 # ------------------------------------------------------------------ the plant process
 class PlantProcess(LcmLockstep):
     """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
@@ -324,14 +337,7 @@ def main(argv=None) -> int:
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
-        nan_at = None
-        if args.nan_at is not None:
-            try:
-                nan_at = tuple(int(x) for x in args.nan_at.split(":"))
-            except ValueError:
-                nan_at = ()
-            if len(nan_at) != 2 or min(nan_at) < 1:
-                raise ValueError(f"invalid --nan-at {args.nan_at!r} (N:K, both >= 1)")
+        nan_at = parse_nan_at(args.nan_at)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
         faults = AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
