@@ -204,8 +204,9 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
 # ------------------------------------------------------------------ batches
 def run_batch_can(track_runs: list, plan_runs: list, bin_dir, work_dir=None,
                   rwdirs=(), ifname: str = IFNAME, timeout: float = 7200.0,
-                  track_extra: Optional[list] = None) -> tuple:
-    """Every run in one VM boot. track_runs: [(exp, run_dir)] or [(exp, run_dir, job_kw)];
+                  track_extra: Optional[list] = None, use_vm: Optional[bool] = None) -> tuple:
+    """Every run on vcan: on this host when its kernel has vcan, else (or with use_vm True) in
+    one VM boot. track_runs: [(exp, run_dir)] or [(exp, run_dir, job_kw)];
     plan_runs: [(scenario, method, run_dir, overrides)]. Returns ([track metrics], [plan
     metrics], batch info {"boot_s", "output"}). Raises VmError when the VM is not ready."""
     from sil.transport import can_batch
@@ -223,7 +224,7 @@ def run_batch_can(track_runs: list, plan_runs: list, bin_dir, work_dir=None,
     if not jobs:
         return [], [], {"boot_s": 0.0, "output": ""}
     work = pathlib.Path(work_dir or pathlib.Path(jobs[0]["run_dir"])).resolve()
-    r = can_batch.run_jobs(jobs, build_dir_of(bin_dir), work, rwdirs, ifname, timeout)
+    r = can_batch.run_jobs(jobs, build_dir_of(bin_dir), work, rwdirs, ifname, timeout, use_vm)
     error = None
     if r["boot"].timed_out:
         error = f"the CAN VM timed out after {r['boot'].seconds:.0f} s"

@@ -250,6 +250,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="lcm (default: a private network namespace) or can: CAN FD frames on a "
                     "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
+    ap.add_argument("--vm", action="store_true",
+                    help="--transport can: run in the CAN VM even when this kernel has vcan "
+                         "(default: on this host in a private namespace when it can, else the VM)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
@@ -301,7 +304,7 @@ def main(argv: list) -> int:
             return 2
         try:
             m = can_sil.run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
-                                     ifname=args.ifname)[0]
+                                     ifname=args.ifname, use_vm=True if args.vm else None)[0]
         except VmError as exc:
             sys.stderr.write(f"sil plan: {exc}\n")
             return 5

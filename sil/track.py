@@ -324,6 +324,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="lcm (default: a private network namespace) or can: CAN FD frames on a "
                     "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
+    ap.add_argument("--vm", action="store_true",
+                    help="--transport can: run in the CAN VM even when this kernel has vcan "
+                         "(default: on this host in a private namespace when it can, else the VM)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--csv", help="also write iteration,mse,max_abs_e (as navctl-track --csv)")
     ap.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -359,7 +362,8 @@ def main(argv: list) -> int:
         from sil import can_sil
         from sil.transport.vm import VmError
         try:
-            m = can_sil.run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname)[0]
+            m = can_sil.run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
+                                       use_vm=True if args.vm else None)[0]
         except VmError as exc:
             sys.stderr.write(f"sil track: {exc}\n")
             return 5

@@ -30,6 +30,7 @@ import json
 import os
 import pathlib
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -249,16 +250,62 @@ def prepare_jobs(jobs: list, work_dir, rwdirs=(), ifname: str = "vcan0") -> tupl
     return cmd, _minimal(dirs)
 
 
+def host_has_vcan() -> bool:
+    """True when this host's kernel can create a vcan interface (tried inside a throw-away
+    network namespace, as root). These machines' kernel cannot: the jobs then run in the VM."""
+    if os.geteuid() != 0 or shutil.which("unshare") is None or shutil.which("ip") is None:
+        return False
+    p = subprocess.run(["unshare", "--net", "sh", "-c",
+                        "modprobe vcan 2>/dev/null; ip link add dev navctlprobe type vcan"],
+                       capture_output=True, text=True, timeout=20)
+    return p.returncode == 0
+
+
+def native_command(cmd: str, ifname: str) -> list:
+    """The argv that runs the guest command on this host instead: in a private network
+    namespace where ifname is created as a CAN FD vcan (MTU 72, txqueuelen 1000)."""
+    setup = (f"ip link set lo up && ip link add dev {shlex.quote(ifname)} type vcan && "
+             f"ip link set {shlex.quote(ifname)} mtu 72 && "
+             f"ip link set {shlex.quote(ifname)} txqueuelen 1000 && "
+             f"ip link set up {shlex.quote(ifname)} && ")
+    return ["unshare", "--net", "sh", "-c", setup + cmd]
+
+
+class _NativeResult:
+    """What run_jobs reads from a VM boot, for a run on the host."""
+    def __init__(self, p, seconds: float, timed_out: bool):
+        self.returncode = p.returncode if p is not None else None
+        self.output = ((p.stdout or "") + (p.stderr or "")) if p is not None else ""
+        self.seconds = seconds
+        self.timed_out = timed_out
+
+
 def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
-             timeout: float = 3600.0) -> dict:
-    """Host side: boots the CAN VM once and runs every job inside (in order). work_dir (a
-    host folder, writable from the guest) gets can_jobs.json and the guest's output. Returns
-    {"boot": VmResult, "results": [exit.json dicts or None], "output": text}. Raises
-    sil.transport.vm.VmError when the VM is not prepared."""
-    from sil.transport.vm import CanVm
+             timeout: float = 3600.0, use_vm=None) -> dict:
+    """Host side: runs every job (in order) on vcan: on this host in a private namespace when
+    its kernel has vcan (use_vm None: detect; False: require it), else (or with use_vm True)
+    in one boot of the CAN VM. work_dir (a host folder, writable from the guest) gets
+    can_jobs.json and the output. Returns {"boot": result, "results": [exit.json dicts or
+    None], "output": text}. Raises sil.transport.vm.VmError when the VM is not prepared."""
+    from sil.transport.vm import CanVm, VmError
     work = pathlib.Path(work_dir).resolve()
     cmd, dirs = prepare_jobs(jobs, work, rwdirs, ifname)
-    boot = CanVm(build_dir).run(cmd, rwdirs=sorted(dirs), timeout=timeout)
+    native = (not use_vm) and host_has_vcan()
+    if use_vm is False and not native:
+        raise VmError("this host's kernel has no vcan (or not root): run without --no-vm")
+    if native:
+        if ifname == "vcan0" or " type vcan" not in cmd:
+            argv = native_command(cmd, ifname)
+        else:
+            argv = ["unshare", "--net", "sh", "-c", "ip link set lo up && " + cmd]
+        t0 = time.monotonic()
+        try:
+            p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+            boot = _NativeResult(p, time.monotonic() - t0, False)
+        except subprocess.TimeoutExpired:
+            boot = _NativeResult(None, time.monotonic() - t0, True)
+    else:
+        boot = CanVm(build_dir).run(cmd, rwdirs=sorted(dirs), timeout=timeout)
     results = []
     for j in jobs:
         f = pathlib.Path(j["run_dir"]) / "exit.json"
