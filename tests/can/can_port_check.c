@@ -19,6 +19,9 @@
 
 static can_port_t g_node, g_plant; /* ~64 kB each (log buffers): static storage */
 static int g_fail;
+/* How long a frame may take before it counts as lost: generous, because the guest is emulated
+ * and the host may be loaded (a late frame is not a lost one; a lost one still fails). */
+#define WAIT_US INT64_C(10000000)
 
 #define CHECK(cond, what)                                                                    \
     do {                                                                                     \
@@ -68,14 +71,14 @@ static void print_msg(const node_msg_t *m)
     }
 }
 
-/* Sends m from `from` and expects it at `to` within 1 s; returns the decoded copy. */
+/* Sends m from `from` and expects it at `to` within WAIT_US; returns the decoded copy. */
 static node_msg_t through(can_port_t *from, can_port_t *to, const node_msg_t *m)
 {
     node_msg_t in;
     in.kind = NODE_MSG_NONE;
     CHECK(can_port_send_msg(from, m) == 0, "send");
-    const int r = can_port_wait_msg(to, can_port_now_us() + 1000000, &in);
-    CHECK(r == 1, "receive within 1 s");
+    const int r = can_port_wait_msg(to, can_port_now_us() + WAIT_US, &in);
+    CHECK(r == 1, "receive within WAIT_US");
     return in;
 }
 
@@ -156,11 +159,11 @@ static int selftest(const char *ifname)
     f[24] ^= 0x01u;
     raw(&g_plant, CAN_ID_TRACK_STATE, f, sizeof f);
     node_msg_t in;
-    CHECK(can_port_wait_msg(&g_node, can_port_now_us() + 1000000, &in) == 1 &&
+    CHECK(can_port_wait_msg(&g_node, can_port_now_us() + WAIT_US, &in) == 1 &&
           in.kind == NODE_MSG_MALFORMED, "bad CRC -> malformed");
     CHECK(g_node.stats.crc_errors == 1u, "bad CRC counted");
     raw(&g_plant, CAN_ID_RUN_PLANT, f, 48u);
-    CHECK(can_port_wait_msg(&g_node, can_port_now_us() + 1000000, &in) == 1 &&
+    CHECK(can_port_wait_msg(&g_node, can_port_now_us() + WAIT_US, &in) == 1 &&
           in.kind == NODE_MSG_MALFORMED, "short frame -> malformed");
     CHECK(g_node.stats.malformed == 1u, "short frame counted");
     raw(&g_plant, 0x1F0u, f, sizeof f);
@@ -183,10 +186,10 @@ static int selftest(const char *ifname)
         m.u.cmd.seq = (uint32_t)i;
         const int64_t t0 = can_port_now_us();
         ok = can_port_send_msg(&g_node, &m) == 0 &&
-             can_port_wait_msg(&g_plant, t0 + 1000000, &in) == 1 && in.kind == NODE_MSG_TRACK_CMD;
+             can_port_wait_msg(&g_plant, t0 + WAIT_US, &in) == 1 && in.kind == NODE_MSG_TRACK_CMD;
         st.u.state.seq = in.u.cmd.seq;
         ok = ok && can_port_send_msg(&g_plant, &st) == 0 &&
-             can_port_wait_msg(&g_node, t0 + 1000000, &in) == 1 && in.u.state.seq == (uint32_t)i;
+             can_port_wait_msg(&g_node, t0 + WAIT_US, &in) == 1 && in.u.state.seq == (uint32_t)i;
         rtt[i] = can_port_now_us() - t0;
     }
     CHECK(ok, "ping-pong");
@@ -204,8 +207,14 @@ static int selftest(const char *ifname)
             ok = can_port_send_msg(&g_node, &m) == 0;
         }
         for (int j = 0; j < BATCH && ok; ++j) {
-            ok = can_port_wait_msg(&g_plant, can_port_now_us() + 1000000, &in) == 1 &&
-                 in.kind == NODE_MSG_TRACK_CMD && in.u.cmd.seq == got;
+            const int64_t w0 = can_port_now_us();
+            const int r = can_port_wait_msg(&g_plant, w0 + WAIT_US, &in);
+            ok = r == 1 && in.kind == NODE_MSG_TRACK_CMD && in.u.cmd.seq == got;
+            if (!ok) { /* say whether the frame was late (r == 0) or another came instead */
+                printf("throughput: expected seq %" PRIu32 ": wait %d kind %d seq %" PRIu32
+                       " after %" PRId64 " us\n", got, r, (int)in.kind, in.u.cmd.seq,
+                       can_port_now_us() - w0);
+            }
             got += ok ? 1u : 0u;
         }
     }
