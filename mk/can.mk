@@ -1,6 +1,7 @@
 # mk/can.mk - CAN FD over SocketCAN: the C codecs generated from msgs/navctl.dbc (cantools
 # generate_c_source --use-round, at build time, into $(BUILD)/gen/can; nothing generated is
-# committed or edited), the frame layer and the SocketCAN port (firmware/ports/linux/can), their
+# committed or edited), the frame layer (firmware/frames) and the SocketCAN port
+# (firmware/ports/linux/can), their
 # tests, and the VM that gives these machines a kernel with vcan (sil/transport/vm.py).
 #
 # For the node: link $(CAN_OBJ) and compile with $(CAN_CPPFLAGS) (see can_port.h).
@@ -18,10 +19,12 @@ CAN_GEN_DIR := $(BUILD)/gen/can
 CAN_GEN_C := $(CAN_GEN_DIR)/navctl_can.c
 CAN_GEN_H := $(CAN_GEN_DIR)/navctl_can.h
 CAN_SRC_DIR := firmware/ports/linux/can
-CAN_CPPFLAGS := -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
+# the portable frame layer (frame packing, multi-frame assembly, CRC): Linux and bare metal
+FRAMES_DIR := firmware/frames
+CAN_CPPFLAGS := -I$(CAN_SRC_DIR) -I$(FRAMES_DIR) -I$(CAN_GEN_DIR)
 
 CAN_GEN_OBJ := $(HOST)/obj/gen/can/navctl_can.o
-CAN_FRAMES_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o $(HOST)/obj/$(CAN_SRC_DIR)/can_plan_frames.o
+CAN_FRAMES_OBJ := $(HOST)/obj/$(FRAMES_DIR)/can_frames.o $(HOST)/obj/$(FRAMES_DIR)/can_plan_frames.o
 CAN_PORT_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o $(HOST)/obj/$(CAN_SRC_DIR)/can_plan_port.o
 CAN_FRAMES_ALL := $(CAN_GEN_OBJ) $(CAN_FRAMES_OBJ)
 # what a Linux program that speaks CAN links (the node, the CAN test programs)
@@ -60,6 +63,10 @@ $(HOST)/obj/$(CAN_SRC_DIR)/%.o: $(CAN_SRC_DIR)/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
 
+$(HOST)/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
+
 $(HOST)/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
@@ -71,11 +78,11 @@ $(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(COR
 
 # its sanitizer build
 CAN_ASAN_OBJ := $(BUILD)/asan/obj/tests/can/test_can_frames.o $(BUILD)/asan/obj/gen/can/navctl_can.o \
-                $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_frames.o $(BUILD)/asan/obj/$(CAN_SRC_DIR)/can_plan_frames.o
+                $(BUILD)/asan/obj/$(FRAMES_DIR)/can_frames.o $(BUILD)/asan/obj/$(FRAMES_DIR)/can_plan_frames.o
 $(BUILD)/asan/obj/gen/can/navctl_can.o: $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
-$(BUILD)/asan/obj/$(CAN_SRC_DIR)/%.o: $(CAN_SRC_DIR)/%.c | $(CAN_GEN_C)
+$(BUILD)/asan/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
 $(BUILD)/asan/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
@@ -114,7 +121,7 @@ $(HOST)/obj/sil/plants/can/%.o: sil/plants/can/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
 $(CAN_PLANT_BIN): $(HOST)/obj/sil/plants/can/tracking_plant_can.o $(HOST)/obj/sil/plants/tracking_plant.o \
-                  $(HOST)/obj/gen/can/navctl_can.o $(HOST)/obj/$(CAN_SRC_DIR)/can_frames.o \
+                  $(HOST)/obj/gen/can/navctl_can.o $(HOST)/obj/$(FRAMES_DIR)/can_frames.o \
                   $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@

@@ -92,14 +92,14 @@ X_PLANTDEF_libm :=
 X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
 
 X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST) \
-         -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
+         -I$(FRAMES_DIR) -I$(CAN_GEN_DIR)
 
 # ---------------------------------------------------------------- sources
 X_CORE_SRC := $(wildcard firmware/core/*.c)
 X_LOOP_SRC := $(wildcard firmware/loop/*.c)
-# the CAN frames of msgs/navctl.dbc: the OS-free frame layer of the Linux port and the codec
+# the CAN frames of msgs/navctl.dbc: the OS-free frame layer (firmware/frames) and the codec
 # cantools generates (mk/can.mk), shared with the SocketCAN port
-X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(CAN_SRC_DIR)/can_frames.c $(CAN_GEN_C)
+X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
 X_PLANT_SRC := sil/plants/tracking_plant.c
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c

@@ -6,7 +6,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_DIR := $(BUILD)/fuzz
 FUZZ_NAMES := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) firmware/ports/linux/json.c firmware/ports/linux/scenario.c \
-               firmware/ports/linux/cli.c firmware/ports/linux/can/can_frames.c $(CAN_GEN_C)
+               firmware/ports/linux/cli.c firmware/frames/can_frames.c $(CAN_GEN_C)
 CLANG ?= clang-14
 FUZZ_CFLAGS := -std=c11 -Wall -Wextra -Werror -ffp-contract=off -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) -Itests/fuzz \

@@ -29,7 +29,7 @@ LINT_SRC_host = $(CORE_SRC) $(LOOP_SRC) $(PORT_SRC) $(PORT_MAINS) $(PLANT_SRC) \
                 $(wildcard firmware/examples/*.c tools/bench/*.c)
 # (spelled out: mk/node.mk is read after this file, and prerequisites are expanded when read)
 LINT_SRC_lcm = $(wildcard firmware/ports/linux/node/*.c sil/plants/lcm/*.c tools/bench/lcm/*.c)
-LINT_SRC_can = $(wildcard firmware/ports/linux/can/*.c)
+LINT_SRC_can = $(wildcard firmware/ports/linux/can/*.c firmware/frames/*.c)
 LINT_SRC_bm = $(wildcard $(LINT_XPORT)/*.c $(LINT_XTEST)/*.c)
 LINT_SRC_arm = $(wildcard $(LINT_XPORT)/boards/cortex-m/*.c $(foreach b,$(LINT_ARM_BOARDS),$(LINT_XPORT)/boards/$(b)/*.c))
 LINT_SRC_rv = $(wildcard $(LINT_XPORT)/boards/riscv32/*.c $(LINT_XPORT)/boards/riscv32-virt/*.c)
@@ -38,7 +38,7 @@ LINT_MISRA_SRC = $(CORE_SRC) $(LOOP_SRC)
 
 LINT_INC := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux -Isil/plants
 LINT_XINC := -Ifirmware/core -Ifirmware/loop -I$(LINT_XPORT) -Isil/plants -I$(LINT_XTEST)
-LINT_GEN_CAN = -Ifirmware/ports/linux/can -I$(BUILD)/gen/can
+LINT_GEN_CAN = -Ifirmware/ports/linux/can -Ifirmware/frames -I$(BUILD)/gen/can
 LINT_DEFS := -DNAVCTL_VERSION_STR='"lint"' -DTT_TARGET='"lint"'
 # Flags of each group, for both tools (cppcheck takes -I/-D only; LCM's own headers are
 # third-party: -isystem for clang-tidy, left out of cppcheck's include path).

@@ -1,7 +1,7 @@
 """The SIL's CAN FD bus, Python side: the frames of msgs/navctl.dbc (cantools), their CRC, a
 python-can SocketCAN bus with its own candump log, and a candump log reader.
 
-Frames (see msgs/navctl.dbc and firmware/ports/linux/can/can_frames.h): 64-byte CAN FD payloads,
+Frames (see msgs/navctl.dbc and firmware/frames/can_frames.h): 64-byte CAN FD payloads,
 bytes 0-3 the sequence number, bytes 62-63 a CRC-16/CCITT-FALSE over bytes 0-61 (little-endian).
 Real values are IEEE doubles, encoded and decoded raw (scaling off), so bits pass unchanged.
 """

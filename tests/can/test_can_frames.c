@@ -1,5 +1,5 @@
 /*
- * test_can_frames.c - cmocka tests of the CAN frame layer (firmware/ports/linux/can/can_frames)
+ * test_can_frames.c - cmocka tests of the CAN frame layer (firmware/frames/can_frames)
  * and the codecs cantools generates from msgs/navctl.dbc: every frame type round-trips bit for
  * bit, the CRC is CRC-16/CCITT-FALSE, and frames with a bad CRC, a wrong length, an unknown ID or
  * a field out of range are rejected with their own code. No kernel CAN needed.

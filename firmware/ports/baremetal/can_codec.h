@@ -1,7 +1,7 @@
 /*
  * can_codec.h - the node loop's messages (firmware/loop/transport.h) on CAN FD frames for the
  * bare-metal port: the frames of msgs/navctl.dbc, through the same frame layer as the Linux
- * SocketCAN port (firmware/ports/linux/can/can_frames.c, OS-free and heap-free, over the
+ * SocketCAN port (firmware/frames/can_frames.c, OS-free and heap-free, over the
  * cantools-generated codec): 64-byte payloads, seq in bytes 0-3, CRC-16/CCITT-FALSE in 62-63.
  *   id 0x100 TrackCmd (node->plant)     0x101 TrackState (plant->node)
  *   id 0x110 RunNode (node->plant)      0x111 RunPlant (plant->node, ACK)
