@@ -7,6 +7,10 @@
 # Set-up runs only what is missing: a second run does no network work.
 
 SHELL := /bin/bash
+# no built-in rules: every object has its rule here (and make does not try to "remake" the
+# dependency files through them)
+MAKEFLAGS += --no-builtin-rules
+.SUFFIXES:
 .DEFAULT_GOAL := all
 .DELETE_ON_ERROR:
 .SECONDARY:
@@ -22,8 +26,11 @@ PYTHON3 ?= python3
 WARN := -Wall -Wextra -Werror -pedantic
 CSTD := -std=c11 $(WARN) -ffp-contract=off
 OPT ?= -O2 -g
-CPPFLAGS_COMMON := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux -Isil/plants \
+# firmware sources see firmware headers only; sil/, tests/ and tools/ sources also see the plant
+# twins and the simulators (SIL_INC)
+CPPFLAGS_COMMON := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux \
                    -DNAVCTL_VERSION_STR='"$(VERSION)"'
+SIL_INC := -Isil/plants -Isil/sim
 HOST_CFLAGS := $(CSTD) $(OPT)
 LINUX_DEFS := -D_POSIX_C_SOURCE=200809L
 
@@ -33,9 +40,12 @@ APT_PKGS := build-essential libcmocka-dev valgrind python3-venv
 # ---------------------------------------------------------------- sources
 CORE_SRC := $(wildcard firmware/core/*.c)
 LOOP_SRC := $(wildcard firmware/loop/*.c)
-PORT_SRC_ALL := $(wildcard firmware/ports/linux/*.c)
-PORT_MAINS := $(filter %_main.c,$(PORT_SRC_ALL))
-PORT_SRC := $(filter-out %_main.c,$(PORT_SRC_ALL))
+# the Linux port's host-side helpers: options, JSON, the scenario loader
+PORT_SRC := $(wildcard firmware/ports/linux/*.c)
+# the in-process simulators (sil/sim/NAME_main.c = navctl-NAME) and their world geometry
+SIM_MAINS := $(wildcard sil/sim/*_main.c)
+SIM_SRC := $(filter-out %_main.c,$(wildcard sil/sim/*.c))
+# the C twin of the tracking plant (the simulators' and the tests' plant)
 PLANT_SRC := $(wildcard sil/plants/*.c)
 UNIT_SRC := $(wildcard tests/unit/test_*.c)
 BENCH_SRC := $(wildcard tools/bench/bench_*.c)
@@ -45,9 +55,19 @@ obj = $(patsubst %.c,$(1)/obj/%.o,$(2))
 CORE_OBJ := $(call obj,$(HOST),$(CORE_SRC))
 LOOP_OBJ := $(call obj,$(HOST),$(LOOP_SRC))
 PORT_OBJ := $(call obj,$(HOST),$(PORT_SRC))
+SIM_OBJ := $(call obj,$(HOST),$(SIM_SRC))
 PLANT_OBJ := $(call obj,$(HOST),$(PLANT_SRC))
 
-PROGS := $(patsubst firmware/ports/linux/%_main.c,$(HOST)/bin/navctl-%,$(PORT_MAINS))
+# What each unit test links besides its own object: a test of the core links the core (and
+# the plant twin it runs the tracker against); a test of the loop the loop, the core, the
+# scenario loader and the simulators' world; a test of the port the port and the world.
+UNIT_LOOP_TESTS := test_node test_node_plan test_node_nav
+UNIT_PORT_TESTS := test_scenario test_geometry
+unit_srcs = $(if $(filter $(1),$(UNIT_LOOP_TESTS)),$(PORT_SRC) $(SIM_SRC) $(PLANT_SRC) $(LOOP_SRC) $(CORE_SRC),$\
+            $(if $(filter $(1),$(UNIT_PORT_TESTS)),$(PORT_SRC) $(SIM_SRC) $(CORE_SRC),$(PLANT_SRC) $(CORE_SRC)))
+UNIT_NAMES := $(patsubst tests/unit/%.c,%,$(UNIT_SRC))
+
+PROGS := $(patsubst sil/sim/%_main.c,$(HOST)/bin/navctl-%,$(SIM_MAINS))
 UNIT_BINS := $(patsubst tests/unit/%.c,$(BUILD)/test/%,$(UNIT_SRC))
 ASAN_BINS := $(patsubst tests/unit/%.c,$(BUILD)/asan/test/%,$(UNIT_SRC))
 BENCH_BINS := $(patsubst tools/bench/%.c,$(HOST)/bin/%,$(BENCH_SRC))
@@ -87,12 +107,16 @@ $(HOST)/obj/firmware/loop/%.o: firmware/loop/%.c
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
 
-$(HOST)/obj/%.o: %.c
+$(HOST)/obj/firmware/ports/%.o: firmware/ports/%.c
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
 
-# Each firmware/ports/linux/NAME_main.c is the program navctl-NAME (more rules in mk/*.mk).
-$(HOST)/bin/navctl-%: $(HOST)/obj/firmware/ports/linux/%_main.o $(PORT_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
+$(HOST)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -MMD -MP -c $< -o $@
+
+# Each sil/sim/NAME_main.c is the program navctl-NAME (more rules in mk/*.mk).
+$(HOST)/bin/navctl-%: $(HOST)/obj/sil/sim/%_main.o $(PORT_OBJ) $(SIM_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
@@ -101,25 +125,30 @@ $(EXAMPLE): $(HOST)/obj/firmware/examples/embed_tracker.o $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
-$(HOST)/bin/bench_%: $(HOST)/obj/tools/bench/bench_%.o $(PORT_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
+$(HOST)/bin/bench_%: $(HOST)/obj/tools/bench/bench_%.o $(PORT_OBJ) $(SIM_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 # ---------------------------------------------------------------- unit tests
-$(BUILD)/test/test_%: $(HOST)/obj/tests/unit/test_%.o $(PORT_OBJ) $(PLANT_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
+$(BUILD)/test/test_%: $(HOST)/obj/tests/unit/test_%.o
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+$(foreach t,$(UNIT_NAMES),$(eval $(BUILD)/test/$(t): $(call obj,$(HOST),$(call unit_srcs,$(t)))))
 
 # Sanitizer build of the same tests (separate tree).
 ASAN := $(BUILD)/asan
 ASAN_CFLAGS := $(CSTD) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-$(ASAN)/obj/%.o: %.c
+$(ASAN)/obj/firmware/%.o: firmware/%.c
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
+$(ASAN)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -MMD -MP -c $< -o $@
 
-$(ASAN)/test/test_%: $(ASAN)/obj/tests/unit/test_%.o $(call obj,$(ASAN),$(PORT_SRC) $(PLANT_SRC) $(LOOP_SRC) $(CORE_SRC))
+$(ASAN)/test/test_%: $(ASAN)/obj/tests/unit/test_%.o
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+$(foreach t,$(UNIT_NAMES),$(eval $(ASAN)/test/$(t): $(call obj,$(ASAN),$(call unit_srcs,$(t)))))
 
 VALGRIND := valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect
 
@@ -129,8 +158,11 @@ test-unit: $(UNIT_BINS)
 test-asan: $(ASAN_BINS)
 	@set -e; for t in $(ASAN_BINS); do echo "== asan+ubsan $$t"; $$t; done
 
+# the core and loop objects (no heap, no globals), the include direction of firmware/, and a
+# self-test showing that the include checks refuse each kind of back-arrow
 check-core: $(CORE_OBJ) $(LOOP_OBJ)
 	@bash tests/check_core.sh $(CORE_OBJ) $(LOOP_OBJ)
+	@bash tests/check_core_selftest.sh
 
 test-py: all venv
 	NAVCTL_BIN=$(abspath $(HOST)/bin) $(PY) -m pytest -q tests

@@ -69,7 +69,7 @@ $(HOST)/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
 
 $(HOST)/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
 
 # cmocka test of the frame layer: no kernel CAN needed
 $(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(CORE_OBJ)
@@ -87,7 +87,7 @@ $(BUILD)/asan/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
 	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
 $(BUILD)/asan/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
 $(CAN_ASAN_BIN): $(CAN_ASAN_OBJ) $(call obj,$(BUILD)/asan,$(CORE_SRC))
 	@mkdir -p $(@D)
 	$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
@@ -119,7 +119,7 @@ CAN_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant-can
 all: $(CAN_PLANT_BIN)
 $(HOST)/obj/sil/plants/can/%.o: sil/plants/can/%.c | $(CAN_GEN_C)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
 $(CAN_PLANT_BIN): $(HOST)/obj/sil/plants/can/tracking_plant_can.o $(HOST)/obj/sil/plants/tracking_plant.o \
                   $(HOST)/obj/gen/can/navctl_can.o $(HOST)/obj/$(FRAMES_DIR)/can_frames.o \
                   $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o

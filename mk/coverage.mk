@@ -4,20 +4,24 @@
 COV := $(BUILD)/cov
 COV_CFLAGS := $(CSTD) -O0 -g --coverage
 
-$(COV)/obj/%.o: %.c
+$(COV)/obj/firmware/%.o: firmware/%.c
 	@mkdir -p $(@D)
 	$(CC) $(COV_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -c $< -o $@
+$(COV)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(COV_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -c $< -o $@
 
-$(COV)/test/test_%: $(COV)/obj/tests/unit/test_%.o $(call obj,$(COV),$(PORT_SRC) $(PLANT_SRC) $(LOOP_SRC) $(CORE_SRC))
+$(COV)/test/test_%: $(COV)/obj/tests/unit/test_%.o
 	@mkdir -p $(@D)
 	$(CC) $(COV_CFLAGS) $^ -lcmocka -lm -o $@
+$(foreach t,$(UNIT_NAMES),$(eval $(COV)/test/$(t): $(call obj,$(COV),$(call unit_srcs,$(t)))))
 
-$(COV)/bin/navctl-%: $(COV)/obj/firmware/ports/linux/%_main.o $(call obj,$(COV),$(PORT_SRC) $(PLANT_SRC) $(CORE_SRC))
+$(COV)/bin/navctl-%: $(COV)/obj/sil/sim/%_main.o $(call obj,$(COV),$(PORT_SRC) $(SIM_SRC) $(PLANT_SRC) $(CORE_SRC))
 	@mkdir -p $(@D)
 	$(CC) $(COV_CFLAGS) $^ -lm -o $@
 
 COV_UNIT := $(patsubst tests/unit/%.c,$(COV)/test/%,$(UNIT_SRC))
-COV_PROGS := $(patsubst firmware/ports/linux/%_main.c,$(COV)/bin/navctl-%,$(PORT_MAINS))
+COV_PROGS := $(patsubst sil/sim/%_main.c,$(COV)/bin/navctl-%,$(SIM_MAINS))
 
 .PHONY: coverage
 coverage: setup

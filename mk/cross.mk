@@ -91,7 +91,7 @@ X_MATHDEF_nmath := -DNAVCTL_PORTABLE_MATH
 X_PLANTDEF_libm :=
 X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
 
-X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST) \
+X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) \
          -I$(FRAMES_DIR) -I$(CAN_GEN_DIR)
 
 # ---------------------------------------------------------------- sources
@@ -100,7 +100,9 @@ X_LOOP_SRC := $(wildcard firmware/loop/*.c)
 # the CAN frames of msgs/navctl.dbc: the OS-free frame layer (firmware/frames) and the codec
 # cantools generates (mk/can.mk), shared with the SocketCAN port
 X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
-X_PLANT_SRC := sil/plants/tracking_plant.c
+# the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
+X_PLANT_SRC := sil/plants/tracking_plant.c sil/sim/geometry.c
+X_SIL_INC := -Isil/plants -Isil/sim -Ifirmware/ports/linux -I$(XTEST)
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
@@ -114,8 +116,8 @@ cross-tools:
 
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
-X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c
-X_HOST_PLAN_SRC := firmware/ports/linux/plan_main.c firmware/ports/linux/cli.c \
+X_HOST_TRACK_SRC := sil/sim/track_main.c firmware/ports/linux/cli.c
+X_HOST_PLAN_SRC := sil/sim/plan_main.c sil/sim/geometry.c firmware/ports/linux/cli.c \
                    firmware/ports/linux/json.c firmware/ports/linux/scenario.c
 
 define X_HOST_RULES
@@ -123,9 +125,13 @@ $(XB)/host-$(1)-$(2)/obj/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $$(@D)
 	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
 
-$(XB)/host-$(1)-$(2)/obj/sil/%.o: sil/%.c
+$(XB)/host-$(1)-$(2)/obj/sil/plants/%.o: sil/plants/%.c
 	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(X_PLANTDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(X_PLANTDEF_$(2)) $$(CPPFLAGS_COMMON) $$(SIL_INC) -MMD -MP -c $$< -o $$@
+
+$(XB)/host-$(1)-$(2)/obj/sil/sim/%.o: sil/sim/%.c
+	@mkdir -p $$(@D)
+	$$(CC) $$(CSTD) -O2 -g $$(LINUX_DEFS) $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) $$(SIL_INC) -MMD -MP -c $$< -o $$@
 
 $(XB)/host-$(1)-$(2)/obj/firmware/ports/%.o: firmware/ports/%.c
 	@mkdir -p $$(@D)
@@ -173,9 +179,17 @@ X_CF_$(1)_$(2) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MA
                   -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 X_REF_$(1)_$(2) := $(XB)/ref/$(3)-$(2)-K$(4)
 
-$(XB)/$(1)/$(2)/obj/sil/%.o: sil/%.c
+$(XB)/$(1)/$(2)/obj/sil/plants/%.o: sil/plants/%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(X_PLANTDEF_$(2)) -MMD -MP -c $$< -o $$@
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) $$(X_PLANTDEF_$(2)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/$(2)/obj/sil/sim/%.o: sil/sim/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/$(2)/obj/tests/%.o: tests/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
 
 $(XB)/$(1)/$(2)/obj/%.o: %.c
 	@mkdir -p $$(@D)
@@ -192,11 +206,11 @@ $(XB)/$(1)/$(2)/gen/expected.c: $(XTEST)/gen_expected.py \
 
 $(XB)/$(1)/$(2)/obj/gen/%.o: $(XB)/$(1)/$(2)/gen/%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
 
 $(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
 
 X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
@@ -225,9 +239,17 @@ define X_BENCH_RULES
 X_BCF_$(1) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
               $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 
-$(XB)/$(1)/bench/obj/sil/%.o: sil/%.c
+$(XB)/$(1)/bench/obj/sil/plants/%.o: sil/plants/%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) $$(X_PLANTDEF_$(X_BMATH)) -MMD -MP -c $$< -o $$@
+	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) $$(X_PLANTDEF_$(X_BMATH)) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/bench/obj/sil/sim/%.o: sil/sim/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
+
+$(XB)/$(1)/bench/obj/tests/%.o: tests/%.c
+	@mkdir -p $$(@D)
+	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
 
 $(XB)/$(1)/bench/obj/%.o: %.c
 	@mkdir -p $$(@D)
@@ -243,7 +265,7 @@ $(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(X_CORE_SRC) $$(X_LOO
 $(XB)/$(1)/size/obj/%.o: %.c
 	@mkdir -p $$(@D)
 	$$(X_$(1)_CC) $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
-	    $(X_INC) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
+	    $(X_INC) $$(if $$(filter tests/%,$$<),$(X_SIL_INC)) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
 
 X_SIZE_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC) $$(X_SIZE_SRC))
 endef

@@ -26,13 +26,17 @@ $(BUILD)/$(1)/obj/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$(CPPFLAGS_COMMON) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
 
-$(BUILD)/$(1)/obj/%.o: %.c
+$(BUILD)/$(1)/obj/firmware/ports/%.o: firmware/ports/%.c
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$(LINUX_DEFS) $$(CPPFLAGS_COMMON) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
 
+$(BUILD)/$(1)/obj/%.o: %.c
+	@mkdir -p $$(@D)
+	$$(CC) $$(HOST_CFLAGS) $$(LINUX_DEFS) $$(CPPFLAGS_COMMON) $$(SIL_INC) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
+
 NM_CORE_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(CORE_SRC))
 NM_PLANT_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(PLANT_SRC))
-NM_PORT_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(PORT_SRC))
+NM_PORT_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(PORT_SRC) $$(SIM_SRC))
 
 $(BUILD)/$(1)/test/test_mfac: $(BUILD)/$(1)/obj/tests/unit/test_mfac.o $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
 	@mkdir -p $$(@D)
@@ -42,7 +46,7 @@ $(BUILD)/$(1)/test/test_nmath: $(BUILD)/$(1)/obj/tests/unit/test_nmath.o $$(NM_C
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
 
-$(BUILD)/$(1)/bin/navctl-%: $(BUILD)/$(1)/obj/firmware/ports/linux/%_main.o $$(NM_PORT_OBJ_$(1)) $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
+$(BUILD)/$(1)/bin/navctl-%: $(BUILD)/$(1)/obj/sil/sim/%_main.o $$(NM_PORT_OBJ_$(1)) $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
 

@@ -6,10 +6,11 @@ FUZZ_SECONDS ?= 60
 FUZZ_DIR := $(BUILD)/fuzz
 FUZZ_NAMES := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) firmware/ports/linux/json.c firmware/ports/linux/scenario.c \
-               firmware/ports/linux/cli.c firmware/frames/can_frames.c $(CAN_GEN_C)
+               firmware/ports/linux/cli.c firmware/frames/can_frames.c $(CAN_GEN_C) \
+               $(SIM_SRC)
 CLANG ?= clang-14
 FUZZ_CFLAGS := -std=c11 -Wall -Wextra -Werror -ffp-contract=off -O1 -g -fno-omit-frame-pointer \
-               -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) -Itests/fuzz \
+               -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -Itests/fuzz \
                $(CAN_CPPFLAGS) -DMFAC_K_CAPACITY=64u
 FUZZ_APT := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 
@@ -22,7 +23,7 @@ $(FUZZ_DIR)/lf/fuzz_%: $(FUZZ_DIR)/lf/obj/tests/fuzz/fuzz_%.o $(call obj,$(FUZZ_
 
 $(FUZZ_DIR)/replay/obj/%.o: %.c
 	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -Itests/fuzz -DMFAC_K_CAPACITY=64u -c $< -o $@
+	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Itests/fuzz -DMFAC_K_CAPACITY=64u -c $< -o $@
 
 $(FUZZ_DIR)/replay/fuzz_%: $(FUZZ_DIR)/replay/obj/tests/fuzz/fuzz_%.o $(FUZZ_DIR)/replay/obj/tests/fuzz/replay.o \
                            $(call obj,$(FUZZ_DIR)/replay,$(FUZZ_LIB_SRC))

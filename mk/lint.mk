@@ -25,7 +25,7 @@ LINT_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 LINT_XPORT := firmware/ports/baremetal
 LINT_XTEST := tests/target
 LINT_ARM_BOARDS := microbit mps2-an385 mps2-an386 mps2-an500
-LINT_SRC_host = $(CORE_SRC) $(LOOP_SRC) $(PORT_SRC) $(PORT_MAINS) $(PLANT_SRC) \
+LINT_SRC_host = $(CORE_SRC) $(LOOP_SRC) $(PORT_SRC) $(SIM_MAINS) $(SIM_SRC) $(PLANT_SRC) \
                 $(wildcard firmware/examples/*.c tools/bench/*.c)
 # (spelled out: mk/node.mk is read after this file, and prerequisites are expanded when read)
 LINT_SRC_lcm = $(wildcard firmware/ports/linux/node/*.c sil/plants/lcm/*.c tools/bench/lcm/*.c)
@@ -36,8 +36,8 @@ LINT_SRC_rv = $(wildcard $(LINT_XPORT)/boards/riscv32/*.c $(LINT_XPORT)/boards/r
 LINT_ALL_SRC = $(LINT_SRC_host) $(LINT_SRC_lcm) $(LINT_SRC_can) $(LINT_SRC_bm) $(LINT_SRC_arm) $(LINT_SRC_rv)
 LINT_MISRA_SRC = $(CORE_SRC) $(LOOP_SRC)
 
-LINT_INC := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux -Isil/plants
-LINT_XINC := -Ifirmware/core -Ifirmware/loop -I$(LINT_XPORT) -Isil/plants -I$(LINT_XTEST)
+LINT_INC := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux -Isil/plants -Isil/sim
+LINT_XINC := -Ifirmware/core -Ifirmware/loop -I$(LINT_XPORT) -Isil/plants -Isil/sim -Ifirmware/ports/linux -I$(LINT_XTEST)
 LINT_GEN_CAN = -Ifirmware/ports/linux/can -Ifirmware/frames -I$(BUILD)/gen/can
 LINT_DEFS := -DNAVCTL_VERSION_STR='"lint"' -DTT_TARGET='"lint"'
 # Flags of each group, for both tools (cppcheck takes -I/-D only; LCM's own headers are

@@ -53,7 +53,7 @@ $(HOST)/obj/firmware/ports/linux/node/%.o: firmware/ports/linux/node/%.c | $(LCM
 
 $(HOST)/obj/sil/plants/lcm/%.o: sil/plants/lcm/%.c | $(LCM_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
 
 # The planner mode reads its task with the scenario loader (json.o, scenario.o).
 NODE_PORT_OBJ := $(call obj,$(HOST),firmware/ports/linux/cli.c firmware/ports/linux/json.c \

@@ -10,12 +10,6 @@
 
 #include <math.h>
 
-/* Largest of a and b; returns a when they compare equal (as Python's max(a, b)). */
-static navctl_real_t apf_rmax(navctl_real_t a, navctl_real_t b)
-{
-    return (b > a) ? b : a;
-}
-
 /* sqrt of the sequential sum of squares of v[0..dim-1]. */
 static navctl_real_t apf_norm_n(int dim, const navctl_real_t *v)
 {
@@ -644,92 +638,4 @@ navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (
     }
     *out = o;
     return NAVCTL_OK;
-}
-
-void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl_real_t src[3])
-{
-    navctl_real_t dx = X[0] - c->cx;
-    navctl_real_t dy = X[1] - c->cy;
-    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
-    navctl_real_t z = X[2];
-    navctl_real_t zc = (z < c->z0) ? c->z0 : ((z > c->z1) ? c->z1 : z);
-    bool inside = q <= c->r && c->z0 <= z && z <= c->z1;
-    if (!inside) {
-        if (q > c->r) {
-            src[0] = c->cx + (c->r * dx) / q;
-            src[1] = c->cy + (c->r * dy) / q;
-        } else {
-            src[0] = X[0];
-            src[1] = X[1];
-        }
-        src[2] = zc;
-        return;
-    }
-    navctl_real_t nx = NV_R(1.0);
-    navctl_real_t ny = NV_R(0.0);
-    if (q != NV_R(0.0)) {
-        nx = dx / q;
-        ny = dy / q;
-    }
-    navctl_real_t m = apf_rmax(c->r - q, APF_CYL_INSIDE_MIN);
-    src[0] = X[0] - m * nx;
-    src[1] = X[1] - m * ny;
-    src[2] = X[2]; /* n_out has no z component */
-}
-
-bool apf_cylinder_inside(const apf_cylinder_t *c, const navctl_real_t *X)
-{
-    navctl_real_t dx = X[0] - c->cx;
-    navctl_real_t dy = X[1] - c->cy;
-    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
-    return q <= c->r && c->z0 <= X[2] && X[2] <= c->z1;
-}
-
-navctl_real_t apf_cylinder_clearance(const apf_cylinder_t *c, const navctl_real_t *X)
-{
-    navctl_real_t dx = X[0] - c->cx;
-    navctl_real_t dy = X[1] - c->cy;
-    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
-    navctl_real_t dr = q - c->r;
-    navctl_real_t dz = apf_rmax(c->z0 - X[2], X[2] - c->z1);
-    if (dr <= NV_R(0.0) && dz <= NV_R(0.0)) {
-        return apf_rmax(dr, dz);
-    }
-    navctl_real_t pr = apf_rmax(dr, NV_R(0.0));
-    navctl_real_t pz = apf_rmax(dz, NV_R(0.0));
-    return NV_SQRT(pr * pr + pz * pz);
-}
-
-navctl_real_t apf_point_clearance(int dim, const navctl_real_t *X, const navctl_real_t *P)
-{
-    return apf_dist_n(dim == 3 ? 3 : 2, X, P);
-}
-
-bool apf_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
-                     size_t n_points, const apf_cylinder_t *cyls, size_t n_cyls,
-                     size_t *bad_index)
-{
-    int dn = 2;
-    if (dim == 3) {
-        dn = 3;
-    }
-    for (size_t k = 0; k < n_points; k++) {
-        if (!(apf_point_clearance(dn, X, &points[k * (size_t)dn]) > APF_ENDPOINT_EPS)) {
-            if (bad_index != NULL) {
-                *bad_index = k;
-            }
-            return false;
-        }
-    }
-    if (dn == 3) {
-        for (size_t k = 0; k < n_cyls; k++) {
-            if (apf_cylinder_inside(&cyls[k], X)) {
-                if (bad_index != NULL) {
-                    *bad_index = n_points + k;
-                }
-                return false;
-            }
-        }
-    }
-    return true;
 }

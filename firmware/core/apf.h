@@ -34,16 +34,11 @@
 #define APF_LIFETIME_GUARD NV_R(1e-4)  /* subtracted before ceil() of the VT lifetime */
 #define APF_RHO_MIN NV_R(1e-6)         /* rho clamp after the rho <= Po test */
 #define APF_DIR_EPS NV_R(1e-6)         /* |h| threshold of the 3D escape direction */
-#define APF_CYL_INSIDE_MIN NV_R(1e-6)  /* least offset of an inside cylinder source */
 #else
 #define APF_LIFETIME_GUARD 1e-9
 #define APF_RHO_MIN 1e-12
 #define APF_DIR_EPS 1e-12
-#define APF_CYL_INSIDE_MIN 1e-9
 #endif
-
-/* Start/goal closer than this to an obstacle point are rejected (SPEC). */
-#define APF_ENDPOINT_EPS NV_R(1e-9)
 
 /* Below this |F| the sum of squares in the force norm is subnormal (inexact): apf_step then
  * normalises F after scaling it by its largest component (sqrt of the type's least normal). */
@@ -150,35 +145,5 @@ navctl_status_t apf_reset(apf_t *p);
  * NAVCTL_E_NONFINITE (X or a source), NAVCTL_E_NUMERIC (the move would leave the finite range). */
 navctl_status_t apf_step(apf_t *p, const navctl_real_t *X, const navctl_real_t (*sources)[3],
                          size_t n_sources, apf_step_out_t *out);
-
-/* Cylinder: vertical solid of radius r around (cx, cy) from z0 to z1 (z0 <= z1, r > 0). */
-typedef struct {
-    navctl_real_t cx;
-    navctl_real_t cy;
-    navctl_real_t r;
-    navctl_real_t z0;
-    navctl_real_t z1;
-} apf_cylinder_t;
-
-/* Writes to src the cylinder's source point seen from X (3 values), as in SPEC: nearest
- * surface point outside, an outward-pushing point at least APF_CYL_INSIDE_MIN away inside. */
-void apf_cylinder_source(const apf_cylinder_t *c, const navctl_real_t *X, navctl_real_t src[3]);
-
-/* True when X (3 values) is inside the cylinder or on its surface (q <= r, z0 <= z <= z1). */
-bool apf_cylinder_inside(const apf_cylinder_t *c, const navctl_real_t *X);
-
-/* Signed clearance of X (3 values) to the cylinder (SPEC): < 0 inside, 0 on the surface. */
-navctl_real_t apf_cylinder_clearance(const apf_cylinder_t *c, const navctl_real_t *X);
-
-/* Clearance of X to the point P: sqrt of the sequential sum of squares over dim values. */
-navctl_real_t apf_point_clearance(int dim, const navctl_real_t *X, const navctl_real_t *P);
-
-/* Checks that X (dim values, finite) is not within APF_ENDPOINT_EPS of any of the points
- * (dim values each) nor inside any cylinder (3D only). Returns true when X is acceptable;
- * else false and, if bad_index != NULL, the index of the first offending obstacle
- * (points first, then cylinders as n_points + i). */
-bool apf_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
-                     size_t n_points, const apf_cylinder_t *cyls, size_t n_cyls,
-                     size_t *bad_index);
 
 #endif /* NAVCTL_APF_H */

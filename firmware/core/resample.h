@@ -2,7 +2,7 @@
  * resample.h - arc-length resampling of a 2D path into a tracking reference of K steps per
  * axis (navigation mode). Pure C11: no heap, no globals, no I/O; O(points + K).
  *
- * Arithmetic (the Python twin in sil/navigate.py repeats it):
+ * Arithmetic (the Python twin in the SIL harness's navigate.py repeats it):
  *   segment length d_j = sqrt(dx*dx + dy*dy) of p[j] - p[j-1]; L = sum of d_j in path order.
  *   Time law, t = (k-1)/K for k = 1..K+1:  uniform s = L*t;  smooth s = L*((t*t)*(3 - 2*t))
  *   (cubic smoothstep: the reference starts and ends at rest).

@@ -4,7 +4,7 @@ position and senses the obstacle sources around it, as an LCM process answering
 
 World model (SPEC section 2): the sources seen at X are the obstacle points with |X - P| <= R in
 file order, then each cylinder's source point (the nearest surface point outside, an
-outward-pushing point inside; apf_cylinder_source's formulas) with |X - S| <= R in file order;
+outward-pushing point inside; geom_cylinder_source's formulas) with |X - S| <= R in file order;
 R is the sensing radius (default: the planner's Po). Each state carries the true clearance of
 the position (sil.scenario.world_clearance), the goal's clearance and a collision flag
 (clearance < 0). Arithmetic: `math` and plain float operations in the C order, so that the
@@ -30,7 +30,7 @@ CH_PLAN_STATE = "NAVCTL_PLAN_STATE"    # planner_state_t, plant -> node
 CH_PLAN_RESULT = "NAVCTL_PLAN_RESULT"  # planner_result_t, node -> anyone
 PLAN_CONFIG_TAG = "navctl.plan/1"
 SOURCE_CAPACITY = 256                  # APF_SOURCE_CAPACITY
-CYL_INSIDE_MIN = 1e-9                  # APF_CYL_INSIDE_MIN
+CYL_INSIDE_MIN = 1e-9                  # GEOM_CYL_INSIDE_MIN (sil/sim/geometry.h)
 
 
 def _bits(x: float) -> str:
@@ -51,7 +51,7 @@ def _rmax(a: float, b: float) -> float:
 
 
 def cylinder_source(c, x):
-    """apf_cylinder_source: the source point of cylinder c = [cx, cy, r, z0, z1] seen from x."""
+    """geom_cylinder_source: the source point of cylinder c = [cx, cy, r, z0, z1] seen from x."""
     cx, cy, r, z0, z1 = c
     dx = x[0] - cx
     dy = x[1] - cy

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "fuzz_input.h"
+#include "geometry.h"
 #include "scenario.h"
 
 
@@ -29,7 +30,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         check(err2[0] != '\0');
     } else {
         for (int i = 0; i < s.dim; ++i) check(isfinite(s.start[i]) && isfinite(s.goal[i]));
-        check(!isnan(scenario_clearance(&s, s.start)));
+        check(!isnan(geom_clearance(&s, s.start)));
     }
     scenario_free(&s);
     return 0;

@@ -51,7 +51,7 @@ def main() -> int:
         L += [f"    {vec(p)}," for p in pts]
         L += ["};", ""]
     if cyls:
-        L.append(f"static const apf_cylinder_t cyls_{cn}[{len(cyls)}] = {{")
+        L.append(f"static const scenario_cylinder_t cyls_{cn}[{len(cyls)}] = {{")
         L += ["    { " + ", ".join(real(x) for x in c) + " }," for c in cyls]
         L += ["};", ""]
     L.append(f"static void apply_{cn}(apf_config_t *c)")

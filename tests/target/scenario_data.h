@@ -7,6 +7,7 @@
 #define NAVCTL_TT_SCENARIO_DATA_H
 
 #include "apf.h"
+#include "scenario.h" /* scenario_cylinder_t */
 
 typedef struct {
     const char *name;
@@ -15,7 +16,7 @@ typedef struct {
     navctl_real_t goal[3];
     const navctl_real_t (*points)[3]; /* [2] = 0 in 2D */
     size_t n_points;
-    const apf_cylinder_t *cyls;
+    const scenario_cylinder_t *cyls;
     size_t n_cyls;
     /* Applies the file's planner keys to cfg (which holds apf_config_default). */
     void (*apply)(apf_config_t *cfg);

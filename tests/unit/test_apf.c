@@ -758,85 +758,6 @@ static void test_derived_defaults(void **st)
     assert_int_equal(r.vt_side, APF_SIDE_CCW);
 }
 
-/* ------------------------------------------------------------------ cylinders */
-static const apf_cylinder_t CYL = {10, 20, 2, 0, 5};
-
-static void test_cylinder_source_outside(void **st)
-{
-    (void)st;
-    const double X[3] = {13, 24, 7}; /* q = 5 > r, above the top */
-    double s[3];
-    apf_cylinder_source(&CYL, X, s);
-    assert_double_eq(s[0], 10 + (2.0 * 3) / 5);
-    assert_double_eq(s[1], 20 + (2.0 * 4) / 5);
-    assert_double_eq(s[2], 5);
-    const double Y[3] = {10.5, 20, 6}; /* above the cap, q <= r */
-    apf_cylinder_source(&CYL, Y, s);
-    assert_double_eq(s[0], 10.5);
-    assert_double_eq(s[1], 20);
-    assert_double_eq(s[2], 5);
-    assert_false(apf_cylinder_inside(&CYL, X));
-    assert_double_eq(apf_cylinder_clearance(&CYL, X), sqrt(3.0 * 3.0 + 2.0 * 2.0));
-    assert_double_eq(apf_cylinder_clearance(&CYL, Y), 1.0);
-}
-
-static void test_cylinder_source_on_surface(void **st)
-{
-    (void)st;
-    const double X[3] = {12, 20, 1}; /* q = r: inside (surface included) */
-    double s[3];
-    assert_true(apf_cylinder_inside(&CYL, X));
-    apf_cylinder_source(&CYL, X, s);
-    assert_double_eq(s[0], 12 - 1e-9);
-    assert_double_eq(s[1], 20);
-    assert_double_eq(s[2], 1);
-    assert_double_eq(apf_cylinder_clearance(&CYL, X), 0.0);
-}
-
-static void test_cylinder_source_inside(void **st)
-{
-    (void)st;
-    const double X[3] = {10, 21.5, 2}; /* q = 1.5, n_out (0, 1, 0) */
-    double s[3];
-    apf_cylinder_source(&CYL, X, s);
-    assert_double_eq(s[0], 10);
-    assert_double_eq(s[1], 21.5 - 0.5);
-    assert_double_eq(s[2], 2);
-    /* force from it points outwards (+y) */
-    assert_true(X[1] - s[1] > 0);
-    assert_double_eq(apf_cylinder_clearance(&CYL, X), -0.5);
-    const double Z[3] = {10, 20.5, 4.5}; /* near the top: max(dr, dz) = max(-1.5, -0.5) */
-    assert_double_eq(apf_cylinder_clearance(&CYL, Z), -0.5);
-}
-
-static void test_cylinder_source_on_axis(void **st)
-{
-    (void)st;
-    const double X[3] = {10, 20, 3}; /* q = 0: n_out = (1, 0, 0) */
-    double s[3];
-    apf_cylinder_source(&CYL, X, s);
-    assert_double_eq(s[0], 10 - 2.0);
-    assert_double_eq(s[1], 20);
-    assert_double_eq(s[2], 3);
-    assert_double_eq(apf_cylinder_clearance(&CYL, X), -2.0);
-}
-
-static void test_endpoint_check(void **st)
-{
-    (void)st;
-    const double pts[4] = {1, 1, 2, 2};
-    const double a[2] = {1 + 5e-10, 1}, b[2] = {1 + 2e-9, 1};
-    size_t bad = 99;
-    assert_false(apf_endpoint_ok(2, a, pts, 2, NULL, 0, &bad));
-    assert_int_equal(bad, 0);
-    assert_true(apf_endpoint_ok(2, b, pts, 2, NULL, 0, &bad));
-    const double in[3] = {11, 20, 5}, out[3] = {11, 20, 5.0000001};
-    assert_false(apf_endpoint_ok(3, in, NULL, 0, &CYL, 1, &bad));
-    assert_int_equal(bad, 0);
-    assert_true(apf_endpoint_ok(3, out, NULL, 0, &CYL, 1, &bad));
-    assert_double_eq(apf_point_clearance(2, b, pts + 2), sqrt((1 + 2e-9 - 2) * (1 + 2e-9 - 2) + 1.0));
-}
-
 /* ------------------------------------------------------------------ scenarios (SPEC) */
 typedef struct {
     double pts[64][2];
@@ -883,11 +804,18 @@ static void scen(scen2_t *s, const char *name, apf_method_t m)
     s->cfg.alpha = 0.3;
 }
 
+/* |X - P| in 2D: sqrt of the sequential sum of squares (the planner's repulsion test). */
+static double dist2(const double *X, const double *P)
+{
+    const double d0 = X[0] - P[0], d1 = X[1] - P[1];
+    return sqrt(d0 * d0 + d1 * d1);
+}
+
 static double clearance(const scen2_t *s, const double *X)
 {
     double best = INFINITY;
     for (size_t k = 0; k < s->n; k++) {
-        double c = apf_point_clearance(2, X, s->pts[k]);
+        double c = dist2(X, s->pts[k]);
         if (c < best) best = c;
     }
     return best;
@@ -913,7 +841,7 @@ static apf_run_status_t plan(const scen2_t *s, double (*path)[2], size_t cap, si
     for (;;) {
         size_t n = 0;
         for (size_t k = 0; k < s->n; k++) {
-            if (apf_point_clearance(2, X, s->pts[k]) <= p.cfg.Po) {
+            if (dist2(X, s->pts[k]) <= p.cfg.Po) {
                 src[n][0] = s->pts[k][0];
                 src[n][1] = s->pts[k][1];
                 src[n][2] = 0;
@@ -952,7 +880,7 @@ static void test_golden_first_step_every_2d_scenario(void **st)
             const double a[2] = {4, 4}, g[2] = {10, 10};
             assert_int_equal(apf_set_task(&p, a, g), NAVCTL_OK);
             /* no source within Po of [4, 4] in any 2D scenario */
-            for (size_t k = 0; k < s.n; k++) assert_true(apf_point_clearance(2, a, s.pts[k]) > s.cfg.Po);
+            for (size_t k = 0; k < s.n; k++) assert_true(dist2(a, s.pts[k]) > s.cfg.Po);
             apf_step_out_t o;
             assert_int_equal(apf_step(&p, a, NULL, 0, &o), NAVCTL_OK);
             assert_double_eq(o.next[0], 4.141421356237309);
@@ -1033,11 +961,6 @@ int main(void)
         cmocka_unit_test(test_not_configured),
         cmocka_unit_test(test_bad_config_edges),
         cmocka_unit_test(test_derived_defaults),
-        cmocka_unit_test(test_cylinder_source_outside),
-        cmocka_unit_test(test_cylinder_source_on_surface),
-        cmocka_unit_test(test_cylinder_source_inside),
-        cmocka_unit_test(test_cylinder_source_on_axis),
-        cmocka_unit_test(test_endpoint_check),
         cmocka_unit_test(test_golden_first_step_every_2d_scenario),
         cmocka_unit_test(test_golden_concave_exp_vt),
         cmocka_unit_test(test_determinism),

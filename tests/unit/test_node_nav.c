@@ -18,6 +18,7 @@
 #include "node.h"
 #include "node_nav.h"
 #include "resample.h"
+#include "geometry.h"
 #include "scenario.h"
 
 #define MS 1000
@@ -167,13 +168,13 @@ static void plan_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
     const navctl_real_t X[3] = { p->q[0], p->q[1], 0.0 };
     s->position[0] = X[0];
     s->position[1] = X[1];
-    s->clearance = scenario_clearance(&p->s, X);
-    s->goal_clearance = scenario_clearance(&p->s, p->s.goal);
+    s->clearance = geom_clearance(&p->s, X);
+    s->goal_clearance = geom_clearance(&p->s, p->s.goal);
     s->collision = s->clearance < 0;
     uint32_t n = 0u;
     for (size_t i = 0; i < p->s.n_points; i++) {
         const navctl_real_t *Pt = p->s.points + 2u * i;
-        if (apf_point_clearance(2, X, Pt) <= p->s.planner.Po) {
+        if (geom_point_clearance(2, X, Pt) <= p->s.planner.Po) {
             s->sources[n][0] = Pt[0];
             s->sources[n][1] = Pt[1];
             n++;
@@ -193,7 +194,7 @@ static void nav_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
     s->position[0] = p->x[0];
     s->position[1] = p->x[1];
     const navctl_real_t X[3] = { p->x[0], p->x[1], 0.0 };
-    s->clearance = scenario_clearance(&p->s, X);
+    s->clearance = geom_clearance(&p->s, X);
     s->collision = false;
     if (p->lap == p->fault_lap && p->k == p->fault_k) {
         s->clearance = p->fault_clear;

@@ -15,6 +15,7 @@
 #include "node.h"
 #include "node_plan.h"
 #include "pathmetrics.h"
+#include "geometry.h"
 #include "scenario.h"
 
 #define MS 1000
@@ -56,7 +57,7 @@ static size_t world_sense(const world_t *w, const navctl_real_t *X, navctl_real_
     size_t n = 0, d = (size_t)s->dim;
     for (size_t i = 0; i < s->n_points; i++) {
         const navctl_real_t *P = s->points + i * d;
-        if (apf_point_clearance(s->dim, X, P) <= s->planner.Po) {
+        if (geom_point_clearance(s->dim, X, P) <= s->planner.Po) {
             buf[n][0] = P[0];
             buf[n][1] = P[1];
             buf[n][2] = d == 3 ? P[2] : 0.0;
@@ -65,8 +66,8 @@ static size_t world_sense(const world_t *w, const navctl_real_t *X, navctl_real_
     }
     for (size_t i = 0; i < s->n_cyls; i++) {
         navctl_real_t src[3];
-        apf_cylinder_source(&s->cyls[i], X, src);
-        if (apf_point_clearance(3, X, src) <= s->planner.Po) {
+        geom_cylinder_source(&s->cyls[i], X, src);
+        if (geom_point_clearance(3, X, src) <= s->planner.Po) {
             memcpy(buf[n], src, sizeof src);
             n++;
         }
@@ -83,8 +84,8 @@ static void world_state(world_t *w, uint32_t seq, node_plan_in_t *in)
     st->j = w->j;
     st->dim = w->s.dim;
     memcpy(st->position, w->X, sizeof w->X);
-    st->clearance = scenario_clearance(&w->s, w->X);
-    st->goal_clearance = scenario_clearance(&w->s, w->s.goal);
+    st->clearance = geom_clearance(&w->s, w->X);
+    st->goal_clearance = geom_clearance(&w->s, w->s.goal);
     st->collision = st->clearance < 0.0;
     const size_t n = world_sense(w, w->X, SENSE_BUF);
     st->n_sources = (uint32_t)n + (uint32_t)w->extra_sources;
@@ -210,7 +211,7 @@ static void run_direct(const scenario_t *s, apf_method_t method, direct_t *d)
     assert_int_equal(apf_set_task(&p, s->start, s->goal), NAVCTL_OK);
     assert_int_equal(pm_init(&pm, s->dim, p.cfg.turn_deg), NAVCTL_OK);
     navctl_real_t X[3] = { s->start[0], s->start[1], s->dim == 3 ? s->start[2] : 0.0 };
-    assert_int_equal(pm_add_point(&pm, X, scenario_clearance(s, X)), NAVCTL_OK);
+    assert_int_equal(pm_add_point(&pm, X, geom_clearance(s, X)), NAVCTL_OK);
     d->n = 0;
     d->nvt = 0;
     apf_step_out_t o;
@@ -224,9 +225,9 @@ static void run_direct(const scenario_t *s, apf_method_t method, direct_t *d)
         if (o.status != APF_MOVING) break;
         memcpy(X, o.next, sizeof X);
         memcpy(d->pts[d->n++], X, sizeof X);
-        assert_int_equal(pm_add_point(&pm, X, scenario_clearance(s, X)), NAVCTL_OK);
+        assert_int_equal(pm_add_point(&pm, X, geom_clearance(s, X)), NAVCTL_OK);
     }
-    if (o.status == APF_REACHED) pm_add_point(&pm, s->goal, scenario_clearance(s, s->goal));
+    if (o.status == APF_REACHED) pm_add_point(&pm, s->goal, geom_clearance(s, s->goal));
     pm_set_iterations(&pm, o.j);
     pm_result(&pm, &d->pm);
     d->status = o.status;

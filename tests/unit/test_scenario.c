@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "json.h"
+#include "geometry.h"
 #include "scenario.h"
 
 /* ------------------------------------------------------------------ JSON */
@@ -187,7 +188,7 @@ static void test_scenario_good(void **st)
     assert_int_equal(apf_validate(&s.planner, &r), NAVCTL_OK);
     assert_true(r.d == 1.5 && r.goal_tol == 0.2);
     const double X[2] = {6, 8};
-    assert_true(scenario_clearance(&s, X) == 1.0); /* both points at distance 1 */
+    assert_true(geom_clearance(&s, X) == 1.0); /* both points at distance 1 */
     scenario_free(&s);
 }
 
@@ -207,7 +208,7 @@ static void test_scenario_3d_good(void **st)
     assert_true(s.planner.d == 5);
     assert_true(scenario_check(&s, err, sizeof err));
     const double X[3] = {50, 58, 30};
-    assert_true(scenario_clearance(&s, X) == 10.0);
+    assert_true(geom_clearance(&s, X) == 10.0);
     scenario_free(&s);
 }
 

@@ -64,7 +64,7 @@ static navctl_real_t *preal(apf_config_t *c, const pkey_t *k)
     return (navctl_real_t *)(void *)((char *)c + k->off);
 }
 
-/* Reasons for the planner ranges (the same strings as sil/scenario.py). */
+/* Reasons for the planner ranges (the same strings as the SIL harness's scenario.py). */
 static const char *range_reason(navctl_status_t st)
 {
     switch (st) {
@@ -217,9 +217,9 @@ static bool parse_tree(const json_value_t *root, scenario_t *s, char *err, size_
         if (s->dim != 3) return fail(err, errlen, "cylinders: only allowed when dim is 3");
         if (cyl->type != JSON_ARRAY) return fail(err, errlen, "cylinders: must be an array");
         if (cyl->n > 0) {
-            if (cyl->n > ((size_t)-1) / sizeof(apf_cylinder_t))
+            if (cyl->n > ((size_t)-1) / sizeof(scenario_cylinder_t))
                 return fail(err, errlen, "cylinders: too many");
-            s->cyls = malloc(cyl->n * sizeof(apf_cylinder_t));
+            s->cyls = malloc(cyl->n * sizeof(scenario_cylinder_t));
             if (s->cyls == NULL) return fail(err, errlen, "cylinders: out of memory");
         }
         for (size_t i = 0; i < cyl->n; i++) {
@@ -229,7 +229,7 @@ static bool parse_tree(const json_value_t *root, scenario_t *s, char *err, size_
             if (!get_vec(cyl->items[i], f, 5, v, err, errlen)) return false;
             if (!(v[2] > 0)) return fail(err, errlen, "%s[2]: radius must be > 0", f);
             if (!(v[3] <= v[4])) return fail(err, errlen, "%s[4]: z1 must be >= z0", f);
-            apf_cylinder_t c = {v[0], v[1], v[2], v[3], v[4]};
+            scenario_cylinder_t c = {v[0], v[1], v[2], v[3], v[4]};
             s->cyls[i] = c;
             s->n_cyls = i + 1;
         }
@@ -337,7 +337,7 @@ bool scenario_check(const scenario_t *s, char *err, size_t errlen)
     const char *names[2] = {"start", "goal"};
     for (int e = 0; e < 2; e++) {
         size_t bad = 0;
-        if (!apf_endpoint_ok(s->dim, ends[e], s->points, s->n_points, s->cyls, s->n_cyls, &bad)) {
+        if (!scenario_endpoint_ok(s->dim, ends[e], s->points, s->n_points, s->cyls, s->n_cyls, &bad)) {
             if (bad < s->n_points)
                 return fail(err, errlen, "%s: on obstacle points[%zu] (closer than 1e-9)", names[e], bad);
             return fail(err, errlen, "%s: inside cylinders[%zu]", names[e], bad - s->n_points);
@@ -355,19 +355,53 @@ void scenario_free(scenario_t *s)
     memset(s, 0, sizeof *s);
 }
 
-navctl_real_t scenario_clearance(const scenario_t *s, const navctl_real_t *X)
+/* |X - P| over dim values (3, else 2): sqrt of the sequential sum of squares. */
+static navctl_real_t point_distance(int dim, const navctl_real_t *X, const navctl_real_t *P)
 {
-    navctl_real_t best = (navctl_real_t)INFINITY;
-    size_t d = (size_t)s->dim;
-    for (size_t i = 0; i < s->n_points; i++) {
-        navctl_real_t c = apf_point_clearance(s->dim, X, s->points + i * d);
-        if (c < best) best = c;
+    navctl_real_t d[3] = {X[0] - P[0], X[1] - P[1], NV_R(0.0)};
+    navctl_real_t q = d[0] * d[0] + d[1] * d[1];
+    if (dim == 3) {
+        d[2] = X[2] - P[2];
+        q = q + d[2] * d[2];
     }
-    for (size_t i = 0; i < s->n_cyls; i++) {
-        navctl_real_t c = apf_cylinder_clearance(&s->cyls[i], X);
-        if (c < best) best = c;
+    return NV_SQRT(q);
+}
+
+bool scenario_cylinder_inside(const scenario_cylinder_t *c, const navctl_real_t *X)
+{
+    navctl_real_t dx = X[0] - c->cx;
+    navctl_real_t dy = X[1] - c->cy;
+    navctl_real_t q = NV_SQRT(dx * dx + dy * dy);
+    return q <= c->r && c->z0 <= X[2] && X[2] <= c->z1;
+}
+
+bool scenario_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
+                          size_t n_points, const scenario_cylinder_t *cyls, size_t n_cyls,
+                          size_t *bad_index)
+{
+    int dn = 2;
+    if (dim == 3) {
+        dn = 3;
     }
-    return best;
+    for (size_t k = 0; k < n_points; k++) {
+        if (!(point_distance(dn, X, &points[k * (size_t)dn]) > SCENARIO_ENDPOINT_EPS)) {
+            if (bad_index != NULL) {
+                *bad_index = k;
+            }
+            return false;
+        }
+    }
+    if (dn == 3) {
+        for (size_t k = 0; k < n_cyls; k++) {
+            if (scenario_cylinder_inside(&cyls[k], X)) {
+                if (bad_index != NULL) {
+                    *bad_index = n_points + k;
+                }
+                return false;
+            }
+        }
+    }
+    return true;
 }
 
 static const char *METHOD_NAMES[] = {"traditional", "gnron", "conv_vt", "exp_vt"};

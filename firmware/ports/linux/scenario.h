@@ -1,7 +1,7 @@
 /*
  * scenario.h - planner scenario files (SPEC section 2, "Scenario files") for the host
- * programs: load, override planner keys, validate. sil/scenario.py is the Python twin and
- * gives the same messages. Every message has the form "FIELD: reason", FIELD being the
+ * programs: load, override planner keys, validate. The SIL harness's scenario.py is the
+ * Python twin and gives the same messages. Every message has the form "FIELD: reason", FIELD being the
  * path of the offending value ("planner.kappa", "points[3][1]", "start", ...).
  *
  * Order of checks: the JSON syntax; top-level keys (unknown keys in file order, then missing
@@ -18,6 +18,19 @@
 
 #include "apf.h"
 
+/* Cylinder obstacle: vertical solid of radius r around (cx, cy) from z0 to z1 (z0 <= z1,
+ * r > 0); 3D scenarios only. (The simulators' geometry of it lives with the simulators.) */
+typedef struct {
+    navctl_real_t cx;
+    navctl_real_t cy;
+    navctl_real_t r;
+    navctl_real_t z0;
+    navctl_real_t z1;
+} scenario_cylinder_t;
+
+/* Start/goal closer than this to an obstacle point are rejected (SPEC). */
+#define SCENARIO_ENDPOINT_EPS NV_R(1e-9)
+
 typedef struct {
     char *name;
     int dim;
@@ -25,7 +38,7 @@ typedef struct {
     navctl_real_t goal[3];
     navctl_real_t *points;         /* n_points * dim values, file order */
     size_t n_points;
-    apf_cylinder_t *cyls;    /* dim 3 only */
+    scenario_cylinder_t *cyls; /* dim 3 only */
     size_t n_cyls;
     apf_config_t planner;    /* method = APF_GNRON until the caller sets it; d, goal_tol may be APF_DERIVED */
 } scenario_t;
@@ -49,9 +62,16 @@ bool scenario_check(const scenario_t *s, char *err, size_t errlen);
 /* Frees what scenario_load allocated and zeroes *s (a zeroed *s is also accepted). */
 void scenario_free(scenario_t *s);
 
-/* World clearance at X (dim values): minimum over points (norm of difference) and cylinders
- * (signed clearance), in file order; +inf when there is no obstacle. */
-navctl_real_t scenario_clearance(const scenario_t *s, const navctl_real_t *X);
+/* True when X (3 values) is inside the cylinder or on its surface (q <= r, z0 <= z <= z1). */
+bool scenario_cylinder_inside(const scenario_cylinder_t *c, const navctl_real_t *X);
+
+/* Checks that X (dim values, finite) is not within SCENARIO_ENDPOINT_EPS of any of the points
+ * (dim values each) nor inside any cylinder (3D only). Returns
+ * true when X is acceptable; else false and, if bad_index != NULL, the index of the first
+ * offending obstacle (points first, then cylinders as n_points + i). */
+bool scenario_endpoint_ok(int dim, const navctl_real_t *X, const navctl_real_t *points,
+                          size_t n_points, const scenario_cylinder_t *cyls, size_t n_cyls,
+                          size_t *bad_index);
 
 /* Parses a method name (traditional|gnron|conv_vt|exp_vt); false if unknown. */
 bool scenario_method(const char *name, apf_method_t *m);

@@ -1,6 +1,7 @@
 /*
- * plan_main.c - navctl-plan: runs the APF planner (firmware/core/apf) on a scenario file and
- * reports the path metrics (firmware/core/pathmetrics).
+ * plan_main.c - navctl-plan (an in-process simulator): runs the APF planner (firmware/core/apf)
+ * on a scenario file, in the world of geometry.c, and reports the path metrics
+ * (firmware/core/pathmetrics).
  *
  *   navctl-plan SCENARIO.json --method traditional|gnron|conv_vt|exp_vt
  *               [--set NAME=VALUE]... [--json FILE]      (options in any order)
@@ -22,6 +23,7 @@
 
 #include "apf.h"
 #include "cli.h"
+#include "geometry.h"
 #include "pathmetrics.h"
 #include "scenario.h"
 
@@ -143,33 +145,6 @@ static void summary(FILE *f, const scenario_t *s, apf_method_t m, apf_run_status
     fputc('\n', f);
 }
 
-/* Sources within Po of X in SPEC order into buf (capacity n_points + n_cyls). */
-static size_t sense(const scenario_t *s, const navctl_real_t *X, navctl_real_t (*buf)[3])
-{
-    size_t n = 0, d = (size_t)s->dim;
-    const navctl_real_t Po = s->planner.Po;
-    for (size_t i = 0; i < s->n_points; i++) {
-        const navctl_real_t *P = s->points + i * d;
-        if (apf_point_clearance(s->dim, X, P) <= Po) {
-            buf[n][0] = P[0];
-            buf[n][1] = P[1];
-            buf[n][2] = (d == 3) ? P[2] : 0;
-            n++;
-        }
-    }
-    for (size_t i = 0; i < s->n_cyls; i++) {
-        navctl_real_t src[3];
-        apf_cylinder_source(&s->cyls[i], X, src);
-        if (apf_point_clearance(3, X, src) <= Po) {
-            buf[n][0] = src[0];
-            buf[n][1] = src[1];
-            buf[n][2] = src[2];
-            n++;
-        }
-    }
-    return n;
-}
-
 int main(int argc, char **argv)
 {
     const char *file = NULL, *method_s = NULL, *json_path = NULL;
@@ -258,13 +233,13 @@ int main(int argc, char **argv)
     }
 
     navctl_real_t X[3] = {s.start[0], s.start[1], s.dim == 3 ? s.start[2] : 0};
-    if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, scenario_clearance(&s, X)) != NAVCTL_OK) {
+    if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, geom_clearance(&s, X)) != NAVCTL_OK) {
         fprintf(stderr, "%s: out of memory\n", PROG);
         goto out;
     }
     apf_step_out_t o;
     for (;;) {
-        size_t n = sense(&s, X, buf);
+        size_t n = geom_sense(&s, X, buf);
         st = apf_step(&planner, X, (const navctl_real_t (*)[3])buf, n, &o);
         if (st != NAVCTL_OK) {
             fprintf(stderr, "%s: %s: planner error at step %ld with %zu sensed sources: %s\n", PROG,
@@ -284,14 +259,14 @@ int main(int argc, char **argv)
         }
         if (o.status != APF_MOVING) break;
         for (int i = 0; i < 3; i++) X[i] = o.next[i];
-        if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, scenario_clearance(&s, X)) != NAVCTL_OK) {
+        if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, geom_clearance(&s, X)) != NAVCTL_OK) {
             fprintf(stderr, "%s: out of memory or non-finite path point\n", PROG);
             goto out;
         }
     }
     if (o.status == APF_REACHED) {
         if (!path_push(&path, s.goal, s.dim) ||
-            pm_add_point(&pm, s.goal, scenario_clearance(&s, s.goal)) != NAVCTL_OK) {
+            pm_add_point(&pm, s.goal, geom_clearance(&s, s.goal)) != NAVCTL_OK) {
             fprintf(stderr, "%s: out of memory\n", PROG);
             goto out;
         }
