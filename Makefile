@@ -175,6 +175,7 @@ test: setup
 	@$(MAKE) --no-print-directory test-asan
 	@$(MAKE) --no-print-directory test-variants
 	@$(MAKE) --no-print-directory test-cross
+	@$(MAKE) --no-print-directory test-budgets
 	@$(MAKE) --no-print-directory test-fuzz-replay
 	@$(MAKE) --no-print-directory test-py
 

@@ -57,6 +57,9 @@ X_m4f_BOARD := mps2-an386
 X_m4f_ARCH := cortex-m
 X_m4f_REAL := float
 X_m4f_QEMU := qemu-system-arm -M mps2-an386
+# the M4F image is a tracker + planner image: the navigation task is compiled out, so that the
+# core and loop hold the 16 KB flash budget (tools/bench/cross.py, checked by make test)
+X_m4f_TASKS := track plan
 
 X_m7_CC := $(X_ARM_CC)
 X_m7_CFLAGS := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
@@ -106,10 +109,17 @@ X_SIL_INC := -Isil/plants -Isil/sim -Ifirmware/ports/linux -I$(XTEST)
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
+# The tasks an image holds (X_<target>_TASKS, default all three): the tracking task and the
+# session always; without nav, the navigation task (its loop module and the core's path
+# resampler, which serves only it) is compiled out of the image and of its size figure.
+X_TASKS_DEFAULT := track plan nav
+X_TASK_nav_SRC := firmware/loop/node_nav.c firmware/core/resample.c
+x_tasks = $(or $(X_$(1)_TASKS),$(X_TASKS_DEFAULT))
+x_fw = $(filter-out $(if $(filter nav,$(call x_tasks,$(1))),,$(X_TASK_nav_SRC)),$(2))
 X_SCEN_C := $(foreach s,$(X_SCEN),$(XB)/gen/scen_$(subst -,_,$(s)).c)
 
 # ---------------------------------------------------------------- set-up
-.PHONY: cross test-cross size bench-cross cross-tools cross-clean
+.PHONY: cross test-cross test-budgets size bench-cross cross-tools cross-clean
 
 cross-tools:
 	@bash tools/setup_apt.sh $(X_PKGS)
@@ -212,7 +222,7 @@ $(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
 	@mkdir -p $$(@D)
 	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
 
-X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
 
 $(XB)/$(1)/$(2)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)) $$(call obj,$(XB)/$(1)/$(2),$$(X_SELF_SRC)) \
@@ -255,7 +265,7 @@ $(XB)/$(1)/bench/obj/%.o: %.c
 	@mkdir -p $$(@D)
 	$$(X_$(1)_CC) $$(X_BCF_$(1)) -MMD -MP -c $$< -o $$@
 
-$(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+$(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c \
     $$(X_PLANT_SRC) $$(X_BENCH_SRC)) $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
 	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
@@ -267,7 +277,8 @@ $(XB)/$(1)/size/obj/%.o: %.c
 	$$(X_$(1)_CC) $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
 	    $(X_INC) $$(if $$(filter tests/%,$$<),$(X_SIL_INC)) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
 
-X_SIZE_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC) $$(X_SIZE_SRC))
+X_SIZE_FW_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(call x_fw,$(1),$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC)))
+X_SIZE_OBJ_$(1) := $$(X_SIZE_FW_OBJ_$(1)) $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_SRC))
 endef
 $(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
 
@@ -282,8 +293,9 @@ X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 $(XB)/targets.json: mk/cross.mk
 	@mkdir -p $(@D)
 	@printf '{\n' > $@.tmp
-	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s"},\n' \
-	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" >> $@.tmp;)
+	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s", "tasks": "%s", "size_objs": "%s"},\n' \
+	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" \
+	    "$(strip $(call x_tasks,$(t)))" "$(strip $(X_SIZE_FW_OBJ_$(t)))" >> $@.tmp;)
 	@printf '  "_": {}\n}\n' >> $@.tmp
 	@mv $@.tmp $@
 
@@ -298,6 +310,14 @@ size: cross
 
 bench-cross: cross
 	@$(PYTHON_X) tools/bench/cross.py --cross $(XB)
+
+# make test: the flash and stack budgets (and the M4F tracker-step budget) hold; the table is
+# printed and any figure over its budget fails. First the checker is shown to fail on a
+# budget that cannot hold (1 B of flash, 1 B of stack).
+test-budgets: cross
+	@if $(PYTHON_X) tools/bench/cross.py --cross $(XB) --strict --flash-budget 1 --stack-budget 1 >/dev/null; then \
+	  echo "test-budgets: the budget check passed an impossible budget" >&2; exit 1; fi
+	@$(PYTHON_X) tools/bench/cross.py --cross $(XB) --strict
 
 cross-clean:
 	rm -rf $(XB)

@@ -1,9 +1,16 @@
 /* navctl.c - status code names and texts (no OS header, no heap; constant tables only). */
 #include "navctl.h"
 
-/* With -DNAVCTL_COMPACT_STATUS (MCU images) a parameter error's text is only its rule, e.g.
- * "must be finite and > 0": identical rules are stored once, which saves about 1 kB of
- * flash; the parameter's name stays available from navctl_status_param(). */
+/* Compact texts (the default on MCUs: a build for no hosted OS, or -DNAVCTL_COMPACT_STATUS): a
+ * parameter error's text is only its rule, e.g. "must be finite and > 0": identical rules are
+ * stored once, which saves about 1 kB of flash; the parameter's name stays available from
+ * navctl_status_param(). -DNAVCTL_FULL_STATUS keeps the full texts on an MCU. */
+#if !defined(NAVCTL_FULL_STATUS) && !defined(__linux__) && !defined(__unix__) && !defined(__APPLE__) && \
+    !defined(_WIN32)
+#ifndef NAVCTL_COMPACT_STATUS
+#define NAVCTL_COMPACT_STATUS 1
+#endif
+#endif
 #ifdef NAVCTL_COMPACT_STATUS
 #define PTEXT(full, rule) (rule)
 #else

@@ -120,8 +120,9 @@ typedef enum {
     NAVCTL_E_P_GOAL         /* goal not finite, on a source point or inside a cylinder */
 } navctl_status_t;
 
-/* Returns a static, human-readable description of s (never NULL). Built with
- * -DNAVCTL_COMPACT_STATUS, a parameter code's text is its rule only (name: navctl_status_param). */
+/* Returns a static, human-readable description of s (never NULL). On an MCU (no hosted OS)
+ * or with -DNAVCTL_COMPACT_STATUS, a parameter code's text is its rule only (name:
+ * navctl_status_param); -DNAVCTL_FULL_STATUS keeps the full texts there. */
 const char *navctl_status_str(navctl_status_t s);
 
 /* Returns the parameter's name (as in SPEC and the CLI) for a NAVCTL_E_P_* code, else NULL. */

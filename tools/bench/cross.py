@@ -160,7 +160,12 @@ def _mark(ok: bool) -> str:
     return "" if ok else " (over budget)"
 
 
-def table(cross: pathlib.Path, size_only: bool = False) -> int:
+def table(cross: pathlib.Path, size_only: bool = False, flash_budget: int = BUDGET_FLASH_M4F,
+          stack_budget: int = BUDGET_STACK) -> int:
+    """Prints the tables; returns the number of figures over their budget (flash: m4f, the
+    core and loop of its image; painted stack per step: every target; tracker step: m4f)."""
+    global BUDGET_FLASH_M4F, BUDGET_STACK
+    BUDGET_FLASH_M4F, BUDGET_STACK = flash_budget, stack_budget
     tj = cross / "targets.json"
     if not tj.exists():
         print(f"## MCU targets: {tj} missing; run `make cross` first")
@@ -170,7 +175,10 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
     rows, irows = [], []
     for name, t in targets.items():
         d = cross / name / "size" / "obj"
-        objs = sorted((d / "firmware" / "core").glob("*.o")) + sorted((d / "firmware" / "loop").glob("*.o"))
+        if t.get("size_objs"):  # the core and loop objects of the target's image (its tasks)
+            objs = [pathlib.Path(o) for o in t["size_objs"].split()]
+        else:
+            objs = sorted((d / "firmware" / "core").glob("*.o")) + sorted((d / "firmware" / "loop").glob("*.o"))
         text, data, bss = _sizes(_tool(t["cc"], "size"), [o for o in objs if o.name != "nmath.o"])
         linked = _linked_sizes(t, objs, cross / name / "size")
         st = _state_sizes(_tool(t["cc"], "nm"), d / "tests" / "target" / "sizes.o")
@@ -178,6 +186,8 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
         flash = linked["flash"]
         if name == "m4f" and flash >= BUDGET_FLASH_M4F:
             over += 1
+        if flash >= BUDGET_FLASH_M4F and name == "m4f":
+            print(f"{name}: flash {flash} B over its budget of {BUDGET_FLASH_M4F} B", file=sys.stderr)
         row = {"name": name, "t": t, "flash": flash, "ram": linked["ram"], "state": st, "ss": ss,
                "math": linked["math_flash"], "objects": text + data}
         if not size_only:
@@ -186,6 +196,8 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
             worst_paint = max(b["stack"].values())
             if worst_paint >= BUDGET_STACK:
                 over += 1
+                print(f"{name}: painted stack {worst_paint} B over its budget of {BUDGET_STACK} B",
+                      file=sys.stderr)
             if name == "m4f" and max(b["bench"]["tracker_conventional"],
                                      b["bench"]["tracker_exponential"]) >= BUDGET_TRACK_M4F:
                 over += 1
@@ -195,10 +207,10 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
     print("## MCU targets: size and stack (core + loop, default capacities; -Os; "
           f"math: {math})")
     print()
-    print("| target | board | real | flash text+data (B) | + nmath (B) | RAM data+bss (B) | "
+    print("| target | board | real | tasks | flash text+data (B) | + nmath (B) | RAM data+bss (B) | "
           "node_t (B) | apf_t + pm_t (B) | 256 sources (B) | stack/step painted (B) | "
           "stack static chain (B) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         st, ss = r["state"], r["ss"]
         budget = f" / {BUDGET_FLASH_M4F}" if r["name"] == "m4f" else ""
@@ -210,14 +222,16 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
                      f" node {s.get('node_step', 0)}, apf {s.get('apf_step_256', 0)})")
         else:
             paint = "(make bench-cross)"
-        print(f"| {r['name']} | {r['t']['board']} | {r['t']['real']} | {r['flash']}{budget}"
+        print(f"| {r['name']} | {r['t']['board']} | {r['t']['real']} | {r['t'].get('tasks', '-')} | {r['flash']}{budget}"
               f"{_mark(not (r['name'] == 'm4f' and r['flash'] >= BUDGET_FLASH_M4F))} | "
               f"{r['math'] if r['math'] else '-'} | {r['ram']} | "
               f"{st.get('node_t', 0)} | {st.get('apf_t', 0) + st.get('pm_t', 0)} | "
               f"{st.get('apf_sources', 0)} | {paint} | {static} |")
     print()
-    print("flash/RAM: the core and loop code and data kept when every public function is "
-          "linked with --gc-sections (all core+loop objects before that, nmath.o apart: "
+    print("flash/RAM: the core and loop code and data of the target's image (its tasks: an "
+          "image without nav has the navigation task compiled out; status texts compact, the "
+          "MCU default) kept when every public function is "
+          "linked with --gc-sections (all those objects before that, nmath.o apart: "
           + ", ".join(f"{r['name']} {r['objects']}" for r in rows) + " B); the math library "
           "comes on top: libm (not counted) or the portable nmath (its column: the functions "
           "of this precision that the core calls). The core and loop have no static state: "
@@ -261,8 +275,12 @@ def main() -> int:
     ap.add_argument("--cross", type=pathlib.Path, default=pathlib.Path("build/cross"))
     ap.add_argument("--size-only", action="store_true")
     ap.add_argument("--strict", action="store_true", help="exit 1 when a figure is over budget")
+    ap.add_argument("--flash-budget", type=int, default=BUDGET_FLASH_M4F,
+                    help="M4F core+loop flash budget in bytes (default %(default)s)")
+    ap.add_argument("--stack-budget", type=int, default=BUDGET_STACK,
+                    help="painted stack per step budget in bytes (default %(default)s)")
     a = ap.parse_args()
-    over = table(a.cross, a.size_only)
+    over = table(a.cross, a.size_only, a.flash_budget, a.stack_budget)
     return 1 if (a.strict and over) else 0
 
 
