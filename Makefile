@@ -4,7 +4,8 @@
 #   make sil      the main job (see README.md); TRANSPORT=can runs it over CAN FD in a VM
 #   make bench    benchmarks that print figures
 #   make clean    remove build/
-# Set-up runs only what is missing: a second run does no network work.
+# Set-up runs only what is missing: a second run does no network work. The build prints one
+# line per program or image; V=1 prints every command.
 
 SHELL := /bin/bash
 # no built-in rules: every object has its rule here (and make does not try to "remake" the
@@ -26,22 +27,30 @@ PYTHON3 ?= python3
 WARN := -Wall -Wextra -Werror -pedantic
 CSTD := -std=c11 $(WARN) -ffp-contract=off
 OPT ?= -O2 -g
-# firmware sources see firmware headers only; sil/, tests/ and tools/ sources also see the plant
-# twins and the simulators (SIL_INC)
-CPPFLAGS_COMMON := -Ifirmware/core -Ifirmware/loop -Ifirmware/ports/linux \
-                   -DNAVCTL_VERSION_STR='"$(VERSION)"'
-SIL_INC := -Isil/plants -Isil/sim
 HOST_CFLAGS := $(CSTD) $(OPT)
 LINUX_DEFS := -D_POSIX_C_SOURCE=200809L
+VERSION_DEF := -DNAVCTL_VERSION_STR='"$(VERSION)"'
+
+# the build template (TREE_RULES, obj, lib_flags) and the quiet output (V=1: every command)
+include mk/tree.mk
 
 # apt packages the build and the tests need (installed only when missing)
 APT_PKGS := build-essential libcmocka-dev valgrind python3-venv
 
 # ---------------------------------------------------------------- sources
+# One list per library; every build tree (host, ASan, coverage, the real-type variants, each
+# cross target, fuzz) builds these lists with mk/tree.mk's template.
 CORE_SRC := $(wildcard firmware/core/*.c)
 LOOP_SRC := $(wildcard firmware/loop/*.c)
+# the frame layer: CAN frame packing, multi-frame assembly, CRC, over the generated codec
+# (CAN_GEN_C, mk/can.mk)
+FRAMES_SRC = $(wildcard firmware/frames/*.c) $(CAN_GEN_C)
 # the Linux port's host-side helpers: options, JSON, the scenario loader
 PORT_SRC := $(wildcard firmware/ports/linux/*.c)
+# the SocketCAN port, the node (mk/can.mk, mk/node.mk), the bare-metal port (mk/cross.mk)
+CANPORT_SRC := $(wildcard firmware/ports/linux/can/*.c)
+NODE_SRC := $(wildcard firmware/ports/linux/node/*.c)
+BM_SRC := $(wildcard firmware/ports/baremetal/*.c)
 # the in-process simulators (sil/sim/NAME_main.c = navctl-NAME) and their world geometry
 SIM_MAINS := $(wildcard sil/sim/*_main.c)
 SIM_SRC := $(filter-out %_main.c,$(wildcard sil/sim/*.c))
@@ -49,8 +58,6 @@ SIM_SRC := $(filter-out %_main.c,$(wildcard sil/sim/*.c))
 PLANT_SRC := $(wildcard sil/plants/*.c)
 UNIT_SRC := $(wildcard tests/unit/test_*.c)
 BENCH_SRC := $(wildcard tools/bench/bench_*.c)
-
-obj = $(patsubst %.c,$(1)/obj/%.o,$(2))
 
 CORE_OBJ := $(call obj,$(HOST),$(CORE_SRC))
 LOOP_OBJ := $(call obj,$(HOST),$(LOOP_SRC))
@@ -78,7 +85,7 @@ EXAMPLE := $(HOST)/bin/example-embed
 all: $(PROGS) $(EXAMPLE)
 
 help:
-	@sed -n '2,8p' Makefile
+	@sed -n '2,9p' Makefile
 
 # ---------------------------------------------------------------- set-up
 apt:
@@ -98,56 +105,37 @@ venv: $(VENV)/.stamp
 setup: apt venv
 
 # ---------------------------------------------------------------- host build
-# One object per source; objects of firmware/core live under */obj/firmware/core/ only.
-$(HOST)/obj/firmware/core/%.o: firmware/core/%.c
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/firmware/loop/%.o: firmware/loop/%.c
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/firmware/ports/%.o: firmware/ports/%.c
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -MMD -MP -c $< -o $@
+# One object per source (objects of firmware/core live under */obj/firmware/core/ only): the
+# rules of the host and ASan trees are made at the end of this file (after mk/*.mk, which name
+# the generated codecs that come first).
 
 # Each sil/sim/NAME_main.c is the program navctl-NAME (more rules in mk/*.mk).
 $(HOST)/bin/navctl-%: $(HOST)/obj/sil/sim/%_main.o $(PORT_OBJ) $(SIM_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 # The README's "embedding the tracker" example, built and run by make test.
 $(EXAMPLE): $(HOST)/obj/firmware/examples/embed_tracker.o $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 $(HOST)/bin/bench_%: $(HOST)/obj/tools/bench/bench_%.o $(PORT_OBJ) $(SIM_OBJ) $(PLANT_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 # ---------------------------------------------------------------- unit tests
 $(BUILD)/test/test_%: $(HOST)/obj/tests/unit/test_%.o
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
 $(foreach t,$(UNIT_NAMES),$(eval $(BUILD)/test/$(t): $(call obj,$(HOST),$(call unit_srcs,$(t)))))
 
 # Sanitizer build of the same tests (separate tree).
 ASAN := $(BUILD)/asan
 ASAN_CFLAGS := $(CSTD) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-$(ASAN)/obj/firmware/%.o: firmware/%.c
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -MMD -MP -c $< -o $@
-$(ASAN)/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -MMD -MP -c $< -o $@
 
 $(ASAN)/test/test_%: $(ASAN)/obj/tests/unit/test_%.o
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
 $(foreach t,$(UNIT_NAMES),$(eval $(ASAN)/test/$(t): $(call obj,$(ASAN),$(call unit_srcs,$(t)))))
 
 VALGRIND := valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect
@@ -190,5 +178,10 @@ bench: setup all $(BENCH_BINS) cross
 clean:
 	rm -rf $(BUILD)
 
--include $(wildcard mk/*.mk)
+-include $(filter-out mk/tree.mk,$(wildcard mk/*.mk))
+
+# the host and ASan trees (the generated codecs' headers first)
+$(eval $(call TREE_RULES,$(HOST),$(CC),$(HOST_CFLAGS),$(LINUX_DEFS),,$(CAN_GEN_C) $(LCM_STAMP)))
+$(eval $(call TREE_RULES,$(ASAN),$(CC),$(ASAN_CFLAGS),$(LINUX_DEFS),,$(CAN_GEN_C)))
+
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,10 +1,10 @@
 # mk/can.mk - CAN FD over SocketCAN: the C codecs generated from msgs/navctl.dbc (cantools
 # generate_c_source --use-round, at build time, into $(BUILD)/gen/can; nothing generated is
 # committed or edited), the frame layer (firmware/frames) and the SocketCAN port
-# (firmware/ports/linux/can), their
-# tests, and the VM that gives these machines a kernel with vcan (sil/transport/vm.py).
+# (firmware/ports/linux/can), their tests, and the VM that gives these machines a kernel with
+# vcan (sil/transport/vm.py). The objects come from the Makefile's template (mk/tree.mk).
 #
-# For the node: link $(CAN_OBJ) and compile with $(CAN_CPPFLAGS) (see can_port.h).
+# For the node: link $(CAN_OBJ).
 #   make can            codecs, port objects, the CAN test programs
 #   make can-vm         install what the VM needs (apt packages, kernel .deb in $(BUILD)/vm)
 #   make test-can       the CAN tests (one VM boot; part of make test through tests/sil)
@@ -23,12 +23,11 @@ CAN_SRC_DIR := firmware/ports/linux/can
 FRAMES_DIR := firmware/frames
 CAN_CPPFLAGS := -I$(CAN_SRC_DIR) -I$(FRAMES_DIR) -I$(CAN_GEN_DIR)
 
-CAN_GEN_OBJ := $(HOST)/obj/gen/can/navctl_can.o
-CAN_FRAMES_OBJ := $(HOST)/obj/$(FRAMES_DIR)/can_frames.o $(HOST)/obj/$(FRAMES_DIR)/can_plan_frames.o
-CAN_PORT_OBJ := $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o $(HOST)/obj/$(CAN_SRC_DIR)/can_plan_port.o
-CAN_FRAMES_ALL := $(CAN_GEN_OBJ) $(CAN_FRAMES_OBJ)
+# the frame layer with its generated codec (FRAMES_SRC) and the SocketCAN port (CANPORT_SRC)
+CAN_FRAMES_ALL = $(call obj,$(HOST),$(FRAMES_SRC))
+CAN_PORT_OBJ := $(call obj,$(HOST),$(CANPORT_SRC))
 # what a Linux program that speaks CAN links (the node, the CAN test programs)
-CAN_OBJ := $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
+CAN_OBJ = $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
 
 CAN_UNIT_BIN := $(BUILD)/test/test_can_frames
 CAN_ASAN_BIN := $(BUILD)/asan/test/test_can_frames
@@ -49,53 +48,26 @@ can-gen: $(CAN_GEN_C)
 $(CAN_GEN_C): $(CAN_DBC) | $(VENV)/.stamp
 	@test -x $(CANTOOLS) || { echo "can.mk: $(CANTOOLS) missing (cantools is pinned in requirements.txt: make venv)" >&2; exit 1; }
 	@rm -rf $(CAN_GEN_DIR).tmp && mkdir -p $(CAN_GEN_DIR).tmp
-	$(CANTOOLS) generate_c_source --use-round --database-name navctl_can -o $(CAN_GEN_DIR).tmp $(CAN_DBC)
+	$(say) GEN $(CAN_GEN_DIR)
+	$(Q)$(CANTOOLS) generate_c_source --use-round --database-name navctl_can -o $(CAN_GEN_DIR).tmp $(CAN_DBC) >/dev/null
 	@! grep -nE '\b(malloc|calloc|realloc|free)\b *\(' $(CAN_GEN_DIR).tmp/navctl_can.c || { echo "can.mk: generated codec uses the heap" >&2; exit 1; }
 	@rm -rf $(CAN_GEN_DIR) && mv $(CAN_GEN_DIR).tmp $(CAN_GEN_DIR)
 $(CAN_GEN_H): $(CAN_GEN_C) ;
 
-# generated codec: the project's flags (it compiles cleanly with them)
-$(CAN_GEN_OBJ): $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/$(CAN_SRC_DIR)/%.o: $(CAN_SRC_DIR)/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
-
 # cmocka test of the frame layer: no kernel CAN needed
 $(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
 
 # its sanitizer build
-CAN_ASAN_OBJ := $(BUILD)/asan/obj/tests/can/test_can_frames.o $(BUILD)/asan/obj/gen/can/navctl_can.o \
-                $(BUILD)/asan/obj/$(FRAMES_DIR)/can_frames.o $(BUILD)/asan/obj/$(FRAMES_DIR)/can_plan_frames.o
-$(BUILD)/asan/obj/gen/can/navctl_can.o: $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) -I$(CAN_GEN_DIR) -MMD -MP -c $< -o $@
-$(BUILD)/asan/obj/$(FRAMES_DIR)/%.o: $(FRAMES_DIR)/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(CAN_CPPFLAGS) -MMD -MP -c $< -o $@
-$(BUILD)/asan/obj/tests/can/%.o: tests/can/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
-$(CAN_ASAN_BIN): $(CAN_ASAN_OBJ) $(call obj,$(BUILD)/asan,$(CORE_SRC))
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+$(CAN_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/can/test_can_frames.c $(FRAMES_SRC) $(CORE_SRC))
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
 
 # programs run inside the VM on vcan0 (tests/sil/test_can.py)
 $(CAN_CHECK_BIN): $(HOST)/obj/tests/can/can_port_check.o $(CAN_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 # the VM (kernel with vcan) for hosts whose kernel has no CAN; part of the set-up, so that
 # make test and make sil find it (nothing is downloaded when it is in place)
@@ -107,21 +79,14 @@ test-can: all can can-vm
 	NAVCTL_BIN=$(abspath $(HOST)/bin) $(PY) -m pytest -q tests/sil/test_can.py
 
 # navctl-node links the CAN port (for --transport can; see the README's CAN section): the
-# objects are added here, so mk/node.mk's link line ($^) picks them up, and the node's own
-# sources see the CAN headers.
+# objects are added here, so mk/node.mk's link line ($^) picks them up.
 $(HOST)/bin/navctl-node: $(CAN_OBJ)
-$(HOST)/obj/firmware/ports/linux/node/%.o: CPPFLAGS_COMMON += $(CAN_CPPFLAGS)
-$(HOST)/obj/firmware/ports/linux/node/node_main.o: | $(CAN_GEN_C)
 
 # the C twin of the tracking plant over CAN (sil/plants/can): plant arithmetic, frame layer and
 # SocketCAN port only (never the firmware's loop or core); the CAN bench and --plant-impl c
 CAN_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant-can
 all: $(CAN_PLANT_BIN)
-$(HOST)/obj/sil/plants/can/%.o: sil/plants/can/%.c | $(CAN_GEN_C)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Imsgs/navctl -MMD -MP -c $< -o $@
-$(CAN_PLANT_BIN): $(HOST)/obj/sil/plants/can/tracking_plant_can.o $(HOST)/obj/sil/plants/tracking_plant.o \
-                  $(HOST)/obj/gen/can/navctl_can.o $(HOST)/obj/$(FRAMES_DIR)/can_frames.o \
-                  $(HOST)/obj/$(CAN_SRC_DIR)/can_port.o
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+$(CAN_PLANT_BIN): $(call obj,$(HOST),sil/plants/can/tracking_plant_can.c sil/plants/tracking_plant.c \
+                  $(CAN_GEN_C) firmware/frames/can_frames.c firmware/ports/linux/can/can_port.c)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@

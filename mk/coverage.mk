@@ -4,21 +4,16 @@
 COV := $(BUILD)/cov
 COV_CFLAGS := $(CSTD) -O0 -g --coverage
 
-$(COV)/obj/firmware/%.o: firmware/%.c
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -c $< -o $@
-$(COV)/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -c $< -o $@
+$(eval $(call TREE_RULES,$(COV),$(CC),$(COV_CFLAGS),$(LINUX_DEFS),,$(CAN_GEN_C)))
 
 $(COV)/test/test_%: $(COV)/obj/tests/unit/test_%.o
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $^ -lcmocka -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(COV_CFLAGS) $^ -lcmocka -lm -o $@
 $(foreach t,$(UNIT_NAMES),$(eval $(COV)/test/$(t): $(call obj,$(COV),$(call unit_srcs,$(t)))))
 
 $(COV)/bin/navctl-%: $(COV)/obj/sil/sim/%_main.o $(call obj,$(COV),$(PORT_SRC) $(SIM_SRC) $(PLANT_SRC) $(CORE_SRC))
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(COV_CFLAGS) $^ -lm -o $@
 
 COV_UNIT := $(patsubst tests/unit/%.c,$(COV)/test/%,$(UNIT_SRC))
 COV_PROGS := $(patsubst sil/sim/%_main.c,$(COV)/bin/navctl-%,$(SIM_MAINS))

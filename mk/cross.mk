@@ -94,18 +94,15 @@ X_MATHDEF_nmath := -DNAVCTL_PORTABLE_MATH
 X_PLANTDEF_libm :=
 X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
 
-X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) \
-         -I$(FRAMES_DIR) -I$(CAN_GEN_DIR)
-
 # ---------------------------------------------------------------- sources
-X_CORE_SRC := $(wildcard firmware/core/*.c)
-X_LOOP_SRC := $(wildcard firmware/loop/*.c)
-# the CAN frames of msgs/navctl.dbc: the OS-free frame layer (firmware/frames) and the codec
-# cantools generates (mk/can.mk), shared with the SocketCAN port
-X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
+# the Makefile's library lists (the same sources as every other tree)
+X_CORE_SRC := $(CORE_SRC)
+X_LOOP_SRC := $(LOOP_SRC)
+# the bare-metal port and the frame layer (firmware/frames) with the codec cantools generates
+# (mk/can.mk), shared with the SocketCAN port
+X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
 # the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
-X_PLANT_SRC := sil/plants/tracking_plant.c sil/sim/geometry.c
-X_SIL_INC := -Isil/plants -Isil/sim -Ifirmware/ports/linux -I$(XTEST)
+X_PLANT_SRC := sil/plants/tracking_plant.c $(SIM_SRC)
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
@@ -127,33 +124,18 @@ cross-tools:
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
 X_HOST_TRACK_SRC := sil/sim/track_main.c firmware/ports/linux/cli.c
-X_HOST_PLAN_SRC := sil/sim/plan_main.c sil/sim/geometry.c firmware/ports/linux/cli.c \
-                   firmware/ports/linux/json.c firmware/ports/linux/scenario.c
+X_HOST_PLAN_SRC := sil/sim/plan_main.c $(SIM_SRC) $(PORT_SRC)
 
 define X_HOST_RULES
-$(XB)/host-$(1)-$(2)/obj/firmware/core/%.o: firmware/core/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
-
-$(XB)/host-$(1)-$(2)/obj/sil/plants/%.o: sil/plants/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(X_PLANTDEF_$(2)) $$(CPPFLAGS_COMMON) $$(SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/host-$(1)-$(2)/obj/sil/sim/%.o: sil/sim/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(LINUX_DEFS) $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) $$(SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/host-$(1)-$(2)/obj/firmware/ports/%.o: firmware/ports/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(LINUX_DEFS) $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/host-$(1)-$(2),$(CC),$(CSTD) -O2 -g $(X_REALDEF_$(1)) $(X_MATHDEF_$(2)),$(LINUX_DEFS),$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
 
 $(XB)/host-$(1)-$(2)/bin/navctl-track: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_TRACK_SRC) $$(X_PLANT_SRC) $$(X_CORE_SRC))
-	@mkdir -p $$(@D)
-	$$(CC) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$^ -lm -o $$@
 
 $(XB)/host-$(1)-$(2)/bin/navctl-plan: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_PLAN_SRC) $$(X_CORE_SRC))
-	@mkdir -p $$(@D)
-	$$(CC) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$^ -lm -o $$@
 endef
 $(foreach r,double float,$(foreach m,libm nmath,$(eval $(call X_HOST_RULES,$(r),$(m)))))
 
@@ -161,22 +143,23 @@ $(foreach r,double float,$(foreach m,libm nmath,$(eval $(call X_HOST_RULES,$(r),
 define X_REF_RULES
 $(XB)/ref/$(1)-$(2)-K$(3)/track-%.csv: $(XB)/host-$(1)-$(2)/bin/navctl-track
 	@mkdir -p $$(@D)
-	$$< --law $$* --K $(3) --iterations $(X_ITER) --quiet --csv $$@ >/dev/null
+	$$(Q)$$< --law $$* --K $(3) --iterations $(X_ITER) --quiet --csv $$@ >/dev/null
 
 $(XB)/ref/$(1)-$(2)-K$(3)/plan-concave-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/concave.json
 	@mkdir -p $$(@D)
-	$$< sil/scenarios/concave.json --method $$* --json $$@ >/dev/null
+	$$(Q)$$< sil/scenarios/concave.json --method $$* --json $$@ >/dev/null
 
 $(XB)/ref/$(1)-$(2)-K$(3)/plan-3D-1-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/3D-1.json
 	@mkdir -p $$(@D)
-	$$< sil/scenarios/3D-1.json --method $$* --json $$@ >/dev/null
+	$$(Q)$$< sil/scenarios/3D-1.json --method $$* --json $$@ >/dev/null
 endef
 $(foreach r,double float,$(foreach m,libm nmath,$(foreach k,300 500,$(eval $(call X_REF_RULES,$(r),$(m),$(k))))))
 
 # Scenario data as C, from the JSON files.
 $(XB)/gen/scen_%.c: $(XTEST)/gen_scenario.py
 	@mkdir -p $(@D)
-	$(PYTHON_X) $(XTEST)/gen_scenario.py sil/scenarios/$(subst _,-,$*).json $@
+	$(say) GEN $@
+	$(Q)$(PYTHON_X) $(XTEST)/gen_scenario.py sil/scenarios/$(subst _,-,$*).json $@
 $(XB)/gen/scen_concave.c: sil/scenarios/concave.json
 $(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
 
@@ -185,42 +168,28 @@ $(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
 define X_TARGET_RULES
 X_D_$(1)_$(2) := $(XB)/$(1)/$(2)
 X_CF_$(1)_$(2) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MATHDEF_$(2)) \
-                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XB)/$(1)/$(2)/gen \
-                  -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' -I$(XB)/$(1)/$(2)/gen -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 X_REF_$(1)_$(2) := $(XB)/ref/$(3)-$(2)-K$(4)
 
-$(XB)/$(1)/$(2)/obj/sil/plants/%.o: sil/plants/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) $$(X_PLANTDEF_$(2)) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/$(2)/obj/sil/sim/%.o: sil/sim/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/$(2)/obj/tests/%.o: tests/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/$(2)/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/$(2),$$(X_$(1)_CC),$$(X_CF_$(1)_$(2)),,$$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
 
 $(XB)/$(1)/$(2)/gen/expected.c: $(XTEST)/gen_expected.py \
     $$(foreach l,conventional exponential,$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
     $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
 	@mkdir -p $$(@D)
-	$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
+	$$(say) GEN $$@
+	$(Q)$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
 	    --K $(4) --iterations $(X_ITER) \
 	    $$(foreach l,conventional exponential,--track $$(l)=$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
 	    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),--plan $$(s):$$(m)=$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
 
 $(XB)/$(1)/$(2)/obj/gen/%.o: $(XB)/$(1)/$(2)/gen/%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
 $(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
 X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
@@ -228,7 +197,8 @@ X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(call x_fw,$(1),$$(X_COR
 $(XB)/$(1)/$(2)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)) $$(call obj,$(XB)/$(1)/$(2),$$(X_SELF_SRC)) \
     $(XB)/$(1)/$(2)/obj/gen/expected.o $$(foreach s,$(X_SCEN),$(XB)/$(1)/$(2)/obj/gen/scen_$$(subst -,_,$$(s)).o) \
     $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
-	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	$$(LINK)
+	$$(Q)$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
 	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
 	    $$(filter %.o,$$^) -lm -o $$@
 
@@ -247,43 +217,24 @@ X_BMATH := $(lastword $(X_MATHS))
 X_SIZE_CORE_SRC := $(if $(filter nmath,$(X_BMATH)),$(X_CORE_SRC),$(filter-out firmware/core/nmath.c,$(X_CORE_SRC)))
 define X_BENCH_RULES
 X_BCF_$(1) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
-              $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+              $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 
-$(XB)/$(1)/bench/obj/sil/plants/%.o: sil/plants/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) $$(X_PLANTDEF_$(X_BMATH)) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/bench/obj/sil/sim/%.o: sil/sim/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/bench/obj/tests/%.o: tests/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) $(X_SIL_INC) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/bench/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/bench,$$(X_$(1)_CC),$$(X_BCF_$(1)),,$$(X_PLANTDEF_$(X_BMATH)),$(CAN_GEN_C))
 
 $(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c \
     $$(X_PLANT_SRC) $$(X_BENCH_SRC)) $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
-	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	$$(LINK)
+	$$(Q)$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
 	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
 	    $$(filter %.o,$$^) -lm -o $$@
 
-$(XB)/$(1)/size/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
-	    $(X_INC) $$(if $$(filter tests/%,$$<),$(X_SIL_INC)) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/size,$$(X_$(1)_CC),$$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) -fstack-usage -fcallgraph-info=su,,,$(CAN_GEN_C))
 
 X_SIZE_FW_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(call x_fw,$(1),$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC)))
 X_SIZE_OBJ_$(1) := $$(X_SIZE_FW_OBJ_$(1)) $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_SRC))
 endef
 $(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
-
-# the generated codec's header comes first
-$(foreach t,$(X_TARGETS),$(foreach d,$(X_MATHS) bench,$(call obj,$(XB)/$(t)/$(d),$(X_PORT_SRC) $(X_SELF_SRC) $(X_BENCH_SRC)))): | $(CAN_GEN_C)
 
 X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf))
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)

@@ -5,29 +5,24 @@
 FUZZ_SECONDS ?= 60
 FUZZ_DIR := $(BUILD)/fuzz
 FUZZ_NAMES := $(patsubst tests/fuzz/fuzz_%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
-FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) firmware/ports/linux/json.c firmware/ports/linux/scenario.c \
-               firmware/ports/linux/cli.c firmware/frames/can_frames.c $(CAN_GEN_C) \
-               $(SIM_SRC)
+FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) $(PORT_SRC) firmware/frames/can_frames.c $(CAN_GEN_C) $(SIM_SRC)
 CLANG ?= clang-14
 FUZZ_CFLAGS := -std=c11 -Wall -Wextra -Werror -ffp-contract=off -O1 -g -fno-omit-frame-pointer \
-               -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) -Itests/fuzz \
-               $(CAN_CPPFLAGS) -DMFAC_K_CAPACITY=64u
+               -fsanitize=address,undefined -fno-sanitize-recover=all -DMFAC_K_CAPACITY=64u
 FUZZ_APT := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 
-$(FUZZ_DIR)/lf/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+# libFuzzer tree (clang) and replay tree (gcc, ASan+UBSan), both from the template
+$(eval $(call TREE_RULES,$(FUZZ_DIR)/lf,$(CLANG),$(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(LINUX_DEFS),,$(CAN_GEN_C)))
+$(eval $(call TREE_RULES,$(FUZZ_DIR)/replay,$(CC),$(ASAN_CFLAGS) -DMFAC_K_CAPACITY=64u,$(LINUX_DEFS),,$(CAN_GEN_C)))
 
 $(FUZZ_DIR)/lf/fuzz_%: $(FUZZ_DIR)/lf/obj/tests/fuzz/fuzz_%.o $(call obj,$(FUZZ_DIR)/lf,$(FUZZ_LIB_SRC))
-	$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -lm -o $@
-
-$(FUZZ_DIR)/replay/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CC) $(ASAN_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(CAN_CPPFLAGS) -Itests/fuzz -DMFAC_K_CAPACITY=64u -c $< -o $@
+	$(LINK)
+	$(Q)$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -lm -o $@
 
 $(FUZZ_DIR)/replay/fuzz_%: $(FUZZ_DIR)/replay/obj/tests/fuzz/fuzz_%.o $(FUZZ_DIR)/replay/obj/tests/fuzz/replay.o \
                            $(call obj,$(FUZZ_DIR)/replay,$(FUZZ_LIB_SRC))
-	$(CC) $(ASAN_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lm -o $@
 
 .PHONY: fuzz test-fuzz-replay fuzz-apt
 fuzz-apt:

@@ -13,15 +13,13 @@ LCM_GEN_PY := $(LCM_GEN_DIR)/python
 LCM_MSGS := $(wildcard msgs/navctl/*.lcm)
 LCM_TYPES := $(basename $(notdir $(LCM_MSGS)))
 LCM_GEN_SRC := $(patsubst %,$(LCM_GEN_C)/navctl_%.c,$(LCM_TYPES))
-LCM_GEN_OBJ := $(patsubst $(LCM_GEN_C)/%.c,$(HOST)/obj/gen/lcm/%.o,$(LCM_GEN_SRC))
+LCM_GEN_OBJ = $(call obj,$(HOST),$(LCM_GEN_SRC))
 LCM_STAMP := $(LCM_GEN_DIR)/.stamp
 
-# generated code: its own, relaxed flags (same arithmetic flags; warnings are not ours to fix)
-LCM_GEN_CFLAGS := -std=c11 -ffp-contract=off $(OPT) -w
+# the LCM headers and library (generated code is compiled with -w: its warnings are not ours)
 LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl
 LCM_LIBS = $(LCM_SP)/lib/liblcm.a -l:libglib-2.0.so.0 -pthread
 
-NODE_SRC := $(wildcard firmware/ports/linux/node/*.c)
 NODE_OBJ := $(call obj,$(HOST),$(NODE_SRC))
 LCM_PLANT_SRC := $(wildcard sil/plants/lcm/*.c)
 LCM_PLANT_OBJ := $(call obj,$(HOST),$(LCM_PLANT_SRC))
@@ -36,44 +34,26 @@ lcm-gen: $(LCM_STAMP)
 $(LCM_STAMP): $(LCM_MSGS) $(VENV)/.stamp
 	@rm -rf $(LCM_GEN_C) $(LCM_GEN_PY)
 	@mkdir -p $(LCM_GEN_C) $(LCM_GEN_PY)
-	$(LCM_SP)/bin/lcm-gen -c --c-no-pubsub --c-cpath $(LCM_GEN_C) --c-hpath $(LCM_GEN_C) $(LCM_MSGS)
-	$(LCM_SP)/bin/lcm-gen -p --ppath $(LCM_GEN_PY) $(LCM_MSGS)
+	$(say) GEN $(LCM_GEN_DIR)
+	$(Q)$(LCM_SP)/bin/lcm-gen -c --c-no-pubsub --c-cpath $(LCM_GEN_C) --c-hpath $(LCM_GEN_C) $(LCM_MSGS)
+	$(Q)$(LCM_SP)/bin/lcm-gen -p --ppath $(LCM_GEN_PY) $(LCM_MSGS)
 	@touch $@
 
 $(LCM_GEN_SRC): $(LCM_STAMP) ;
 
-$(HOST)/obj/gen/lcm/%.o: $(LCM_GEN_C)/%.c | $(LCM_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(LCM_GEN_CFLAGS) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
-
-# Node port and LCM plant: the project's flags plus the LCM and generated headers.
-$(HOST)/obj/firmware/ports/linux/node/%.o: firmware/ports/linux/node/%.c | $(LCM_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
-
-$(HOST)/obj/sil/plants/lcm/%.o: sil/plants/lcm/%.c | $(LCM_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(SIL_INC) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
-
-# The planner mode reads its task with the scenario loader (json.o, scenario.o).
-NODE_PORT_OBJ := $(call obj,$(HOST),firmware/ports/linux/cli.c firmware/ports/linux/json.c \
-                 firmware/ports/linux/scenario.c)
-$(NODE_BIN): $(NODE_OBJ) $(NODE_PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+# The planner mode reads its task with the scenario loader (PORT_SRC: cli, json, scenario).
+$(NODE_BIN): $(NODE_OBJ) $(PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
 # The plant links the plant twin and the codecs, never the firmware.
 $(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM_GEN_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
 # Bare LCM ping-pong (the baseline of the SIL benchmark, tools/bench/sil.py).
 PINGPONG_BIN := $(HOST)/bin/navctl-lcm-pingpong
 all: $(PINGPONG_BIN)
-$(HOST)/obj/tools/bench/lcm/%.o: tools/bench/lcm/%.c | $(LCM_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) $(LCM_CPPFLAGS) -MMD -MP -c $< -o $@
-
 $(PINGPONG_BIN): $(HOST)/obj/tools/bench/lcm/lcm_pingpong.o
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@

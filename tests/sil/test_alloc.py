@@ -1,5 +1,5 @@
 """Zero heap allocations per step after start-up (issue 6, item 2): navctl-node under an
-interposed allocator (tests/sil/alloc_count.c, built by mk/faults.mk) makes exactly as many
+interposed allocator (tests/sil/alloc_count.c, built by mk/alloc_count.mk) makes exactly as many
 malloc/calloc/realloc/free calls in a 10,000-step run as in a 1,000-step run; and valgrind
 memcheck finds no error and no leak in the node during a SIL run (real-time mode and a
 learned-state save included, so that their code is checked too)."""
@@ -19,7 +19,7 @@ pytestmark = pytest.mark.usefixtures("need_netns")  # tests/conftest.py
 def alloc_lib(bindir: pathlib.Path) -> pathlib.Path:
     lib = bindir.parent / "lib" / "alloc_count.so"
     if not lib.is_file():
-        pytest.fail(f"{lib} missing (make builds it: mk/faults.mk)")
+        pytest.fail(f"{lib} missing (make builds it: mk/alloc_count.mk)")
     return lib
 
 

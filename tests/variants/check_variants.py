@@ -2,7 +2,7 @@
 give the libm results within the documented tolerances, and the same bits when run twice;
 the float build matches the double build within its tolerances (SPEC section 5).
 
-Run by `make test-variants` (needs the variant programs of mk/float.mk; NAVCTL_BUILD = the
+Run by `make test-variants` (needs the variant programs of mk/variants.mk; NAVCTL_BUILD = the
 build folder). Not collected by the plain `pytest tests` run (file name is not test_*.py).
 
 Tolerances (README "Real type and portable math"; measured on x86-64 glibc in brackets):

@@ -7,7 +7,7 @@ run(bin_dir) prints two tables:
      instructions per call (callgrind, typical inputs of the core);
   2. instructions per mfac_step (callgrind) for double/float x libm/nmath, both laws.
 bin_dir is the host programs' folder (build/host/bin); the variant programs are in the
-sibling trees of mk/float.mk (build/float/bin, build/pmath/bin, build/float-pmath/bin).
+sibling trees of mk/variants.mk (build/float/bin, build/pmath/bin, build/float-pmath/bin).
 """
 import pathlib
 import subprocess

@@ -1,6 +1,6 @@
 /*
  * nmath_step.c - drives the tracker through the SPEC 2.3 experiment in whatever variant it is
- * built (double or float, libm or portable math: mk/float.mk), for instruction counting.
+ * built (double or float, libm or portable math: mk/variants.mk), for instruction counting.
  *   nmath_step conventional|exponential STEPS
  * callgrind --toggle-collect=mfac_step gives the instructions of the core per step.
  * Prints the last u (%.9g) as a checksum.

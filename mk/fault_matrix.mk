@@ -1,4 +1,4 @@
-# mk/faults_matrix.mk - make faults: the fault matrix (issue 12, item 4; tools/faults.py).
+# mk/fault_matrix.mk - make faults: the fault matrix (issue 12, item 4; tools/faults.py).
 # Every fault (plant killed, plant stopped beyond the time-out, 1 % and 20 % answer loss with a
 # fixed seed, duplicates, reordering, corrupted payload, wrong fingerprint / CRC, NaN state, bad
 # configuration, CAN interface down) over LCM (private network namespaces) and over CAN FD (one

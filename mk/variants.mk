@@ -1,4 +1,4 @@
-# mk/float.mk - the real-type and math-library variants of the core (issue 9).
+# mk/variants.mk - the real-type and math-library variants of the core (issue 9).
 #   make test-variants   builds and runs, in each variant, the tracker and nmath unit tests
 #                        (not under valgrind), checks the variant core objects, runs the
 #                        nmath sample sweep (1e5 inputs per function and precision against
@@ -22,37 +22,27 @@ NM_SWEEP_N ?= 100000
 
 # $(1) = variant name
 define NM_VARIANT_RULES
-$(BUILD)/$(1)/obj/firmware/core/%.o: firmware/core/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$(CPPFLAGS_COMMON) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
-
-$(BUILD)/$(1)/obj/firmware/ports/%.o: firmware/ports/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$(LINUX_DEFS) $$(CPPFLAGS_COMMON) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
-
-$(BUILD)/$(1)/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$(LINUX_DEFS) $$(CPPFLAGS_COMMON) $$(SIL_INC) $$(NM_VDEFS_$(1)) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(BUILD)/$(1),$(CC),$(HOST_CFLAGS) $(NM_VDEFS_$(1)),$(LINUX_DEFS),,$(CAN_GEN_C))
 
 NM_CORE_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(CORE_SRC))
 NM_PLANT_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(PLANT_SRC))
 NM_PORT_OBJ_$(1) := $$(call obj,$(BUILD)/$(1),$$(PORT_SRC) $$(SIM_SRC))
 
 $(BUILD)/$(1)/test/test_mfac: $(BUILD)/$(1)/obj/tests/unit/test_mfac.o $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
 
 $(BUILD)/$(1)/test/test_nmath: $(BUILD)/$(1)/obj/tests/unit/test_nmath.o $$(NM_CORE_OBJ_$(1))
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
 
 $(BUILD)/$(1)/bin/navctl-%: $(BUILD)/$(1)/obj/sil/sim/%_main.o $$(NM_PORT_OBJ_$(1)) $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
 
 $(BUILD)/$(1)/bin/nmath_step: $(BUILD)/$(1)/obj/tools/bench/nmath_step.o $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
-	@mkdir -p $$(@D)
-	$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
 
 NM_BINS_$(1) := $(BUILD)/$(1)/test/test_mfac $(BUILD)/$(1)/test/test_nmath \
                 $(BUILD)/$(1)/bin/navctl-track $(BUILD)/$(1)/bin/navctl-plan $(BUILD)/$(1)/bin/nmath_step
@@ -61,8 +51,8 @@ $(foreach v,$(NM_VARIANTS),$(eval $(call NM_VARIANT_RULES,$(v))))
 
 # the default variant's step driver (double + libm), beside the host programs
 $(HOST)/bin/nmath_step: $(HOST)/obj/tools/bench/nmath_step.o $(PLANT_OBJ) $(CORE_OBJ)
-	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
 
 NM_ALL_BINS := $(foreach v,$(NM_VARIANTS),$(NM_BINS_$(v))) $(HOST)/bin/nmath_step \
                $(HOST)/bin/bench_nmath $(HOST)/bin/navctl-track $(HOST)/bin/navctl-plan \
