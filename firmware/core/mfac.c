@@ -31,6 +31,7 @@ void mfac_config_default(mfac_config_t *cfg)
     cfg->phi1 = NV_R(0.4);
     cfg->eps = NV_R(0.01);
     cfg->K = 500u;
+    cfg->u_lim = NV_R(0.0);
 }
 
 static bool mfac_positive(navctl_real_t x) { return is_finite(x) && x > NV_R(0.0); }
@@ -49,6 +50,7 @@ navctl_status_t mfac_validate(const mfac_config_t *cfg)
     if (!is_finite(cfg->phi1) || cfg->phi1 == NV_R(0.0)) { return NAVCTL_E_P_PHI1; }
     if (!mfac_nonneg(cfg->eps)) { return NAVCTL_E_P_EPS; }
     if (cfg->K < 2u || cfg->K > MFAC_K_CAPACITY) { return NAVCTL_E_P_K; }
+    if (!mfac_nonneg(cfg->u_lim)) { return NAVCTL_E_P_U_LIM; }
     return NAVCTL_OK;
 }
 
@@ -88,6 +90,7 @@ navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg)
     t->cfg.phi1 = cfg->phi1;
     t->cfg.eps = cfg->eps;
     t->cfg.K = cfg->K;
+    t->cfg.u_lim = cfg->u_lim;
     t->configured = true;
     t->u_last = NV_R(0.0);
     t->n = 1u;
@@ -119,6 +122,28 @@ static navctl_real_t den_estimator(const mfac_config_t *c, navctl_real_t du)
 {
     if (c->law == MFAC_LAW_CONVENTIONAL) { return c->mu + c->alpha * (du * du); }
     return c->mu + c->alpha * NV_EXP(-NV_ATAN(NAVCTL_PI * NV_FABS(du)));
+}
+
+/* The actuator limit on the step just taken (k - 1 >= 1, u_lim finite and > 0): clamps u[k]
+ * = uf[k] + ub[k] to [-u_lim, u_lim], the stored uf[k] to the same range and back-calculates
+ * ub[k] = u_clamped - uf[k]; writes the applied u to *u. Shared by mfac_step (cfg.u_lim) and
+ * mfac_saturate: the same operations in the same order. */
+static void mfac_limit(mfac_t *t, navctl_real_t u_lim, navctl_real_t *u)
+{
+    const uint32_t kk = t->k - 1u; /* the step just taken */
+    const navctl_real_t uk = t->uf[kk] + t->ub1;
+    if (uk > u_lim || uk < -u_lim) {
+        const navctl_real_t uc = (uk > u_lim) ? u_lim : -u_lim;
+        navctl_real_t uf = t->uf[kk];
+        if (uf > u_lim) { uf = u_lim; }
+        if (uf < -u_lim) { uf = -u_lim; }
+        t->uf[kk] = uf;
+        t->ub1 = uc - uf;
+        t->u_last = uc;
+        *u = uc;
+    } else {
+        *u = uk;
+    }
 }
 
 navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, navctl_real_t *u)
@@ -163,6 +188,9 @@ navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, nav
     t->k = k + 1u;
     t->u_last = uk;
     *u = uk;
+    if (t->cfg.u_lim > NV_R(0.0)) {
+        mfac_limit(t, t->cfg.u_lim, u);
+    }
     return NAVCTL_OK;
 }
 
@@ -182,23 +210,6 @@ navctl_status_t mfac_end_iteration(mfac_t *t, navctl_real_t y_last)
     }
     t->n += 1u;
     start_iteration(t);
-    return NAVCTL_OK;
-}
-
-navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
-                           navctl_real_t *mse, navctl_real_t *max_abs_e)
-{
-    if (e == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
-    if (n == 0u || !(divisor > NV_R(0.0))) { return NAVCTL_E_RANGE; }
-    navctl_real_t sum = NV_R(0.0);
-    navctl_real_t mx = NV_R(0.0);
-    for (size_t i = 0u; i < n; ++i) {
-        sum = sum + e[i] * e[i];
-        const navctl_real_t a = NV_FABS(e[i]);
-        if (a > mx) { mx = a; }
-    }
-    *mse = sum / divisor;
-    *max_abs_e = mx;
     return NAVCTL_OK;
 }
 
@@ -370,19 +381,6 @@ navctl_status_t mfac_saturate(mfac_t *t, navctl_real_t u_lim, navctl_real_t *u)
     if (t == NULL || u == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured || t->k < 2u) { return NAVCTL_E_STATE; }
     if (!is_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
-    const uint32_t kk = t->k - 1u; /* the step just taken */
-    const navctl_real_t uk = t->uf[kk] + t->ub1;
-    if (uk > u_lim || uk < -u_lim) {
-        const navctl_real_t uc = (uk > u_lim) ? u_lim : -u_lim;
-        navctl_real_t uf = t->uf[kk];
-        if (uf > u_lim) { uf = u_lim; }
-        if (uf < -u_lim) { uf = -u_lim; }
-        t->uf[kk] = uf;
-        t->ub1 = uc - uf;
-        t->u_last = uc;
-        *u = uc;
-    } else {
-        *u = uk;
-    }
+    mfac_limit(t, u_lim, u);
     return NAVCTL_OK;
 }

@@ -35,6 +35,9 @@ typedef struct {
     navctl_real_t phi1;   /* initial / reset pseudo-gradient, finite, != 0 */
     navctl_real_t eps;    /* reset threshold, >= 0 */
     uint32_t K;           /* steps per iteration, 2 <= K <= MFAC_K_CAPACITY */
+    navctl_real_t u_lim;  /* actuator limit |u[k]| <= u_lim, applied inside mfac_step without
+                           * windup (as mfac_saturate); 0 = no limit (the default), else finite
+                           * and > 0 */
 } mfac_config_t;
 
 /* Tracker state: caller-owned; initialise only through mfac_configure. */
@@ -56,11 +59,11 @@ typedef struct {
 } mfac_t;
 
 /* Fills cfg with SPEC's defaults (conventional law, eta 1, rho 0.2, lambda 1, mu 2,
- * alpha 1, beta 0.4, phi1 0.4, eps 0.01, K 500). */
+ * alpha 1, beta 0.4, phi1 0.4, eps 0.01, K 500) and no actuator limit (u_lim 0). */
 void mfac_config_default(mfac_config_t *cfg);
 
 /* Checks cfg against SPEC's ranges; returns NAVCTL_OK or the NAVCTL_E_P_* code of the
- * first invalid parameter (order: law, eta, rho, lambda, mu, alpha, beta, phi1, eps, K). */
+ * first invalid parameter (order: law, eta, rho, lambda, mu, alpha, beta, phi1, eps, K, u_lim). */
 navctl_status_t mfac_validate(const mfac_config_t *cfg);
 
 /* Validates cfg and, if valid, (re)initialises t for iteration 1 with empty memory.
@@ -70,7 +73,8 @@ navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg);
 /* Forgets the learned memory and restarts at iteration 1, k = 1 (keeps the configuration). */
 navctl_status_t mfac_reset(mfac_t *t);
 
-/* One control step: given y[k] and yd[k+1], writes u[k] to *u. Valid for k = 1..K.
+/* One control step: given y[k] and yd[k+1], writes u[k] to *u (limited to cfg.u_lim when it is
+ * set, exactly as mfac_saturate right after the step would). Valid for k = 1..K.
  * Errors: NAVCTL_E_NULL, NAVCTL_E_STATE (not configured or k > K), NAVCTL_E_NONFINITE
  * (y or yd), NAVCTL_E_NUMERIC (u would overflow); then *u = last finite u, state unchanged. */
 navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, navctl_real_t *u);
@@ -83,10 +87,8 @@ navctl_status_t mfac_end_iteration(mfac_t *t, navctl_real_t y_last);
  * max |e|. NAVCTL_E_STATE before the first mfac_end_iteration. */
 navctl_status_t mfac_last_metrics(const mfac_t *t, navctl_real_t *mse, navctl_real_t *max_abs_e);
 
-/* SPEC's one MSE routine: (sum of e[i]^2 for i = 0..n-1, in order) / divisor; max |e| too.
- * NAVCTL_E_RANGE if n == 0 or divisor <= 0. */
-navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
-                           navctl_real_t *mse, navctl_real_t *max_abs_e);
+/* navctl_mse (SPEC's one MSE routine) is declared in navctl.h, beside the status codes of the
+ * navctl_ module; this header includes it. */
 
 /* ---- learned state: the ILC memory, saved at an iteration boundary and loaded at a restart --
  * Format (little-endian, version 1): "NVMF", u16 version, u8 sizeof(real), u8 law, u32 K,
@@ -108,7 +110,8 @@ navctl_status_t mfac_save_state(const mfac_t *t, uint8_t *buf, size_t cap, size_
  * parameters than t's configuration), NAVCTL_E_STATE (mid-iteration); t unchanged on error. */
 navctl_status_t mfac_load_state(mfac_t *t, const uint8_t *buf, size_t len);
 
-/* Actuator limit without windup, called right after mfac_step: if u[k] = uf[k] + ub[k] is outside
+/* Actuator limit without windup, called right after mfac_step (the compatibility form of
+ * cfg.u_lim, which applies the same limit inside the step): if u[k] = uf[k] + ub[k] is outside
  * [-u_lim, u_lim], clamps it, clamps the stored feedforward uf[k] to the limits (the ILC memory
  * never learns beyond them) and back-calculates ub[k] = u_clamped - uf[k] (the feedback state
  * holds what was applied), then writes the applied u to *u. u_lim > 0 and finite; NAVCTL_E_STATE

@@ -1,5 +1,8 @@
-/* navctl.c - status code names and texts (no OS header, no heap; constant tables only). */
+/* navctl.c - status code names and texts, the MSE routine (no OS header, no heap; constant
+ * tables only). */
 #include "navctl.h"
+
+#include <math.h>
 
 /* Compact texts (the default on MCUs: a build for no hosted OS, or -DNAVCTL_COMPACT_STATUS): a
  * parameter error's text is only its rule, e.g. "must be finite and > 0": identical rules are
@@ -40,7 +43,8 @@ const char *navctl_status_param(navctl_status_t s)
         "beta",
         "phi1",
         "eps",
-        "K"
+        "K",
+        "u_lim"
     };
     static const char *const planner_param_names[] = {
         "method",
@@ -95,7 +99,8 @@ const char *navctl_status_str(navctl_status_t s)
         PTEXT("invalid parameter beta (must be finite and >= 0)", "must be finite and >= 0"),
         PTEXT("invalid parameter phi1 (must be finite and non-zero)", "must be finite and non-zero"),
         PTEXT("invalid parameter eps (must be finite and >= 0)", "must be finite and >= 0"),
-        PTEXT("invalid parameter K (2 <= K <= capacity)", "2 <= K <= capacity")
+        PTEXT("invalid parameter K (2 <= K <= capacity)", "2 <= K <= capacity"),
+        PTEXT("invalid parameter u_lim (must be finite and >= 0; 0 = no limit)", "must be finite and >= 0")
     };
     static const char *const planner_param_texts[] = {
         PTEXT("invalid parameter method (traditional|gnron|conv_vt|exp_vt)", "traditional|gnron|conv_vt|exp_vt"),
@@ -126,4 +131,21 @@ const char *navctl_status_str(navctl_status_t s)
         t = lookup(planner_param_texts, COUNT(planner_param_texts), (int)NAVCTL_E_P_METHOD, s);
     }
     return (t != NULL) ? t : "unknown status";
+}
+
+navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
+                           navctl_real_t *mse, navctl_real_t *max_abs_e)
+{
+    if (e == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
+    if (n == 0u || !(divisor > NV_R(0.0))) { return NAVCTL_E_RANGE; }
+    navctl_real_t sum = NV_R(0.0);
+    navctl_real_t mx = NV_R(0.0);
+    for (size_t i = 0u; i < n; ++i) {
+        sum = sum + e[i] * e[i];
+        const navctl_real_t a = NV_FABS(e[i]);
+        if (a > mx) { mx = a; }
+    }
+    *mse = sum / divisor;
+    *max_abs_e = mx;
+    return NAVCTL_OK;
 }

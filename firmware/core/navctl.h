@@ -97,6 +97,7 @@ typedef enum {
     NAVCTL_E_P_PHI1,
     NAVCTL_E_P_EPS,
     NAVCTL_E_P_K,
+    NAVCTL_E_P_U_LIM,
 
     /* planner parameters (apf_config_t) */
     NAVCTL_E_P_METHOD = 200,
@@ -127,5 +128,11 @@ const char *navctl_status_str(navctl_status_t s);
 
 /* Returns the parameter's name (as in SPEC and the CLI) for a NAVCTL_E_P_* code, else NULL. */
 const char *navctl_status_param(navctl_status_t s);
+
+/* SPEC's one MSE routine (the tracking metric; mfac_last_metrics uses it): (sum of e[i]^2 for
+ * i = 0..n-1, in order) / divisor; max |e| too. NAVCTL_E_NULL for a NULL pointer,
+ * NAVCTL_E_RANGE if n == 0 or divisor <= 0. */
+navctl_status_t navctl_mse(const navctl_real_t *e, size_t n, navctl_real_t divisor,
+                           navctl_real_t *mse, navctl_real_t *max_abs_e);
 
 #endif /* NAVCTL_H */

@@ -16,6 +16,23 @@ navctl_real_t pm_fixed_deg(int i)
     }
 }
 
+void pm_config_default(pm_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    cfg->dim = 2;
+    cfg->turn_deg = NV_R(10.0);
+}
+
+navctl_status_t pm_configure(pm_t *m, const pm_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    return pm_init(m, cfg->dim, cfg->turn_deg);
+}
+
 navctl_status_t pm_init(pm_t *m, int dim, navctl_real_t turn_deg)
 {
     if (m == NULL) {

@@ -29,7 +29,7 @@
 #define PM_N_FIXED 5
 #define PM_MIN_STEP NV_R(1e-12)
 
-/* Metrics state: caller-owned; initialise with pm_init. */
+/* Metrics state: caller-owned; initialise with pm_configure (or pm_init). */
 typedef struct {
     int dim;                        /* 2 or 3 */
     navctl_real_t turn_deg;         /* main threshold, (0, 180) degrees */
@@ -64,8 +64,20 @@ typedef struct {
 /* The fixed thresholds (degrees) for index i in [0, PM_N_FIXED); 0 for any other i. */
 navctl_real_t pm_fixed_deg(int i);
 
-/* Starts an empty path. NAVCTL_E_P_DIM / NAVCTL_E_P_TURN_DEG for a bad dim or turn_deg
- * (finite, 0 < turn_deg < 180); m is unchanged on error. */
+/* Metrics parameters (as the other modules: config struct, default, configure). */
+typedef struct {
+    int dim;                        /* 2 or 3 */
+    navctl_real_t turn_deg;         /* turning-point threshold, finite, 0 < turn_deg < 180 deg */
+} pm_config_t;
+
+/* Fills cfg with the defaults: dim 2, turn_deg 10 (SPEC's turn_deg). */
+void pm_config_default(pm_config_t *cfg);
+
+/* Validates cfg and starts an empty path. NAVCTL_E_NULL, NAVCTL_E_P_DIM / NAVCTL_E_P_TURN_DEG
+ * for a bad dim or turn_deg; m is unchanged on error. */
+navctl_status_t pm_configure(pm_t *m, const pm_config_t *cfg);
+
+/* The same with the two parameters as arguments (the compatibility form of pm_configure). */
 navctl_status_t pm_init(pm_t *m, int dim, navctl_real_t turn_deg);
 
 /* Adds point x (dim values) whose world clearance is `clearance` (may be +inf, or negative

@@ -17,7 +17,7 @@ _Static_assert(NAVCTL_CAN_RUN_NODE_LENGTH == CAN_FRAME_PAYLOAD, "dbc: RunNode le
 _Static_assert(NAVCTL_CAN_RUN_PLANT_LENGTH == CAN_FRAME_PAYLOAD, "dbc: RunPlant length");
 _Static_assert(NAVCTL_CAN_NODE_STATUS_LENGTH == CAN_FRAME_PAYLOAD, "dbc: NodeStatus length");
 
-uint16_t can_crc16_ccitt_false(const uint8_t *p, size_t n)
+uint16_t can_frames_crc16(const uint8_t *p, size_t n)
 {
     uint16_t crc = 0xFFFFu;
     for (size_t i = 0u; i < n; ++i) {
@@ -35,7 +35,7 @@ uint16_t can_crc16_ccitt_false(const uint8_t *p, size_t n)
 
 static uint16_t payload_crc(const uint8_t *buf)
 {
-    return can_crc16_ccitt_false(buf, CAN_FRAME_CRC_OFFSET);
+    return can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
 }
 
 /* Writes the CRC of bytes 0-61 into bytes 62-63 (little-endian, as the DBC's crc signal). */

@@ -41,7 +41,13 @@ typedef enum { CAN_ROLE_NODE = 0, CAN_ROLE_PLANT = 1 } can_role_t;
 
 /* CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, not reflected, no final xor) of n bytes at p.
  * The check value of "123456789" is 0x29B1. p may be NULL only when n is 0. */
-uint16_t can_crc16_ccitt_false(const uint8_t *p, size_t n);
+uint16_t can_frames_crc16(const uint8_t *p, size_t n);
+
+/* The former name of can_frames_crc16 (kept for existing callers). */
+static inline uint16_t can_crc16_ccitt_false(const uint8_t *p, size_t n)
+{
+    return can_frames_crc16(p, n);
+}
 
 /* Encodes m as sent by `role` into buf (CAN_FRAME_PAYLOAD bytes, CRC filled) and *id.
  * Node: RUN -> 0x110, TRACK_CMD -> 0x100, STATUS -> 0x120; plant: RUN -> 0x111,

@@ -21,7 +21,7 @@ _Static_assert(CAN_PLAN_VT_STEP_FRAMES_MAX <= 20u, "PlanVtSteps index range of t
 
 static void seal(uint8_t *buf)
 {
-    const uint16_t c = can_crc16_ccitt_false(buf, CAN_FRAME_CRC_OFFSET);
+    const uint16_t c = can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
     buf[CAN_FRAME_CRC_OFFSET] = (uint8_t)(c & 0xFFu);
     buf[CAN_FRAME_CRC_OFFSET + 1u] = (uint8_t)(c >> 8);
 }
@@ -30,7 +30,7 @@ static bool crc_ok(const uint8_t *buf)
 {
     const uint16_t got = (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET] |
                                     (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET + 1u] << 8));
-    return got == can_crc16_ccitt_false(buf, CAN_FRAME_CRC_OFFSET);
+    return got == can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
 }
 
 static int32_t clamp_i32(long v)
@@ -235,18 +235,18 @@ static uint32_t source_frames(uint32_t n_sources)
            CAN_PLAN_SOURCES_PER_FRAME;
 }
 
-uint32_t can_plan_state_frames(const node_plan_state_t *s)
+uint32_t can_plan_frames_state_count(const node_plan_state_t *s)
 {
     return s == NULL ? 0u : 1u + source_frames(s->n_sources);
 }
 
-can_frames_status_t can_plan_state_encode(const node_plan_state_t *s, uint32_t index,
+can_frames_status_t can_plan_frames_state_encode(const node_plan_state_t *s, uint32_t index,
                                           uint32_t *id, uint8_t *buf)
 {
     if (s == NULL || id == NULL || buf == NULL) {
         return CAN_FRAMES_E_NULL;
     }
-    if (index >= can_plan_state_frames(s)) {
+    if (index >= can_plan_frames_state_count(s)) {
         return CAN_FRAMES_E_KIND;
     }
     if (s->dim != 2 && s->dim != 3) {
@@ -300,7 +300,7 @@ can_frames_status_t can_plan_state_encode(const node_plan_state_t *s, uint32_t i
     return CAN_FRAMES_OK;
 }
 
-void can_plan_rx_reset(can_plan_rx_t *rx)
+void can_plan_frames_rx_reset(can_plan_rx_t *rx)
 {
     if (rx == NULL) {
         return;
@@ -404,7 +404,7 @@ static can_frames_status_t rx_sources(can_plan_rx_t *rx, const uint8_t *buf, siz
     return CAN_FRAMES_OK;
 }
 
-can_frames_status_t can_plan_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
+can_frames_status_t can_plan_frames_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
                                      size_t len, bool *done)
 {
     if (rx == NULL || done == NULL) {

@@ -37,7 +37,7 @@
 
 /* The state assembler of the node side: caller-owned (about 6.5 kB: it holds a whole state). */
 typedef struct {
-    node_plan_in_t in;      /* the input being assembled; complete when can_plan_rx_feed says so */
+    node_plan_in_t in;      /* the input being assembled; complete when can_plan_frames_rx_feed says so */
     bool active;            /* a PlanState arrived and sources are missing */
     uint32_t seq;           /* its seq */
     uint32_t expected;      /* PlanSources frames it needs */
@@ -59,15 +59,15 @@ can_frames_status_t can_plan_frames_encode(const node_plan_msg_t *m, uint32_t in
                                            uint32_t *id, uint8_t *buf);
 
 /* Frames a plant's state s takes: 1 + ceil(min(n_sources, APF_SOURCE_CAPACITY) / 2). */
-uint32_t can_plan_state_frames(const node_plan_state_t *s);
+uint32_t can_plan_frames_state_count(const node_plan_state_t *s);
 
 /* Encodes frame `index` of the plant's state s (0: PlanState, then PlanSources index - 1) into
  * *id and buf. CAN_FRAMES_E_KIND past the last frame, CAN_FRAMES_E_VALUE for dim not 2 or 3. */
-can_frames_status_t can_plan_state_encode(const node_plan_state_t *s, uint32_t index,
+can_frames_status_t can_plan_frames_state_encode(const node_plan_state_t *s, uint32_t index,
                                           uint32_t *id, uint8_t *buf);
 
 /* Sets rx up with nothing being assembled (counters zeroed). */
-void can_plan_rx_reset(can_plan_rx_t *rx);
+void can_plan_frames_rx_reset(can_plan_rx_t *rx);
 
 /* Feeds one frame (id, len bytes at buf) received by the node. Returns CAN_FRAMES_OK with
  * *done = true and rx->in holding a complete input (a RunPlant answer, or a state whose
@@ -75,7 +75,28 @@ void can_plan_rx_reset(can_plan_rx_t *rx);
  * stray). On a failed check (length, CRC, field range) the error is returned, *done = true and
  * rx->in.kind = NODE_PLAN_MSG_MALFORMED; the state being assembled is kept (a re-sent answer
  * completes it). CAN_FRAMES_E_ID for IDs the planner node does not receive (*done = false). */
-can_frames_status_t can_plan_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
+can_frames_status_t can_plan_frames_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
                                      size_t len, bool *done);
+
+/* The former names (kept for existing callers): can_plan_state_frames, can_plan_state_encode,
+ * can_plan_rx_reset, can_plan_rx_feed. */
+static inline uint32_t can_plan_state_frames(const node_plan_state_t *s)
+{
+    return can_plan_frames_state_count(s);
+}
+static inline can_frames_status_t can_plan_state_encode(const node_plan_state_t *s, uint32_t index,
+                                                        uint32_t *id, uint8_t *buf)
+{
+    return can_plan_frames_state_encode(s, index, id, buf);
+}
+static inline void can_plan_rx_reset(can_plan_rx_t *rx)
+{
+    can_plan_frames_rx_reset(rx);
+}
+static inline can_frames_status_t can_plan_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
+                                                   size_t len, bool *done)
+{
+    return can_plan_frames_rx_feed(rx, id, buf, len, done);
+}
 
 #endif /* NAVCTL_CAN_PLAN_FRAMES_H */

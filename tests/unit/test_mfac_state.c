@@ -246,6 +246,55 @@ static void test_end_iteration_overflowing_error_refused(void **st)
     assert_memory_equal(&A, &SNAP, sizeof A);
 }
 
+/* cfg.u_lim applies the actuator limit inside mfac_step: the same u, the same state, bit for
+ * bit, as mfac_saturate called right after each step (the compatibility form). */
+static void test_u_lim_in_step_equals_saturate(void **st)
+{
+    (void)st;
+    for (int law = 0; law < 2; ++law) {
+        mfac_config_t c = cfg((mfac_law_t)law);
+        assert_int_equal(mfac_configure(&A, &c), NAVCTL_OK);
+        c.u_lim = 0.3; /* below the unlimited run's |u|: the limit acts */
+        assert_int_equal(mfac_configure(&B, &c), NAVCTL_OK);
+        int limited = 0;
+        for (int n = 0; n < 5; ++n) {
+            double ya = 0.0, yb = 0.0, ua, ub;
+            for (unsigned k = 1; k <= c.K; ++k) {
+                assert_int_equal(mfac_step(&A, ya, tracking_plant_yd_next(k), &ua), NAVCTL_OK);
+                assert_int_equal(mfac_saturate(&A, 0.3, &ua), NAVCTL_OK);
+                assert_int_equal(mfac_step(&B, yb, tracking_plant_yd_next(k), &ub), NAVCTL_OK);
+                assert_memory_equal(&ua, &ub, sizeof ua);
+                if (ub == 0.3 || ub == -0.3) ++limited;
+                ya = tracking_plant_step(&PAPER, k, ya, ua);
+                yb = tracking_plant_step(&PAPER, k, yb, ub);
+            }
+            assert_int_equal(mfac_end_iteration(&A, ya), NAVCTL_OK);
+            assert_int_equal(mfac_end_iteration(&B, yb), NAVCTL_OK);
+        }
+        assert_true(limited > 0);
+        assert_memory_equal(A.uf_prev, B.uf_prev, sizeof A.uf_prev);
+        assert_memory_equal(A.e_prev, B.e_prev, sizeof A.e_prev);
+        assert_memory_equal(&A.phi, &B.phi, sizeof A.phi);
+    }
+}
+
+static void test_u_lim_validated(void **st)
+{
+    (void)st;
+    mfac_config_t c = cfg(MFAC_LAW_CONVENTIONAL);
+    assert_true(c.u_lim == 0.0); /* default: no limit */
+    assert_int_equal(mfac_validate(&c), NAVCTL_OK);
+    c.u_lim = -1.0;
+    assert_int_equal(mfac_validate(&c), NAVCTL_E_P_U_LIM);
+    c.u_lim = (navctl_real_t)NAN;
+    assert_int_equal(mfac_validate(&c), NAVCTL_E_P_U_LIM);
+    c.u_lim = (navctl_real_t)INFINITY;
+    assert_int_equal(mfac_validate(&c), NAVCTL_E_P_U_LIM);
+    assert_string_equal(navctl_status_param(NAVCTL_E_P_U_LIM), "u_lim");
+    c.u_lim = 2.0;
+    assert_int_equal(mfac_validate(&c), NAVCTL_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -256,6 +305,8 @@ int main(void)
         cmocka_unit_test(test_header_fields_checked_behind_a_valid_crc),
         cmocka_unit_test(test_null_and_state_errors),
         cmocka_unit_test(test_end_iteration_overflowing_error_refused),
+        cmocka_unit_test(test_u_lim_in_step_equals_saturate),
+        cmocka_unit_test(test_u_lim_validated),
     };
     return cmocka_run_group_tests_name("mfac_state", tests, NULL, NULL);
 }

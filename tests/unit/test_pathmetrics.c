@@ -207,9 +207,35 @@ static void test_bad_init(void **st)
     assert_int_equal(pm_init(&m, 2, 179.99999999999997), NAVCTL_OK);
 }
 
+/* pm_configure (config struct) starts the same path as pm_init (its compatibility form). */
+static void test_configure_equals_init(void **st)
+{
+    (void)st;
+    pm_config_t c;
+    pm_config_default(&c);
+    assert_int_equal(c.dim, 2);
+    assert_true(c.turn_deg == 10.0);
+    pm_t a, b;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    c.dim = 3;
+    c.turn_deg = 20.0;
+    assert_int_equal(pm_configure(&a, &c), NAVCTL_OK);
+    assert_int_equal(pm_init(&b, 3, 20.0), NAVCTL_OK);
+    assert_memory_equal(&a, &b, sizeof a);
+    c.dim = 4;
+    assert_int_equal(pm_configure(&a, &c), NAVCTL_E_P_DIM);
+    c.dim = 2;
+    c.turn_deg = 180.0;
+    assert_int_equal(pm_configure(&a, &c), NAVCTL_E_P_TURN_DEG);
+    assert_int_equal(pm_configure(&a, NULL), NAVCTL_E_NULL);
+    assert_int_equal(pm_configure(NULL, &c), NAVCTL_E_NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_configure_equals_init),
         cmocka_unit_test(test_empty_path),
         cmocka_unit_test(test_length_sequential_sum),
         cmocka_unit_test(test_straight_path_no_turns),

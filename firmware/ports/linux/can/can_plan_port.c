@@ -12,7 +12,7 @@ void can_plan_port_init(can_plan_port_t *pp, can_port_t *port)
         return;
     }
     pp->port = port;
-    can_plan_rx_reset(&pp->rx);
+    can_plan_frames_rx_reset(&pp->rx);
 }
 
 int can_plan_port_send(can_plan_port_t *pp, const node_plan_msg_t *m)
@@ -62,7 +62,7 @@ int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, const node_plan
             continue;
         }
         bool done = false;
-        const can_frames_status_t s = can_plan_rx_feed(&pp->rx, id, data, len, &done);
+        const can_frames_status_t s = can_plan_frames_rx_feed(&pp->rx, id, data, len, &done);
         if (s == CAN_FRAMES_E_ID) {
             p->stats.unknown_id += 1u;
             continue;
