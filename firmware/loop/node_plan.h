@@ -18,9 +18,10 @@
  * after timeout_us (safe command: hold position, then STOP(4)), duplicate / stale / unexpected
  * answers and malformed input: exactly as the tracking mode (node.h). A planner error (more
  * sources than APF_SOURCE_CAPACITY, a move leaving the finite range) sends the safe command,
- * then STOP(2). Every ending publishes the result (metrics so far) and the node status.
- * Inputs and outputs have their own message types: a state holds APF_SOURCE_CAPACITY sources,
- * too large for the tracker's node_msg_t (which stays small for MCU builds).
+ * then STOP(2) (event NODE_EV_PLANNER_ERROR). Every ending publishes the result (metrics so
+ * far) and the node status. The planner is a task of the session (session.h); a state arrives
+ * by pointer (node_msg_t.u.plan_state: it holds APF_SOURCE_CAPACITY sources). The navigation
+ * mode runs the same task in its own session through node_plan_ops and node_plan_answer.
  */
 #ifndef NAVCTL_NODE_PLAN_H
 #define NAVCTL_NODE_PLAN_H
@@ -30,94 +31,9 @@
 
 #include "apf.h"
 #include "navctl.h"
-#include "node.h"
+#include "session.h"
 #include "pathmetrics.h"
 #include "transport.h"
-
-/* Status of a planner command (same values as navctl.planner_command_t's STATUS_*). */
-typedef enum {
-    NODE_PLAN_CMD_MOVING = 0,
-    NODE_PLAN_CMD_REACHED = 1,
-    NODE_PLAN_CMD_STUCK = 2,
-    NODE_PLAN_CMD_MAX_STEPS = 3,
-    NODE_PLAN_CMD_SAFE_PLANT_LOST = 4,
-    NODE_PLAN_CMD_SAFE_STOP = 5,
-    NODE_PLAN_CMD_SAFE_ERROR = 6
-} node_plan_cmd_status_t;
-
-/* Plant -> node: the robot's state, answering request `seq`. */
-typedef struct {
-    uint32_t seq;
-    int64_t t_us;                 /* simulated time, microseconds */
-    uint32_t j;                   /* planner passes done (0 at the start) */
-    int dim;                      /* 2 or 3 (must equal the planner's) */
-    navctl_real_t position[3];    /* [2] = 0 in 2D */
-    navctl_real_t clearance;      /* world clearance of position (may be +inf, < 0 inside) */
-    navctl_real_t goal_clearance; /* world clearance of the goal */
-    bool collision;               /* clearance < 0 */
-    uint32_t n_sources;           /* sensed; > APF_SOURCE_CAPACITY is a planner error */
-    navctl_real_t sources[APF_SOURCE_CAPACITY][3]; /* first min(n, capacity) valid */
-} node_plan_state_t;
-
-/* Node -> plant: the next position after pass j (or hold, for a final or safe command). */
-typedef struct {
-    uint32_t seq;
-    int64_t t_us;                 /* simulated time of the state it answers, microseconds */
-    uint32_t j;
-    int dim;
-    navctl_real_t next[3];
-    node_plan_cmd_status_t status;
-    bool vt_active;               /* a virtual target steered this pass */
-    bool vt_created;              /* this pass created it */
-    navctl_real_t vt[3];          /* that virtual target (0 when none) */
-} node_plan_cmd_t;
-
-/* Node -> anyone: the plan's metrics (published when the run is over). */
-typedef struct {
-    uint32_t seq;
-    int64_t t_us;
-    int32_t exit_code;            /* NODE_EXIT_* */
-    bool finished;                /* the planner reported a terminal status */
-    apf_run_status_t status;      /* that status (APF_MOVING when not finished) */
-    navctl_status_t planner_error;/* NAVCTL_OK, or the planner error that ended the run */
-    pm_result_t metrics;          /* length, L, N, Q, iterations, n_vt, ... */
-    navctl_real_t turn_deg;       /* threshold of metrics.turns */
-    const long *vt_steps;         /* metrics.n_vt_stored steps; points into the node state:
-                                     valid until the next node_plan_step on that state */
-    uint32_t collisions;          /* states received with the collision flag */
-    long first_collision_j;       /* j of the first, -1 when none */
-} node_plan_result_t;
-
-typedef enum {
-    NODE_PLAN_MSG_NONE = 0,
-    NODE_PLAN_MSG_RUN,            /* node_run_msg_t, both directions */
-    NODE_PLAN_MSG_STATE,          /* node_plan_state_t (input only) */
-    NODE_PLAN_MSG_CMD,            /* node_plan_cmd_t (output only) */
-    NODE_PLAN_MSG_STATUS,         /* node_status_msg_t (output only) */
-    NODE_PLAN_MSG_RESULT,         /* node_plan_result_t (output only) */
-    NODE_PLAN_MSG_MALFORMED,      /* input only: could not be decoded */
-    NODE_PLAN_MSG_BEGIN           /* input only: begin the run (sends START) */
-} node_plan_msg_kind_t;
-
-/* An input of the planner node (large: holds a whole state). */
-typedef struct {
-    node_plan_msg_kind_t kind;
-    union {
-        node_run_msg_t run;
-        node_plan_state_t state;
-    } u;
-} node_plan_in_t;
-
-/* An output of the planner node (small). */
-typedef struct {
-    node_plan_msg_kind_t kind;
-    union {
-        node_run_msg_t run;
-        node_plan_cmd_t cmd;
-        node_status_msg_t status;
-        node_plan_result_t result;
-    } u;
-} node_plan_msg_t;
 
 typedef struct {
     apf_config_t planner;         /* method, dim, gains (apf_validate's ranges) */
@@ -129,30 +45,11 @@ typedef struct {
     int64_t timeout_us;           /* plant lost after this long without the answer, > 0, us */
 } node_plan_config_t;
 
-#define NODE_PLAN_MAX_OUT 5u
-
-typedef struct {
-    uint32_t n_msgs;
-    node_plan_msg_t msgs[NODE_PLAN_MAX_OUT]; /* to send, in order */
-    bool resend;                  /* msgs[0] is a re-send of the outstanding request */
-    node_event_t event;           /* NODE_EV_* of node.h (ITERATION_END = the plan is over) */
-} node_plan_output_t;
-
 /* Planner node state: caller-owned (about 7 kB); set up by node_plan_configure. */
 typedef struct {
     node_plan_config_t cfg;       /* with the derived planner values resolved */
-    node_phase_t phase;           /* NODE_ITER_END: final command sent, waiting for its answer */
-    uint32_t seq;                 /* seq of the outstanding request */
-    bool answered_any;
-    uint32_t prev_seq;
-    node_plan_msg_t request;      /* the outstanding request */
-    int64_t sent_us;
-    int64_t last_tx_us;
+    node_session_t s;             /* the lockstep session of the planner mode */
     uint32_t j;                   /* j of the state expected next */
-    int64_t t_us;                 /* latest simulated time received */
-    int32_t final_code;
-    int32_t exit_code;
-    uint64_t peer_hash;
     navctl_real_t X[3];           /* latest reported position */
     navctl_real_t goal_clearance; /* from the first state */
     apf_run_status_t status;      /* planner status (APF_MOVING until finished) */
@@ -160,24 +57,10 @@ typedef struct {
     navctl_status_t planner_error;
     uint32_t collisions;
     long first_collision_j;
-    node_counters_t counters;
     apf_t planner;
     pm_t pm;
     bool configured;
 } node_plan_t;
-
-/* The interface a port implements for the planner mode: as node_transport_t, except that
- * wait hands out a pointer to a port-owned input (valid until the next wait), so the large
- * state is never copied. Functions return 0 on success, < 0 on a transport error. */
-typedef struct {
-    void *ctx;
-    /* Sends m (a request, a re-send, a status or the result). */
-    int (*send)(void *ctx, const node_plan_msg_t *m);
-    /* Waits for one input until deadline_us: 1 and *in set when one arrived, 0 at the
-     * deadline. Undecodable input is reported as NODE_PLAN_MSG_MALFORMED. */
-    int (*wait)(void *ctx, int64_t deadline_us, const node_plan_in_t **in);
-    int64_t (*now_us)(void *ctx);
-} node_plan_transport_t;
 
 /* Checks cfg; NAVCTL_OK, else an error code and *param = the invalid parameter's name (the
  * planner's names as navctl_status_param gives them, "start", "goal", "resend", "timeout"). */
@@ -189,8 +72,7 @@ navctl_status_t node_plan_configure(node_plan_t *np, const node_plan_config_t *c
 
 /* The state machine. in: NULL or NONE = time passed; BEGIN = begin the run; RUN / STATE /
  * MALFORMED = a received message. Fills *out; never fails on bad input (counted, ignored). */
-void node_plan_step(node_plan_t *np, const node_plan_in_t *in, int64_t now_us,
-                    node_plan_output_t *out);
+void node_plan_step(node_plan_t *np, const node_msg_t *in, int64_t now_us, node_output_t *out);
 
 /* Time at which node_plan_step must next be called with no input (INT64_MAX: none). */
 int64_t node_plan_deadline_us(const node_plan_t *np);
@@ -212,7 +94,22 @@ typedef void (*node_plan_event_fn)(void *ctx, const node_plan_t *np, node_event_
 
 /* Drives np over tp until the run is done (as node_run). Returns the exit code
  * (NODE_EXIT_TRANSPORT when tp reports an error: safe command and STOP are tried once). */
-int node_plan_run(node_plan_t *np, const node_plan_transport_t *tp, node_plan_event_fn on_event,
+int node_plan_run(node_plan_t *np, const node_transport_t *tp, node_plan_event_fn on_event,
                   void *ctx);
+
+/* ------------------------------------------------ the planner as a task of another session */
+
+/* The planner task's functions (task = a configured node_plan_t). Its answer function issues
+ * STOP when the plan is over; node_plan_answer leaves that to the caller. */
+extern const node_task_ops_t node_plan_ops;
+
+/* As node_plan_ops.answer, run in session s: returns -1 while the plan goes on, else the exit
+ * code the plan decided (its final or safe command was answered; nothing was issued: the
+ * caller stops the session or goes on with another request). */
+int node_plan_answer(node_plan_t *np, node_session_t *s, const node_msg_t *in, node_output_t *out,
+                     int64_t now_us);
+
+/* As node_plan_get_result for the planner running in session s. */
+void node_plan_result_in(const node_plan_t *np, const node_session_t *s, node_plan_result_t *r);
 
 #endif /* NAVCTL_NODE_PLAN_H */

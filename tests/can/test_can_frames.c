@@ -335,15 +335,15 @@ static void test_plan_state_frames(void **state)
     bad[9] ^= 0x01u;
     assert_int_equal(can_plan_rx_feed(&rx, id[2], bad, 64u, &done), CAN_FRAMES_E_CRC);
     assert_true(done);
-    assert_int_equal(rx.in.kind, NODE_PLAN_MSG_MALFORMED);
+    assert_int_equal(rx.in.kind, NODE_MSG_MALFORMED);
     assert_int_equal(can_plan_rx_feed(&rx, id[2], f[2], 32u, &done), CAN_FRAMES_E_LENGTH);
     /* the re-sent answer: every frame again */
     for (uint32_t k = 0u; k < 4u; ++k) {
         assert_int_equal(can_plan_rx_feed(&rx, id[k], f[k], 64u, &done), CAN_FRAMES_OK);
         assert_true(done == (k == 3u));
     }
-    const node_plan_state_t *g = &rx.in.u.state;
-    assert_int_equal(rx.in.kind, NODE_PLAN_MSG_STATE);
+    const node_plan_state_t *g = &rx.state;
+    assert_int_equal(rx.in.kind, NODE_MSG_PLAN_STATE);
     assert_int_equal(g->seq, s.seq);
     assert_int_equal(g->j, 17u);
     assert_int_equal(g->dim, 3);
@@ -370,16 +370,16 @@ static void test_plan_state_frames(void **state)
 static void test_plan_cmd_and_result_frames(void **state)
 {
     (void)state;
-    node_plan_msg_t m;
+    node_msg_t m;
     memset(&m, 0, sizeof m);
-    m.kind = NODE_PLAN_MSG_CMD;
-    m.u.cmd.seq = 9u;
-    m.u.cmd.dim = 2;
-    m.u.cmd.next[0] = 0.3;
-    m.u.cmd.status = NODE_PLAN_CMD_MOVING;
+    m.kind = NODE_MSG_PLAN_CMD;
+    m.u.plan_cmd.seq = 9u;
+    m.u.plan_cmd.dim = 2;
+    m.u.plan_cmd.next[0] = 0.3;
+    m.u.plan_cmd.status = NODE_PLAN_CMD_MOVING;
     assert_int_equal(can_plan_frames_count(&m), 1u);
-    m.u.cmd.vt_active = true;
-    m.u.cmd.vt[1] = -4.0;
+    m.u.plan_cmd.vt_active = true;
+    m.u.plan_cmd.vt[1] = -4.0;
     assert_int_equal(can_plan_frames_count(&m), 2u);
     uint8_t buf[CAN_FRAME_PAYLOAD];
     uint32_t id = 0u;
@@ -395,11 +395,11 @@ static void test_plan_cmd_and_result_frames(void **state)
     static long steps[PM_VT_CAPACITY];
     for (unsigned i = 0u; i < 20u; ++i) steps[i] = (long)(10u * i + 1u);
     memset(&m, 0, sizeof m);
-    m.kind = NODE_PLAN_MSG_RESULT;
-    m.u.result.seq = 5u;
-    m.u.result.metrics.n_vt = 20;
-    m.u.result.metrics.n_vt_stored = 20u;
-    m.u.result.vt_steps = steps;
+    m.kind = NODE_MSG_PLAN_RESULT;
+    m.u.plan_result.seq = 5u;
+    m.u.plan_result.metrics.n_vt = 20;
+    m.u.plan_result.metrics.n_vt_stored = 20u;
+    m.u.plan_result.vt_steps = steps;
     assert_int_equal(can_plan_frames_count(&m), 4u); /* result, counts, 13 + 7 steps */
     int32_t st;
     assert_int_equal(can_plan_frames_encode(&m, 3u, &id, buf), CAN_FRAMES_OK);
@@ -408,7 +408,7 @@ static void test_plan_cmd_and_result_frames(void **state)
     assert_int_equal(buf[6], 7u);  /* count */
     memcpy(&st, buf + 8, 4);
     assert_int_equal(st, 131);     /* steps[13] */
-    m.kind = NODE_PLAN_MSG_NONE;
+    m.kind = NODE_MSG_NONE;
     assert_int_equal(can_plan_frames_count(&m), 0u);
 }
 

@@ -97,7 +97,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (out.msgs[i].kind == NODE_MSG_TRACK_CMD) check(isfinite(out.msgs[i].u.cmd.u));
         }
         if (out.n_msgs) last_req = out.msgs[0];
-        check(N.phase <= NODE_DONE);
+        check(N.s.phase <= NODE_DONE);
     }
     /* a run left to itself ends: answer nothing and let time pass */
     for (int i = 0; i < 64 && !node_is_done(&N); ++i) {

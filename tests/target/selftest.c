@@ -116,7 +116,7 @@ static int run_track(const tt_track_expect_t *e)
     tt_check_int(&c.t, "plant stop code", 0, g_peer.stop_code, 0);
     tt_check_int(&c.t, "plant errors", 0, (long)g_peer.errors, 0);
     tt_check_int(&c.t, "plant steps", 0, (long)g_peer.steps, (long)e->K * (long)e->iterations);
-    tt_check_int(&c.t, "node resends", 0, (long)g_node.counters.resends, 0);
+    tt_check_int(&c.t, "node resends", 0, (long)g_node.s.counters.resends, 0);
 #ifndef NAVCTL_REAL_FLOAT
     if (e->K == 500u && e->iterations >= 85u) {
         const uint32_t before = c.t.failed;

@@ -249,9 +249,9 @@ static void check_matches_direct(mfac_law_t law, uint32_t seq0)
     assert_int_equal(N.iterations_done, ITER);
     assert_int_equal(p.steps, K * ITER);
     /* requests: START, per iteration BEGIN + K commands + END, then STOP */
-    assert_true(N.seq == seq0 + (uint32_t)(1 + ITER * (K + 2) + 1 - 1));
-    assert_int_equal(N.counters.resends, 0);
-    assert_int_equal(N.counters.duplicates + N.counters.stale + N.counters.unexpected, 0);
+    assert_true(N.s.seq == seq0 + (uint32_t)(1 + ITER * (K + 2) + 1 - 1));
+    assert_int_equal(N.s.counters.resends, 0);
+    assert_int_equal(N.s.counters.duplicates + N.s.counters.stale + N.s.counters.unexpected, 0);
 }
 
 static void test_lockstep_matches_in_process(void **st)
@@ -265,7 +265,7 @@ static void test_sequence_wraps_around(void **st)
 {
     (void)st;
     check_matches_direct(MFAC_LAW_CONVENTIONAL, 0xFFFFFFF0u); /* wraps through 0 mid-run */
-    assert_true(N.seq < 1000u);
+    assert_true(N.s.seq < 1000u);
     check_matches_direct(MFAC_LAW_EXPONENTIAL, 0x7FFFFFF8u); /* crosses 2^31 */
 }
 
@@ -287,16 +287,16 @@ static void test_duplicates_stale_and_future_ignored(void **st)
     /* the previous answer again (the plant re-sent it): ignored, counted as a duplicate */
     node_step(&N, &first_state, 30, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(N.counters.duplicates, 1);
+    assert_int_equal(N.s.counters.duplicates, 1);
     /* an older answer (the START's ACK): stale */
     node_msg_t old = ack(0xFFFFFFFEu, c.config_hash, 0);
     node_step(&N, &old, 31, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(N.counters.stale, 1);
+    assert_int_equal(N.s.counters.stale, 1);
     /* a future seq: unexpected */
     node_msg_t fut = state(5u, 1u, 2u, 0.1, 0.5);
     node_step(&N, &fut, 32, &out);
-    assert_int_equal(N.counters.unexpected, 1);
+    assert_int_equal(N.s.counters.unexpected, 1);
     /* the right seq with the wrong k or iteration, or the wrong kind: unexpected */
     node_msg_t wrong_k = state(0u, 1u, 3u, 0.1, 0.5);
     node_step(&N, &wrong_k, 33, &out);
@@ -305,17 +305,17 @@ static void test_duplicates_stale_and_future_ignored(void **st)
     node_msg_t wrong_kind = ack(0u, c.config_hash, 0);
     node_step(&N, &wrong_kind, 35, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(N.counters.unexpected, 4);
+    assert_int_equal(N.s.counters.unexpected, 4);
     node_msg_t junk = { .kind = NODE_MSG_MALFORMED };
     node_step(&N, &junk, 36, &out);
-    assert_int_equal(N.counters.malformed, 1);
-    assert_int_equal(N.phase, NODE_RUNNING);
+    assert_int_equal(N.s.counters.malformed, 1);
+    assert_int_equal(N.s.phase, NODE_RUNNING);
     /* the right answer advances */
     node_msg_t right = plant_answer(&p, &cmd1);
     node_step(&N, &right, 40, &out);
     assert_int_equal(request_of(&out)->u.cmd.k, 2);
     assert_true(request_of(&out)->u.cmd.seq == 1u);
-    assert_int_equal(N.counters.rx, 10);
+    assert_int_equal(N.s.counters.rx, 10);
 }
 
 static void test_resend_then_plant_lost(void **st)
@@ -360,7 +360,7 @@ static void test_resend_then_plant_lost(void **st)
     assert_int_equal(out.msgs[2].kind, NODE_MSG_STATUS);
     assert_int_equal(out.msgs[2].u.status.exit_code, NODE_EXIT_PLANT_LOST);
     assert_int_equal(node_exit_code(&N), NODE_EXIT_PLANT_LOST);
-    assert_int_equal(N.counters.timeouts, 1);
+    assert_int_equal(N.s.counters.timeouts, 1);
     assert_int_equal(node_deadline_us(&N), INT64_MAX);
     /* after the end, inputs change nothing */
     node_msg_t late = ack(100u, c.config_hash, 0);
@@ -406,7 +406,7 @@ static void test_delay_below_timeout_changes_nothing(void **st)
                 node_step(&N, &in, now, &out); /* the stored reply, once per re-send */
                 assert_int_equal(out.n_msgs, 0);
             }
-            assert_int_equal(N.counters.duplicates, sent);
+            assert_int_equal(N.s.counters.duplicates, sent);
             req = next;
             continue;
         }
@@ -420,7 +420,7 @@ static void test_delay_below_timeout_changes_nothing(void **st)
     assert_int_equal(it, ITER);
     assert_memory_equal(got, want, sizeof got);
     assert_int_equal(p.steps, K * ITER);
-    assert_int_equal(N.counters.resends, 10);
+    assert_int_equal(N.s.counters.resends, 10);
 }
 
 static void test_hash_mismatch_stops(void **st)
@@ -439,7 +439,7 @@ static void test_hash_mismatch_stops(void **st)
         in = plant_answer(&p, &out.msgs[0]);
         node_step(&N, &in, 10, &out);
         assert_int_equal(out.event, NODE_EV_MISMATCH);
-        assert_true(N.peer_hash == p.hash);
+        assert_true(N.s.peer_hash == p.hash);
         const node_msg_t *stop = request_of(&out);
         assert_int_equal(stop->u.run.kind, NODE_RUN_STOP);
         assert_int_equal(stop->u.run.code, NODE_EXIT_MISMATCH);
@@ -504,7 +504,7 @@ static void test_stop_unacked_keeps_exit_code(void **st)
     node_msg_t in = { .kind = NODE_MSG_BEGIN };
     int64_t now = 0;
     node_step(&N, &in, now, &out);
-    while (N.phase != NODE_STOPPING) {
+    while (N.s.phase != NODE_STOPPING) {
         in = plant_answer(&p, request_of(&out));
         node_step(&N, &in, ++now, &out);
     }
@@ -512,7 +512,7 @@ static void test_stop_unacked_keeps_exit_code(void **st)
     while (!node_is_done(&N)) node_step(&N, NULL, node_deadline_us(&N), &out);
     assert_int_equal(out.event, NODE_EV_STOP_UNACKED);
     assert_int_equal(node_exit_code(&N), NODE_EXIT_DONE);
-    assert_int_equal(N.counters.timeouts, 1);
+    assert_int_equal(N.s.counters.timeouts, 1);
 }
 
 static void test_status_snapshot(void **st)

@@ -25,7 +25,37 @@
 #define TIMEOUT_US (5000 * MS)
 
 static node_nav_t NN;       /* large state: off the stack */
-static node_nav_in_t IN;
+/* An input as the tests keep it: kind NAV_IN_PLAN with run control or a planner state (held
+ * by value) in plan, NODE_MSG_NAV_STATE with nav, or another kind; nav_step hands it to
+ * node_nav_step as a node_msg_t. */
+#define NAV_IN_PLAN 100
+typedef struct {
+    node_msg_kind_t kind;
+    struct {
+        node_run_msg_t run;
+        node_plan_state_t state;
+    } u;
+} plan_in_t;
+typedef struct {
+    int kind;
+    plan_in_t plan;
+    node_nav_state_t nav;
+} nav_in_t;
+
+static void nav_step(node_nav_t *nn, const nav_in_t *in, int64_t now_us, node_output_t *out)
+{
+    node_msg_t m;
+    m.kind = in == NULL ? NODE_MSG_NONE : (node_msg_kind_t)in->kind;
+    if (in != NULL && in->kind == NAV_IN_PLAN) {
+        m.kind = in->plan.kind;
+        if (m.kind == NODE_MSG_RUN) m.u.run = in->plan.u.run;
+        if (m.kind == NODE_MSG_PLAN_STATE) m.u.plan_state = &in->plan.u.state;
+    }
+    if (m.kind == NODE_MSG_NAV_STATE) m.u.nav_state = in->nav;
+    node_nav_step(nn, in != NULL ? &m : NULL, now_us, out);
+}
+
+static nav_in_t IN;
 static mfac_t TRK;
 
 /* ------------------------------------------------------------ resampler hand cases */
@@ -155,11 +185,11 @@ static void plant_load(plant_t *p, const char *name)
     p->stop_code = -1;
 }
 
-static void plan_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
+static void plan_state(plant_t *p, uint32_t seq, nav_in_t *in)
 {
     memset(&in->plan, 0, sizeof in->plan);
-    in->kind = NODE_NAV_MSG_PLAN;
-    in->plan.kind = NODE_PLAN_MSG_STATE;
+    in->kind = NAV_IN_PLAN;
+    in->plan.kind = NODE_MSG_PLAN_STATE;
     node_plan_state_t *s = &in->plan.u.state;
     s->seq = seq;
     s->j = p->j;
@@ -182,9 +212,9 @@ static void plan_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
     s->n_sources = n;
 }
 
-static void nav_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
+static void nav_state(plant_t *p, uint32_t seq, nav_in_t *in)
 {
-    in->kind = NODE_NAV_MSG_STATE;
+    in->kind = NODE_MSG_NAV_STATE;
     node_nav_state_t *s = &in->nav;
     s->seq = seq;
     s->t_us = 0;
@@ -201,10 +231,10 @@ static void nav_state(plant_t *p, uint32_t seq, node_nav_in_t *in)
     }
 }
 
-static void run_ack(uint32_t seq, node_nav_in_t *in, uint64_t hash)
+static void run_ack(uint32_t seq, nav_in_t *in, uint64_t hash)
 {
-    in->kind = NODE_NAV_MSG_PLAN;
-    in->plan.kind = NODE_PLAN_MSG_RUN;
+    in->kind = NAV_IN_PLAN;
+    in->plan.kind = NODE_MSG_RUN;
     node_run_msg_t *r = &in->plan.u.run;
     memset(r, 0, sizeof *r);
     r->seq = seq;
@@ -213,16 +243,15 @@ static void run_ack(uint32_t seq, node_nav_in_t *in, uint64_t hash)
 }
 
 /* The plant's answer to one node output; false if it has none (a report, a status). */
-static bool plant_answer(plant_t *p, const node_nav_msg_t *m, node_nav_in_t *in)
+static bool plant_answer(plant_t *p, const node_msg_t *m, nav_in_t *in)
 {
     if (p->silent) return false;
-    if (m->kind == NODE_NAV_MSG_LAP) {
-        if (p->n_laps < 64u) p->laps[p->n_laps++] = m->u.lap;
+    if (m->kind == NODE_MSG_NAV_LAP) {
+        if (p->n_laps < 64u) p->laps[p->n_laps++] = m->u.nav_lap;
         return false;
     }
     const node_run_msg_t *r = NULL;
-    if (m->kind == NODE_NAV_MSG_RUN) r = &m->u.run;
-    if (m->kind == NODE_NAV_MSG_PLAN && m->u.plan.kind == NODE_PLAN_MSG_RUN) r = &m->u.plan.u.run;
+    if (m->kind == NODE_MSG_RUN) r = &m->u.run;
     if (r != NULL) {
         p->answers++;
         if (r->kind == NODE_RUN_START || r->kind == NODE_RUN_END_ITERATION || r->kind == NODE_RUN_STOP) {
@@ -248,8 +277,8 @@ static bool plant_answer(plant_t *p, const node_nav_msg_t *m, node_nav_in_t *in)
         }
         return false;
     }
-    if (m->kind == NODE_NAV_MSG_PLAN && m->u.plan.kind == NODE_PLAN_MSG_CMD) {
-        const node_plan_cmd_t *c = &m->u.plan.u.cmd;
+    if (m->kind == NODE_MSG_PLAN_CMD) {
+        const node_plan_cmd_t *c = &m->u.plan_cmd;
         p->answers++;
         if (c->status == NODE_PLAN_CMD_MOVING) {
             p->q[0] = c->next[0];
@@ -260,8 +289,8 @@ static bool plant_answer(plant_t *p, const node_nav_msg_t *m, node_nav_in_t *in)
         if (c->status == NODE_PLAN_CMD_REACHED) p->phase = 1;
         return true;
     }
-    if (m->kind == NODE_NAV_MSG_CMD) {
-        const node_nav_cmd_t *c = &m->u.cmd;
+    if (m->kind == NODE_MSG_NAV_CMD) {
+        const node_nav_cmd_t *c = &m->u.nav_cmd;
         p->answers++;
         if (c->status == NODE_NAV_CMD_OK) {
             for (int i = 0; i < 2; i++) {
@@ -283,11 +312,11 @@ static bool plant_answer(plant_t *p, const node_nav_msg_t *m, node_nav_in_t *in)
  * 1 ms per exchange; a silent plant lets time jump to the node's deadline. */
 static int drive(node_nav_t *nn, plant_t *p, uint32_t max_steps)
 {
-    node_nav_output_t out;
+    node_output_t out;
     int64_t now = 0;
-    node_nav_in_t begin;
-    begin.kind = NODE_NAV_MSG_BEGIN;
-    node_nav_step(nn, &begin, now, &out);
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
+    nav_step(nn, &begin, now, &out);
     for (uint32_t n = 0u; n < max_steps && !node_nav_is_done(nn); n++) {
         bool have = false;
         for (uint32_t i = 0u; i < out.n_msgs; i++) {
@@ -295,11 +324,11 @@ static int drive(node_nav_t *nn, plant_t *p, uint32_t max_steps)
         }
         now += MS;
         if (have) {
-            node_nav_step(nn, &IN, now, &out);
+            nav_step(nn, &IN, now, &out);
         } else {
             now = node_nav_deadline_us(nn);
             if (now == INT64_MAX) break;
-            node_nav_step(nn, NULL, now, &out);
+            nav_step(nn, NULL, now, &out);
         }
     }
     for (uint32_t i = 0u; i < out.n_msgs; i++) (void)plant_answer(p, &out.msgs[i], &IN);
@@ -427,32 +456,32 @@ static void test_nav_plant_lost(void **st)
     node_nav_config_t c;
     nav_config(&c, &P, 3u);
     assert_int_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
-    node_nav_output_t out;
-    node_nav_in_t begin;
-    begin.kind = NODE_NAV_MSG_BEGIN;
+    node_output_t out;
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
     int64_t now = 0;
-    node_nav_step(&NN, &begin, now, &out);
+    nav_step(&NN, &begin, now, &out);
     /* run until tracking has begun, then go silent */
     for (int n = 0; n < 100000 && !(NN.stage == 1 && NN.k > 20u); n++) {
         bool have = false;
         for (uint32_t i = 0u; i < out.n_msgs; i++) have = plant_answer(&P, &out.msgs[i], &IN) || have;
         assert_true(have);
         now += MS;
-        node_nav_step(&NN, &IN, now, &out);
+        nav_step(&NN, &IN, now, &out);
     }
     P.silent = true;
     int resends = 0;
     while (!node_nav_is_done(&NN)) {
         now = node_nav_deadline_us(&NN);
-        node_nav_step(&NN, NULL, now, &out);
+        nav_step(&NN, NULL, now, &out);
         if (out.resend) resends++;
     }
     assert_int_equal(node_nav_exit_code(&NN), NODE_EXIT_PLANT_LOST);
     assert_true(resends >= 20);
     bool safe = false;
     for (uint32_t i = 0u; i < out.n_msgs; i++) {
-        if (out.msgs[i].kind == NODE_NAV_MSG_CMD) {
-            safe = out.msgs[i].u.cmd.status == NODE_NAV_CMD_SAFE_PLANT_LOST;
+        if (out.msgs[i].kind == NODE_MSG_NAV_CMD) {
+            safe = out.msgs[i].u.nav_cmd.status == NODE_NAV_CMD_SAFE_PLANT_LOST;
         }
     }
     assert_true(safe);
@@ -465,22 +494,22 @@ static void test_nav_duplicates_ignored(void **st)
     node_nav_config_t c;
     nav_config(&c, &P, 1u);
     assert_int_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
-    node_nav_output_t out;
-    node_nav_in_t begin;
-    begin.kind = NODE_NAV_MSG_BEGIN;
+    node_output_t out;
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
     int64_t now = 0;
-    node_nav_step(&NN, &begin, now, &out);
+    nav_step(&NN, &begin, now, &out);
     int dup_sent = 0;
-    static node_nav_in_t prev;
+    static nav_in_t prev;
     while (!node_nav_is_done(&NN)) {
         bool have = false;
         for (uint32_t i = 0u; i < out.n_msgs; i++) have = plant_answer(&P, &out.msgs[i], &IN) || have;
         assert_true(have);
         now += MS;
-        node_nav_step(&NN, &IN, now, &out);
-        if (NN.stage == 1 && IN.kind == NODE_NAV_MSG_STATE && dup_sent < 5) {
-            node_nav_output_t o2;
-            node_nav_step(&NN, &prev, now, &o2); /* an old answer again */
+        nav_step(&NN, &IN, now, &out);
+        if (NN.stage == 1 && IN.kind == NODE_MSG_NAV_STATE && dup_sent < 5) {
+            node_output_t o2;
+            nav_step(&NN, &prev, now, &o2); /* an old answer again */
             assert_int_equal(o2.n_msgs, 0u);
             dup_sent++;
         }
@@ -534,25 +563,25 @@ static void test_nav_actuator_limit(void **st)
     nav_config(&c, &P, 4u);
     c.u_max = 0.02;
     assert_int_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
-    node_nav_output_t out;
-    node_nav_in_t begin;
-    begin.kind = NODE_NAV_MSG_BEGIN;
+    node_output_t out;
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
     int64_t now = 0;
-    node_nav_step(&NN, &begin, now, &out);
+    nav_step(&NN, &begin, now, &out);
     uint32_t limited = 0u;
     while (!node_nav_is_done(&NN)) {
         bool have = false;
         for (uint32_t i = 0u; i < out.n_msgs; i++) {
-            const node_nav_msg_t *m = &out.msgs[i];
-            if (m->kind == NODE_NAV_MSG_CMD && m->u.cmd.status == NODE_NAV_CMD_OK) {
-                for (int a = 0; a < 2; a++) assert_true(fabs(m->u.cmd.u[a]) <= 0.02);
-                if (m->u.cmd.saturated != 0u) limited++;
+            const node_msg_t *m = &out.msgs[i];
+            if (m->kind == NODE_MSG_NAV_CMD && m->u.nav_cmd.status == NODE_NAV_CMD_OK) {
+                for (int a = 0; a < 2; a++) assert_true(fabs(m->u.nav_cmd.u[a]) <= 0.02);
+                if (m->u.nav_cmd.saturated != 0u) limited++;
             }
             have = plant_answer(&P, m, &IN) || have;
         }
         assert_true(have || node_nav_is_done(&NN));
         now += MS;
-        node_nav_step(&NN, &IN, now, &out);
+        nav_step(&NN, &IN, now, &out);
     }
     assert_int_equal(node_nav_exit_code(&NN), NODE_EXIT_DONE);
     assert_true(limited > 0u);

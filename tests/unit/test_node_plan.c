@@ -22,9 +22,28 @@
 #define TIMEOUT_US (5000 * MS)
 #define MAX_PATH 4096
 
+/* An input as the tests keep it: run control, or a state held by value (node_msg_t carries a
+ * planner state by pointer); plan_step hands it to node_plan_step. */
+typedef struct {
+    node_msg_kind_t kind;
+    struct {
+        node_run_msg_t run;
+        node_plan_state_t state;
+    } u;
+} plan_in_t;
+
+static void plan_step(node_plan_t *np, const plan_in_t *in, int64_t now_us, node_output_t *out)
+{
+    node_msg_t m;
+    m.kind = in != NULL ? in->kind : NODE_MSG_NONE;
+    if (m.kind == NODE_MSG_RUN) m.u.run = in->u.run;
+    if (m.kind == NODE_MSG_PLAN_STATE) m.u.plan_state = &in->u.state;
+    node_plan_step(np, in != NULL ? &m : NULL, now_us, out);
+}
+
 static node_plan_t NP;      /* large state: off the stack */
 static node_plan_t NP2;
-static node_plan_in_t IN;   /* one input (a state holds 256 sources) */
+static plan_in_t IN;   /* one input (a state holds 256 sources) */
 static navctl_real_t SENSE_BUF[4096][3];
 
 /* ------------------------------------------------------------ the world (robot plant) */
@@ -34,7 +53,7 @@ typedef struct {
     uint32_t j;
     uint32_t moves;          /* moves made (never twice for one request) */
     int extra_sources;       /* added to the sensed count (capacity test) */
-    node_plan_in_t last_reply;
+    plan_in_t last_reply;
 } world_t;
 
 static world_t W;
@@ -74,10 +93,10 @@ static size_t world_sense(const world_t *w, const navctl_real_t *X, navctl_real_
     return n;
 }
 
-static void world_state(world_t *w, uint32_t seq, node_plan_in_t *in)
+static void world_state(world_t *w, uint32_t seq, plan_in_t *in)
 {
     memset(in, 0, sizeof *in);
-    in->kind = NODE_PLAN_MSG_STATE;
+    in->kind = NODE_MSG_PLAN_STATE;
     node_plan_state_t *st = &in->u.state;
     st->seq = seq;
     st->j = w->j;
@@ -91,10 +110,10 @@ static void world_state(world_t *w, uint32_t seq, node_plan_in_t *in)
     for (size_t k = 0; k < n && k < APF_SOURCE_CAPACITY; k++) memcpy(st->sources[k], SENSE_BUF[k], sizeof SENSE_BUF[k]);
 }
 
-static void ack(node_plan_in_t *in, uint32_t seq, uint64_t hash, int32_t code)
+static void ack(plan_in_t *in, uint32_t seq, uint64_t hash, int32_t code)
 {
     memset(in, 0, sizeof *in);
-    in->kind = NODE_PLAN_MSG_RUN;
+    in->kind = NODE_MSG_RUN;
     in->u.run.seq = seq;
     in->u.run.kind = NODE_RUN_ACK;
     in->u.run.config_hash = hash;
@@ -102,9 +121,9 @@ static void ack(node_plan_in_t *in, uint32_t seq, uint64_t hash, int32_t code)
 }
 
 /* The plant's answer to request req (as sil/plants/robot.py answers). */
-static const node_plan_in_t *world_answer(world_t *w, const node_plan_msg_t *req, uint64_t hash)
+static const plan_in_t *world_answer(world_t *w, const node_msg_t *req, uint64_t hash)
 {
-    if (req->kind == NODE_PLAN_MSG_RUN) {
+    if (req->kind == NODE_MSG_RUN) {
         const node_run_msg_t *r = &req->u.run;
         if (r->kind == NODE_RUN_BEGIN_ITERATION) {
             w->X[0] = w->s.start[0];
@@ -116,8 +135,8 @@ static const node_plan_in_t *world_answer(world_t *w, const node_plan_msg_t *req
             ack(&w->last_reply, r->seq, hash, 0);
         }
     } else {
-        assert_int_equal(req->kind, NODE_PLAN_MSG_CMD);
-        const node_plan_cmd_t *c = &req->u.cmd;
+        assert_int_equal(req->kind, NODE_MSG_PLAN_CMD);
+        const node_plan_cmd_t *c = &req->u.plan_cmd;
         if (c->status == NODE_PLAN_CMD_MOVING) {
             memcpy(w->X, c->next, sizeof w->X);
             w->moves += 1u;
@@ -128,16 +147,16 @@ static const node_plan_in_t *world_answer(world_t *w, const node_plan_msg_t *req
     return &w->last_reply;
 }
 
-static const node_plan_msg_t *request_of(const node_plan_output_t *out)
+static const node_msg_t *request_of(const node_output_t *out)
 {
-    const node_plan_msg_t *r = NULL;
+    const node_msg_t *r = NULL;
     for (uint32_t i = 0u; i < out->n_msgs; ++i)
-        if (out->msgs[i].kind == NODE_PLAN_MSG_RUN || out->msgs[i].kind == NODE_PLAN_MSG_CMD)
+        if (out->msgs[i].kind == NODE_MSG_RUN || out->msgs[i].kind == NODE_MSG_PLAN_CMD)
             r = &out->msgs[i];
     return r;
 }
 
-static const node_plan_msg_t *find(const node_plan_output_t *out, node_plan_msg_kind_t kind)
+static const node_msg_t *find(const node_output_t *out, node_msg_kind_t kind)
 {
     for (uint32_t i = 0u; i < out->n_msgs; ++i)
         if (out->msgs[i].kind == kind) return &out->msgs[i];
@@ -175,27 +194,27 @@ static long R_VT[PM_VT_CAPACITY];
 /* Runs np to the end against w, answering at once; the commanded path into *path. */
 static int run_lockstep(node_plan_t *np, world_t *w, direct_t *path)
 {
-    node_plan_output_t out;
-    node_plan_in_t begin = { .kind = NODE_PLAN_MSG_BEGIN };
+    node_output_t out;
+    plan_in_t begin = { .kind = NODE_MSG_BEGIN };
     int64_t now = 0;
-    node_plan_step(np, &begin, now, &out);
+    plan_step(np, &begin, now, &out);
     path->n = 0;
     while (!node_plan_is_done(np)) {
-        const node_plan_msg_t *req = request_of(&out);
+        const node_msg_t *req = request_of(&out);
         assert_non_null(req);
-        if (req->kind == NODE_PLAN_MSG_CMD && req->u.cmd.status == NODE_PLAN_CMD_MOVING) {
+        if (req->kind == NODE_MSG_PLAN_CMD && req->u.plan_cmd.status == NODE_PLAN_CMD_MOVING) {
             assert_true(path->n < MAX_PATH);
-            memcpy(path->pts[path->n++], req->u.cmd.next, sizeof path->pts[0]);
+            memcpy(path->pts[path->n++], req->u.plan_cmd.next, sizeof path->pts[0]);
         }
-        const node_plan_in_t *in = world_answer(w, req, np->cfg.config_hash);
+        const plan_in_t *in = world_answer(w, req, np->cfg.config_hash);
         now += 10;
-        node_plan_step(np, in, now, &out);
+        plan_step(np, in, now, &out);
     }
-    const node_plan_msg_t *r = find(&out, NODE_PLAN_MSG_RESULT);
+    const node_msg_t *r = find(&out, NODE_MSG_PLAN_RESULT);
     assert_non_null(r);
-    R = r->u.result;
+    R = r->u.plan_result;
     memcpy(R_VT, R.vt_steps, sizeof R_VT);
-    assert_non_null(find(&out, NODE_PLAN_MSG_STATUS));
+    assert_non_null(find(&out, NODE_MSG_STATUS));
     return node_plan_exit_code(np);
 }
 
@@ -255,26 +274,26 @@ static void check_matches_direct(const char *name, apf_method_t method, uint32_t
     assert_int_equal(R.metrics.n_vt, (long)D.nvt);
     assert_memory_equal(R_VT, D.vt, D.nvt * sizeof D.vt[0]);
     assert_int_equal(W.moves, D.n);
-    assert_int_equal(NP.counters.resends + NP.counters.duplicates + NP.counters.stale +
-                     NP.counters.unexpected + NP.counters.malformed, 0);
+    assert_int_equal(NP.s.counters.resends + NP.s.counters.duplicates + NP.s.counters.stale +
+                     NP.s.counters.unexpected + NP.s.counters.malformed, 0);
     /* requests: START, BEGIN, one command per move, the final command, STOP */
-    assert_true(NP.seq == seq0 + (uint32_t)(1 + 1 + D.n + 1 + 1 - 1));
+    assert_true(NP.s.seq == seq0 + (uint32_t)(1 + 1 + D.n + 1 + 1 - 1));
 }
 
 /* Starts np and answers START and BEGIN (np then waits for the answer to command j = 1). */
-static void start_to_first_command(node_plan_t *np, world_t *w, node_plan_output_t *out)
+static void start_to_first_command(node_plan_t *np, world_t *w, node_output_t *out)
 {
-    node_plan_in_t begin = { .kind = NODE_PLAN_MSG_BEGIN };
-    node_plan_step(np, &begin, 0, out);
+    plan_in_t begin = { .kind = NODE_MSG_BEGIN };
+    plan_step(np, &begin, 0, out);
     assert_int_equal(out->n_msgs, 1);
     assert_int_equal(out->msgs[0].u.run.kind, NODE_RUN_START);
     assert_int_equal(out->msgs[0].u.run.K, w->s.dim);
-    node_plan_step(np, world_answer(w, &out->msgs[0], np->cfg.config_hash), 10, out);
+    plan_step(np, world_answer(w, &out->msgs[0], np->cfg.config_hash), 10, out);
     assert_int_equal(out->event, NODE_EV_STARTED);
     assert_int_equal(request_of(out)->u.run.kind, NODE_RUN_BEGIN_ITERATION);
-    node_plan_step(np, world_answer(w, request_of(out), np->cfg.config_hash), 20, out);
-    assert_int_equal(request_of(out)->kind, NODE_PLAN_MSG_CMD);
-    assert_int_equal(request_of(out)->u.cmd.j, 1);
+    plan_step(np, world_answer(w, request_of(out), np->cfg.config_hash), 20, out);
+    assert_int_equal(request_of(out)->kind, NODE_MSG_PLAN_CMD);
+    assert_int_equal(request_of(out)->u.plan_cmd.j, 1);
 }
 
 /* ------------------------------------------------------------ tests */
@@ -293,7 +312,7 @@ static void test_golden_concave_exp_vt_and_first_step(void **st)
 {
     (void)st;
     check_matches_direct("concave", APF_EXP_VT, 1u);
-    assert_int_equal(NP.exit_code, NODE_EXIT_DONE);
+    assert_int_equal(NP.s.exit_code, NODE_EXIT_DONE);
     assert_int_equal(R.metrics.iterations, 95);
     assert_int_equal(R.metrics.turns, 37);
     assert_true(D.pts[0][0] == 4.141421356237309 && D.pts[0][1] == 4.141421356237309);
@@ -305,7 +324,7 @@ static void test_sequence_wraps_around(void **st)
 {
     (void)st;
     check_matches_direct("I", APF_CONV_VT, 0xFFFFFFF0u);
-    assert_true(NP.seq < 1000u);
+    assert_true(NP.s.seq < 1000u);
     check_matches_direct("L", APF_EXP_VT, 0x7FFFFFF0u);
 }
 
@@ -355,9 +374,9 @@ static void test_validate_names_parameter(void **st)
     /* a refused configuration leaves the node unconfigured: steps do nothing */
     memset(&NP2, 0, sizeof NP2);
     assert_int_equal(node_plan_configure(&NP2, &c), NAVCTL_E_RANGE);
-    node_plan_output_t out;
-    node_plan_in_t begin = { .kind = NODE_PLAN_MSG_BEGIN };
-    node_plan_step(&NP2, &begin, 0, &out);
+    node_output_t out;
+    plan_in_t begin = { .kind = NODE_MSG_BEGIN };
+    plan_step(&NP2, &begin, 0, &out);
     assert_int_equal(out.n_msgs, 0);
     assert_int_equal(node_plan_deadline_us(&NP2), INT64_MAX);
     assert_int_equal(node_plan_exit_code(&NP2), -1);
@@ -369,55 +388,55 @@ static void test_duplicates_stale_unexpected_malformed_ignored(void **st)
     world_load(&W, "concave");
     node_plan_config_t c = config_of(&W.s, APF_EXP_VT, 0xFFFFFFFEu);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
-    node_plan_output_t out;
+    node_output_t out;
     start_to_first_command(&NP, &W, &out);
-    const node_plan_msg_t cmd1 = *request_of(&out);
-    assert_true(cmd1.u.cmd.seq == 0u); /* START 2^32-2, BEGIN 2^32-1, then 0 */
-    static node_plan_in_t first_state;
+    const node_msg_t cmd1 = *request_of(&out);
+    assert_true(cmd1.u.plan_cmd.seq == 0u); /* START 2^32-2, BEGIN 2^32-1, then 0 */
+    static plan_in_t first_state;
     first_state = W.last_reply; /* the answer to BEGIN */
     /* the previous answer again: a duplicate */
-    node_plan_step(&NP, &first_state, 30, &out);
+    plan_step(&NP, &first_state, 30, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(NP.counters.duplicates, 1);
+    assert_int_equal(NP.s.counters.duplicates, 1);
     /* START's ACK again: stale */
     ack(&IN, 0xFFFFFFFEu, c.config_hash, 0);
-    node_plan_step(&NP, &IN, 31, &out);
-    assert_int_equal(NP.counters.stale, 1);
+    plan_step(&NP, &IN, 31, &out);
+    assert_int_equal(NP.s.counters.stale, 1);
     /* a future seq, the right seq with the wrong j, the wrong kind: unexpected */
     IN = first_state;
     IN.u.state.seq = 5u;
-    node_plan_step(&NP, &IN, 32, &out);
+    plan_step(&NP, &IN, 32, &out);
     IN = first_state;
     IN.u.state.seq = 0u;
     IN.u.state.j = 2u;
-    node_plan_step(&NP, &IN, 33, &out);
+    plan_step(&NP, &IN, 33, &out);
     ack(&IN, 0u, c.config_hash, 0);
-    node_plan_step(&NP, &IN, 34, &out);
+    plan_step(&NP, &IN, 34, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(NP.counters.unexpected, 3);
+    assert_int_equal(NP.s.counters.unexpected, 3);
     /* the right seq and j but unusable contents: malformed, ignored */
     IN = first_state;
     IN.u.state.seq = 0u;
     IN.u.state.j = 1u;
     IN.u.state.position[0] = NAN;
-    node_plan_step(&NP, &IN, 35, &out);
+    plan_step(&NP, &IN, 35, &out);
     IN.u.state.position[0] = 4.0;
     IN.u.state.dim = 3;
-    node_plan_step(&NP, &IN, 36, &out);
+    plan_step(&NP, &IN, 36, &out);
     IN.u.state.dim = 2;
     IN.u.state.clearance = NAN;
-    node_plan_step(&NP, &IN, 37, &out);
-    IN.kind = NODE_PLAN_MSG_MALFORMED;
-    node_plan_step(&NP, &IN, 38, &out);
+    plan_step(&NP, &IN, 37, &out);
+    IN.kind = NODE_MSG_MALFORMED;
+    plan_step(&NP, &IN, 38, &out);
     assert_int_equal(out.n_msgs, 0);
-    assert_int_equal(NP.counters.malformed, 4);
-    assert_int_equal(NP.phase, NODE_RUNNING);
+    assert_int_equal(NP.s.counters.malformed, 4);
+    assert_int_equal(NP.s.phase, NODE_RUNNING);
     /* the right answer advances; the robot moved once */
-    node_plan_step(&NP, world_answer(&W, &cmd1, c.config_hash), 40, &out);
-    assert_int_equal(request_of(&out)->u.cmd.j, 2);
-    assert_true(request_of(&out)->u.cmd.seq == 1u);
+    plan_step(&NP, world_answer(&W, &cmd1, c.config_hash), 40, &out);
+    assert_int_equal(request_of(&out)->u.plan_cmd.j, 2);
+    assert_true(request_of(&out)->u.plan_cmd.seq == 1u);
     assert_int_equal(W.moves, 1);
-    assert_int_equal(NP.counters.rx, 2 + 10);
+    assert_int_equal(NP.s.counters.rx, 2 + 10);
 }
 
 static void test_resend_then_plant_lost(void **st)
@@ -427,44 +446,44 @@ static void test_resend_then_plant_lost(void **st)
     node_plan_config_t c = config_of(&W.s, APF_CONV_VT, 100u);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
     assert_int_equal(node_plan_deadline_us(&NP), INT64_MAX);
-    node_plan_output_t out;
+    node_output_t out;
     start_to_first_command(&NP, &W, &out);
-    const node_plan_msg_t cmd = *request_of(&out);
+    const node_msg_t cmd = *request_of(&out);
     const int64_t t0 = 20;
     assert_int_equal(node_plan_deadline_us(&NP), t0 + RESEND_US);
-    node_plan_step(&NP, NULL, t0 + RESEND_US - 1, &out);
+    plan_step(&NP, NULL, t0 + RESEND_US - 1, &out);
     assert_int_equal(out.n_msgs, 0);
-    node_plan_step(&NP, NULL, t0 + RESEND_US, &out);
+    plan_step(&NP, NULL, t0 + RESEND_US, &out);
     assert_true(out.resend);
     assert_int_equal(out.n_msgs, 1);
-    assert_int_equal(out.msgs[0].kind, NODE_PLAN_MSG_CMD); /* the same request, same seq */
-    assert_int_equal(out.msgs[0].u.cmd.seq, cmd.u.cmd.seq);
-    assert_int_equal(out.msgs[0].u.cmd.j, cmd.u.cmd.j);
-    assert_memory_equal(out.msgs[0].u.cmd.next, cmd.u.cmd.next, sizeof cmd.u.cmd.next);
+    assert_int_equal(out.msgs[0].kind, NODE_MSG_PLAN_CMD); /* the same request, same seq */
+    assert_int_equal(out.msgs[0].u.plan_cmd.seq, cmd.u.plan_cmd.seq);
+    assert_int_equal(out.msgs[0].u.plan_cmd.j, cmd.u.plan_cmd.j);
+    assert_memory_equal(out.msgs[0].u.plan_cmd.next, cmd.u.plan_cmd.next, sizeof cmd.u.plan_cmd.next);
     int64_t t = t0 + RESEND_US;
     while (t + RESEND_US < t0 + TIMEOUT_US) {
         t += RESEND_US;
-        node_plan_step(&NP, NULL, t, &out);
+        plan_step(&NP, NULL, t, &out);
         assert_true(out.resend);
     }
-    node_plan_step(&NP, NULL, t0 + TIMEOUT_US, &out);
+    plan_step(&NP, NULL, t0 + TIMEOUT_US, &out);
     assert_int_equal(out.event, NODE_EV_PLANT_LOST);
     assert_true(node_plan_is_done(&NP));
     assert_int_equal(node_plan_exit_code(&NP), NODE_EXIT_PLANT_LOST);
     /* safe command (hold at the last reported position = the start), STOP(4), result, status */
     assert_int_equal(out.n_msgs, 4);
-    assert_int_equal(out.msgs[0].kind, NODE_PLAN_MSG_CMD);
-    assert_int_equal(out.msgs[0].u.cmd.status, NODE_PLAN_CMD_SAFE_PLANT_LOST);
-    assert_true(out.msgs[0].u.cmd.next[0] == 4.0 && out.msgs[0].u.cmd.next[1] == 4.0);
+    assert_int_equal(out.msgs[0].kind, NODE_MSG_PLAN_CMD);
+    assert_int_equal(out.msgs[0].u.plan_cmd.status, NODE_PLAN_CMD_SAFE_PLANT_LOST);
+    assert_true(out.msgs[0].u.plan_cmd.next[0] == 4.0 && out.msgs[0].u.plan_cmd.next[1] == 4.0);
     assert_int_equal(out.msgs[1].u.run.kind, NODE_RUN_STOP);
     assert_int_equal(out.msgs[1].u.run.code, NODE_EXIT_PLANT_LOST);
-    assert_int_equal(out.msgs[2].kind, NODE_PLAN_MSG_RESULT);
-    assert_int_equal(out.msgs[2].u.result.exit_code, NODE_EXIT_PLANT_LOST);
-    assert_false(out.msgs[2].u.result.finished);
-    assert_int_equal(out.msgs[2].u.result.metrics.n_points, 1); /* the start */
-    assert_int_equal(out.msgs[3].kind, NODE_PLAN_MSG_STATUS);
-    assert_int_equal(NP.counters.timeouts, 1);
-    assert_true(NP.counters.resends >= 20);
+    assert_int_equal(out.msgs[2].kind, NODE_MSG_PLAN_RESULT);
+    assert_int_equal(out.msgs[2].u.plan_result.exit_code, NODE_EXIT_PLANT_LOST);
+    assert_false(out.msgs[2].u.plan_result.finished);
+    assert_int_equal(out.msgs[2].u.plan_result.metrics.n_points, 1); /* the start */
+    assert_int_equal(out.msgs[3].kind, NODE_MSG_STATUS);
+    assert_int_equal(NP.s.counters.timeouts, 1);
+    assert_true(NP.s.counters.resends >= 20);
     assert_int_equal(node_plan_deadline_us(&NP), INT64_MAX);
 }
 
@@ -474,31 +493,31 @@ static void test_late_answer_below_timeout_changes_nothing(void **st)
     world_load(&W, "I");
     node_plan_config_t c = config_of(&W.s, APF_EXP_VT, 1u);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
-    node_plan_output_t out;
-    node_plan_in_t begin = { .kind = NODE_PLAN_MSG_BEGIN };
+    node_output_t out;
+    plan_in_t begin = { .kind = NODE_MSG_BEGIN };
     int64_t now = 0;
-    node_plan_step(&NP, &begin, now, &out);
+    plan_step(&NP, &begin, now, &out);
     static direct_t got;
     got.n = 0;
     uint32_t k = 0;
     while (!node_plan_is_done(&NP)) {
-        const node_plan_msg_t req = *request_of(&out);
-        if (req.kind == NODE_PLAN_MSG_CMD && req.u.cmd.status == NODE_PLAN_CMD_MOVING)
-            memcpy(got.pts[got.n++], req.u.cmd.next, sizeof got.pts[0]);
+        const node_msg_t req = *request_of(&out);
+        if (req.kind == NODE_MSG_PLAN_CMD && req.u.plan_cmd.status == NODE_PLAN_CMD_MOVING)
+            memcpy(got.pts[got.n++], req.u.plan_cmd.next, sizeof got.pts[0]);
         if (++k % 7 == 0) { /* every 7th answer late: re-sends, then the plant answers twice */
             for (int r = 0; r < 3; r++) {
                 now += RESEND_US;
-                node_plan_step(&NP, NULL, now, &out);
+                plan_step(&NP, NULL, now, &out);
                 assert_true(out.resend);
             }
-            const node_plan_in_t *a = world_answer(&W, &req, c.config_hash);
-            node_plan_step(&NP, a, ++now, &out);
-            const node_plan_output_t keep = out;
-            node_plan_step(&NP, a, ++now, &out); /* the duplicate answer: ignored */
+            const plan_in_t *a = world_answer(&W, &req, c.config_hash);
+            plan_step(&NP, a, ++now, &out);
+            const node_output_t keep = out;
+            plan_step(&NP, a, ++now, &out); /* the duplicate answer: ignored */
             assert_int_equal(out.n_msgs, 0);
             out = keep;
         } else {
-            node_plan_step(&NP, world_answer(&W, &req, c.config_hash), ++now, &out);
+            plan_step(&NP, world_answer(&W, &req, c.config_hash), ++now, &out);
         }
     }
     run_direct(&W.s, APF_EXP_VT, &D);
@@ -507,8 +526,8 @@ static void test_late_answer_below_timeout_changes_nothing(void **st)
     assert_memory_equal(got.pts, D.pts, D.n * sizeof D.pts[0]);
     node_plan_get_result(&NP, &R);
     assert_memory_equal(&R.metrics.length, &D.pm.length, sizeof D.pm.length);
-    assert_true(NP.counters.duplicates > 0u && NP.counters.resends > 0u);
-    assert_int_equal(NP.counters.timeouts, 0);
+    assert_true(NP.s.counters.duplicates > 0u && NP.s.counters.resends > 0u);
+    assert_int_equal(NP.s.counters.timeouts, 0);
 }
 
 static void test_mismatch_stops_with_six(void **st)
@@ -517,21 +536,21 @@ static void test_mismatch_stops_with_six(void **st)
     world_load(&W, "concave");
     node_plan_config_t c = config_of(&W.s, APF_EXP_VT, 1u);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
-    node_plan_output_t out;
-    node_plan_in_t begin = { .kind = NODE_PLAN_MSG_BEGIN };
-    node_plan_step(&NP, &begin, 0, &out);
+    node_output_t out;
+    plan_in_t begin = { .kind = NODE_MSG_BEGIN };
+    plan_step(&NP, &begin, 0, &out);
     ack(&IN, out.msgs[0].u.run.seq, 0xdeadu, NODE_ACK_MISMATCH);
-    node_plan_step(&NP, &IN, 10, &out);
+    plan_step(&NP, &IN, 10, &out);
     assert_int_equal(out.event, NODE_EV_MISMATCH);
-    assert_int_equal(NP.peer_hash, 0xdeadu);
-    const node_plan_msg_t *stop = request_of(&out);
+    assert_int_equal(NP.s.peer_hash, 0xdeadu);
+    const node_msg_t *stop = request_of(&out);
     assert_int_equal(stop->u.run.kind, NODE_RUN_STOP);
     assert_int_equal(stop->u.run.code, NODE_EXIT_MISMATCH);
     ack(&IN, stop->u.run.seq, 0xdeadu, NODE_ACK_MISMATCH);
-    node_plan_step(&NP, &IN, 20, &out);
+    plan_step(&NP, &IN, 20, &out);
     assert_int_equal(out.event, NODE_EV_DONE);
     assert_int_equal(node_plan_exit_code(&NP), NODE_EXIT_MISMATCH);
-    assert_non_null(find(&out, NODE_PLAN_MSG_RESULT));
+    assert_non_null(find(&out, NODE_MSG_PLAN_RESULT));
     assert_int_equal(W.moves, 0);
 }
 
@@ -541,26 +560,26 @@ static void test_too_many_sources_is_a_planner_error(void **st)
     world_load(&W, "concave");
     node_plan_config_t c = config_of(&W.s, APF_EXP_VT, 1u);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
-    node_plan_output_t out;
+    node_output_t out;
     start_to_first_command(&NP, &W, &out);
     W.extra_sources = (int)APF_SOURCE_CAPACITY + 1; /* the next state reports > capacity */
-    node_plan_step(&NP, world_answer(&W, request_of(&out), c.config_hash), 30, &out);
-    assert_int_equal(out.event, NODE_EV_TRACKER_ERROR);
+    plan_step(&NP, world_answer(&W, request_of(&out), c.config_hash), 30, &out);
+    assert_int_equal(out.event, NODE_EV_PLANNER_ERROR);
     assert_int_equal(NP.planner_error, NAVCTL_E_CAPACITY);
-    const node_plan_msg_t safe = *request_of(&out);
-    assert_int_equal(safe.u.cmd.status, NODE_PLAN_CMD_SAFE_ERROR);
-    assert_memory_equal(safe.u.cmd.next, W.X, sizeof W.X); /* hold where the robot is */
+    const node_msg_t safe = *request_of(&out);
+    assert_int_equal(safe.u.plan_cmd.status, NODE_PLAN_CMD_SAFE_ERROR);
+    assert_memory_equal(safe.u.plan_cmd.next, W.X, sizeof W.X); /* hold where the robot is */
     const uint32_t moves = W.moves;
-    node_plan_step(&NP, world_answer(&W, &safe, c.config_hash), 40, &out);
+    plan_step(&NP, world_answer(&W, &safe, c.config_hash), 40, &out);
     assert_int_equal(W.moves, moves);
-    const node_plan_msg_t *stop = request_of(&out);
+    const node_msg_t *stop = request_of(&out);
     assert_int_equal(stop->u.run.code, NODE_EXIT_USAGE);
-    node_plan_step(&NP, world_answer(&W, stop, c.config_hash), 50, &out);
+    plan_step(&NP, world_answer(&W, stop, c.config_hash), 50, &out);
     assert_int_equal(node_plan_exit_code(&NP), NODE_EXIT_USAGE);
-    const node_plan_msg_t *r = find(&out, NODE_PLAN_MSG_RESULT);
+    const node_msg_t *r = find(&out, NODE_MSG_PLAN_RESULT);
     assert_non_null(r);
-    assert_int_equal(r->u.result.planner_error, NAVCTL_E_CAPACITY);
-    assert_false(r->u.result.finished);
+    assert_int_equal(r->u.plan_result.planner_error, NAVCTL_E_CAPACITY);
+    assert_false(r->u.plan_result.finished);
 }
 
 static void test_collision_is_counted(void **st)
@@ -569,15 +588,15 @@ static void test_collision_is_counted(void **st)
     world_load(&W, "concave");
     node_plan_config_t c = config_of(&W.s, APF_GNRON, 1u);
     assert_int_equal(node_plan_configure(&NP, &c), NAVCTL_OK);
-    node_plan_output_t out;
+    node_output_t out;
     start_to_first_command(&NP, &W, &out);
-    const node_plan_msg_t cmd = *request_of(&out);
-    const node_plan_in_t *a = world_answer(&W, &cmd, c.config_hash);
+    const node_msg_t cmd = *request_of(&out);
+    const plan_in_t *a = world_answer(&W, &cmd, c.config_hash);
     IN = *a;
     IN.u.state.collision = true;
     IN.u.state.clearance = -0.25;
-    node_plan_step(&NP, &IN, 30, &out);
-    assert_int_equal(request_of(&out)->u.cmd.j, 2); /* the plan goes on */
+    plan_step(&NP, &IN, 30, &out);
+    assert_int_equal(request_of(&out)->u.plan_cmd.j, 2); /* the plan goes on */
     node_plan_get_result(&NP, &R);
     assert_int_equal(R.collisions, 1);
     assert_int_equal(R.first_collision_j, 1);

@@ -58,19 +58,19 @@ const char *can_plan_frames_name(uint32_t id)
     }
 }
 
-uint32_t can_plan_frames_count(const node_plan_msg_t *m)
+uint32_t can_plan_frames_count(const node_msg_t *m)
 {
     if (m == NULL) {
         return 0u;
     }
     switch (m->kind) {
-    case NODE_PLAN_MSG_RUN:
-    case NODE_PLAN_MSG_STATUS:
+    case NODE_MSG_RUN:
+    case NODE_MSG_STATUS:
         return 1u;
-    case NODE_PLAN_MSG_CMD:
-        return m->u.cmd.vt_active ? 2u : 1u;
-    case NODE_PLAN_MSG_RESULT:
-        return 2u + (n_vt_stored(&m->u.result) + CAN_PLAN_VT_STEPS_PER_FRAME - 1u) /
+    case NODE_MSG_PLAN_CMD:
+        return m->u.plan_cmd.vt_active ? 2u : 1u;
+    case NODE_MSG_PLAN_RESULT:
+        return 2u + (n_vt_stored(&m->u.plan_result) + CAN_PLAN_VT_STEPS_PER_FRAME - 1u) /
                         CAN_PLAN_VT_STEPS_PER_FRAME;
     default:
         return 0u;
@@ -177,7 +177,7 @@ static int encode_vt_steps(const node_plan_result_t *r, uint32_t index, uint8_t 
     return navctl_can_plan_vt_steps_pack(buf, &f, CAN_FRAME_PAYLOAD);
 }
 
-can_frames_status_t can_plan_frames_encode(const node_plan_msg_t *m, uint32_t index,
+can_frames_status_t can_plan_frames_encode(const node_msg_t *m, uint32_t index,
                                            uint32_t *id, uint8_t *buf)
 {
     if (m == NULL || id == NULL || buf == NULL) {
@@ -186,9 +186,9 @@ can_frames_status_t can_plan_frames_encode(const node_plan_msg_t *m, uint32_t in
     if (index >= can_plan_frames_count(m)) {
         return CAN_FRAMES_E_KIND;
     }
-    if (m->kind == NODE_PLAN_MSG_RUN || m->kind == NODE_PLAN_MSG_STATUS) {
+    if (m->kind == NODE_MSG_RUN || m->kind == NODE_MSG_STATUS) {
         node_msg_t t;
-        if (m->kind == NODE_PLAN_MSG_RUN) {
+        if (m->kind == NODE_MSG_RUN) {
             t.kind = NODE_MSG_RUN;
             t.u.run = m->u.run;
         } else {
@@ -200,19 +200,19 @@ can_frames_status_t can_plan_frames_encode(const node_plan_msg_t *m, uint32_t in
     uint8_t tmp[CAN_FRAME_PAYLOAD];
     uint32_t fid;
     int n;
-    if (m->kind == NODE_PLAN_MSG_CMD) {
+    if (m->kind == NODE_MSG_PLAN_CMD) {
         fid = index == 0u ? CAN_ID_PLAN_CMD : CAN_ID_PLAN_VT;
-        n = index == 0u ? encode_cmd(&m->u.cmd, tmp) : encode_vt(&m->u.cmd, tmp);
-    } else { /* NODE_PLAN_MSG_RESULT (can_plan_frames_count is 0 for the other kinds) */
+        n = index == 0u ? encode_cmd(&m->u.plan_cmd, tmp) : encode_vt(&m->u.plan_cmd, tmp);
+    } else { /* NODE_MSG_PLAN_RESULT (can_plan_frames_count is 0 for the other kinds) */
         if (index == 0u) {
             fid = CAN_ID_PLAN_RESULT;
-            n = encode_result(&m->u.result, tmp);
+            n = encode_result(&m->u.plan_result, tmp);
         } else if (index == 1u) {
             fid = CAN_ID_PLAN_RESULT_COUNTS;
-            n = encode_counts(&m->u.result, tmp);
+            n = encode_counts(&m->u.plan_result, tmp);
         } else {
             fid = CAN_ID_PLAN_VT_STEPS;
-            n = encode_vt_steps(&m->u.result, index - 2u, tmp);
+            n = encode_vt_steps(&m->u.plan_result, index - 2u, tmp);
         }
     }
     if (n != (int)CAN_FRAME_PAYLOAD) {
@@ -305,7 +305,8 @@ void can_plan_rx_reset(can_plan_rx_t *rx)
     if (rx == NULL) {
         return;
     }
-    rx->in.kind = NODE_PLAN_MSG_NONE;
+    rx->in.kind = NODE_MSG_NONE;
+    rx->in.u.plan_state = &rx->state;
     rx->active = false;
     rx->seq = 0u;
     rx->expected = 0u;
@@ -321,10 +322,10 @@ static can_frames_status_t rx_run(can_plan_rx_t *rx, uint32_t id, const uint8_t 
     const can_frames_status_t s = can_frames_decode(id, buf, len, &t);
     *done = true;
     if (s != CAN_FRAMES_OK || t.kind != NODE_MSG_RUN) {
-        rx->in.kind = NODE_PLAN_MSG_MALFORMED;
+        rx->in.kind = NODE_MSG_MALFORMED;
         return s != CAN_FRAMES_OK ? s : CAN_FRAMES_E_VALUE;
     }
-    rx->in.kind = NODE_PLAN_MSG_RUN;
+    rx->in.kind = NODE_MSG_RUN;
     rx->in.u.run = t.u.run;
     return CAN_FRAMES_OK;
 }
@@ -338,7 +339,7 @@ static can_frames_status_t rx_state(can_plan_rx_t *rx, const uint8_t *buf, size_
     if ((f.dim != 2u && f.dim != 3u) || f.collision > 1u) {
         return CAN_FRAMES_E_VALUE;
     }
-    node_plan_state_t *st = &rx->in.u.state;
+    node_plan_state_t *st = &rx->state;
     st->seq = f.seq;
     st->t_us = f.t_us;
     st->j = f.j;
@@ -355,7 +356,8 @@ static can_frames_status_t rx_state(can_plan_rx_t *rx, const uint8_t *buf, size_
     rx->got = 0u;
     memset(rx->have, 0, sizeof rx->have);
     rx->active = rx->expected > 0u;
-    rx->in.kind = rx->active ? NODE_PLAN_MSG_NONE : NODE_PLAN_MSG_STATE;
+    rx->in.kind = rx->active ? NODE_MSG_NONE : NODE_MSG_PLAN_STATE;
+    rx->in.u.plan_state = &rx->state;
     *done = !rx->active;
     return CAN_FRAMES_OK;
 }
@@ -377,7 +379,7 @@ static can_frames_status_t rx_sources(can_plan_rx_t *rx, const uint8_t *buf, siz
         return CAN_FRAMES_OK;
     }
     const uint32_t first = k * CAN_PLAN_SOURCES_PER_FRAME;
-    const uint32_t want = carried_sources(rx->in.u.state.n_sources) - first;
+    const uint32_t want = carried_sources(rx->state.n_sources) - first;
     if ((uint32_t)f.count != (want >= 2u ? 2u : 1u)) {
         return CAN_FRAMES_E_VALUE;
     }
@@ -386,7 +388,7 @@ static can_frames_status_t rx_sources(can_plan_rx_t *rx, const uint8_t *buf, siz
         return CAN_FRAMES_OK; /* this part is already there */
     }
     rx->have[k / 8u] = (uint8_t)(rx->have[k / 8u] | bit);
-    navctl_real_t (*src)[3] = rx->in.u.state.sources;
+    navctl_real_t (*src)[3] = rx->state.sources;
     src[first][0] = (navctl_real_t)f.s0_x;
     src[first][1] = (navctl_real_t)f.s0_y;
     src[first][2] = (navctl_real_t)f.s0_z;
@@ -398,7 +400,8 @@ static can_frames_status_t rx_sources(can_plan_rx_t *rx, const uint8_t *buf, siz
     rx->got += 1u;
     if (rx->got == rx->expected) {
         rx->active = false;
-        rx->in.kind = NODE_PLAN_MSG_STATE;
+        rx->in.kind = NODE_MSG_PLAN_STATE;
+        rx->in.u.plan_state = &rx->state;
         *done = true;
     }
     return CAN_FRAMES_OK;
@@ -435,7 +438,7 @@ can_frames_status_t can_plan_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8
         if (id == CAN_ID_PLAN_STATE) {
             rx->active = false;
         }
-        rx->in.kind = NODE_PLAN_MSG_MALFORMED;
+        rx->in.kind = NODE_MSG_MALFORMED;
         *done = true;
     }
     return s;

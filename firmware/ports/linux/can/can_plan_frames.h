@@ -18,7 +18,7 @@
 #include <stdint.h>
 
 #include "can_frames.h"
-#include "node_plan.h"
+#include "transport.h"
 
 #define CAN_ID_PLAN_CMD 0x102u           /* Node -> Plant: next position */
 #define CAN_ID_PLAN_STATE 0x103u         /* Plant -> Node: position, clearances, n_sources */
@@ -37,7 +37,9 @@
 
 /* The state assembler of the node side: caller-owned (about 6.5 kB: it holds a whole state). */
 typedef struct {
-    node_plan_in_t in;      /* the input being assembled; complete when can_plan_rx_feed says so */
+    node_msg_t in;          /* the input; complete when can_plan_rx_feed says so (a state:
+                               in.u.plan_state points to state below) */
+    node_plan_state_t state; /* the state being assembled */
     bool active;            /* a PlanState arrived and sources are missing */
     uint32_t seq;           /* its seq */
     uint32_t expected;      /* PlanSources frames it needs */
@@ -51,11 +53,11 @@ const char *can_plan_frames_name(uint32_t id);
 
 /* Frames the node's output m takes (RUN, STATUS: 1; CMD: 1, 2 with a virtual target; RESULT:
  * 2 + ceil(min(n_vt_stored, PM_VT_CAPACITY) / 13)); 0 for kinds that have no wire form. */
-uint32_t can_plan_frames_count(const node_plan_msg_t *m);
+uint32_t can_plan_frames_count(const node_msg_t *m);
 
 /* Encodes frame `index` (0 .. can_plan_frames_count(m) - 1) of the node's output m into *id and
  * buf (CAN_FRAME_PAYLOAD bytes, CRC filled). CAN_FRAMES_E_KIND past the last frame. */
-can_frames_status_t can_plan_frames_encode(const node_plan_msg_t *m, uint32_t index,
+can_frames_status_t can_plan_frames_encode(const node_msg_t *m, uint32_t index,
                                            uint32_t *id, uint8_t *buf);
 
 /* Frames a plant's state s takes: 1 + ceil(min(n_sources, APF_SOURCE_CAPACITY) / 2). */
@@ -73,7 +75,7 @@ void can_plan_rx_reset(can_plan_rx_t *rx);
  * *done = true and rx->in holding a complete input (a RunPlant answer, or a state whose
  * PlanSources have all arrived), or *done = false when a fragment was taken (or dropped as
  * stray). On a failed check (length, CRC, field range) the error is returned, *done = true and
- * rx->in.kind = NODE_PLAN_MSG_MALFORMED; the state being assembled is kept (a re-sent answer
+ * rx->in.kind = NODE_MSG_MALFORMED; the state being assembled is kept (a re-sent answer
  * completes it). CAN_FRAMES_E_ID for IDs the planner node does not receive (*done = false). */
 can_frames_status_t can_plan_rx_feed(can_plan_rx_t *rx, uint32_t id, const uint8_t *buf,
                                      size_t len, bool *done);

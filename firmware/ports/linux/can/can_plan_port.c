@@ -1,4 +1,4 @@
-/* can_plan_port.c - node_plan_transport_t over SocketCAN (see can_plan_port.h). */
+/* can_plan_port.c - the planner mode's node_transport_t over SocketCAN (see can_plan_port.h). */
 #include "can_plan_port.h"
 
 #include <stdbool.h>
@@ -15,7 +15,7 @@ void can_plan_port_init(can_plan_port_t *pp, can_port_t *port)
     can_plan_rx_reset(&pp->rx);
 }
 
-int can_plan_port_send(can_plan_port_t *pp, const node_plan_msg_t *m)
+int can_plan_port_send(can_plan_port_t *pp, const node_msg_t *m)
 {
     if (pp == NULL || pp->port == NULL || m == NULL) {
         return -1;
@@ -38,12 +38,12 @@ int can_plan_port_send(can_plan_port_t *pp, const node_plan_msg_t *m)
     return 0;
 }
 
-int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, const node_plan_in_t **in)
+int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, node_msg_t *in)
 {
     if (pp == NULL || pp->port == NULL || in == NULL) {
         return -1;
     }
-    *in = NULL;
+    in->kind = NODE_MSG_NONE;
     can_port_t *p = pp->port;
     for (;;) {
         uint32_t id = 0u;
@@ -74,18 +74,18 @@ int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, const node_plan
         }
         if (done) {
             p->stats.rx_inputs += 1u;
-            *in = &pp->rx.in;
+            *in = pp->rx.in;
             return 1;
         }
     }
 }
 
-static int tp_send(void *ctx, const node_plan_msg_t *m)
+static int tp_send(void *ctx, const node_msg_t *m)
 {
     return can_plan_port_send((can_plan_port_t *)ctx, m);
 }
 
-static int tp_wait(void *ctx, int64_t deadline_us, const node_plan_in_t **in)
+static int tp_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
 {
     return can_plan_port_wait((can_plan_port_t *)ctx, deadline_us, in);
 }
@@ -96,7 +96,7 @@ static int64_t tp_now(void *ctx)
     return can_port_now_us();
 }
 
-void can_plan_port_transport(can_plan_port_t *pp, node_plan_transport_t *tp)
+void can_plan_port_transport(can_plan_port_t *pp, node_transport_t *tp)
 {
     if (tp == NULL) {
         return;

@@ -1,6 +1,6 @@
 /*
- * can_plan_port.h - the SocketCAN port for the planner mode: node_plan_transport_t of
- * firmware/loop/node_plan.h over an open can_port_t (can_port.h), with the multi-frame
+ * can_plan_port.h - the SocketCAN port for the planner mode: the node_transport_t of
+ * firmware/loop/transport.h over an open can_port_t (can_port.h), with the multi-frame
  * messages of can_plan_frames.h. The node receives RunPlant, PlanState and PlanSources; any
  * other frame of the navctl block is counted as unknown (can_port_stats_t.unknown_id), bad
  * frames as crc_errors / malformed and handed to the loop as MALFORMED. No heap: the state
@@ -13,7 +13,7 @@
 
 #include "can_plan_frames.h"
 #include "can_port.h"
-#include "node_plan.h"
+#include "transport.h"
 
 typedef struct {
     can_port_t *port;  /* opened with CAN_ROLE_NODE */
@@ -24,13 +24,14 @@ typedef struct {
 void can_plan_port_init(can_plan_port_t *pp, can_port_t *port);
 
 /* Sends every frame of m (can_plan_frames_encode). 0, or -1 on a transport or encoding error. */
-int can_plan_port_send(can_plan_port_t *pp, const node_plan_msg_t *m);
+int can_plan_port_send(can_plan_port_t *pp, const node_msg_t *m);
 
-/* Waits until deadline_us for one complete input: 1 and *in set (valid until the next call),
- * 0 at the deadline (*in = NULL), -1 on a transport error or after SIGINT/SIGTERM. */
-int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, const node_plan_in_t **in);
+/* Waits until deadline_us for one complete input: 1 and *in filled (a state points into pp,
+ * valid until the next call), 0 at the deadline (in->kind = NODE_MSG_NONE), -1 on a transport
+ * error or after SIGINT/SIGTERM. */
+int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, node_msg_t *in);
 
 /* Fills *tp with functions over pp. */
-void can_plan_port_transport(can_plan_port_t *pp, node_plan_transport_t *tp);
+void can_plan_port_transport(can_plan_port_t *pp, node_transport_t *tp);
 
 #endif /* NAVCTL_CAN_PLAN_PORT_H */

@@ -306,12 +306,12 @@ int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *
     return code;
 }
 
-int node_lcm_finish(const node_cli_t *o, int code, const char *stopped, bool unreached_ok,
-                    uint32_t *rx_dropped)
+int node_lcm_finish(lcm_port_t *lcm, const node_cli_t *o, int code, const char *stopped,
+                    bool unreached_ok, uint32_t *rx_dropped)
 {
     if (lcm_port_interrupted()) fprintf(stderr, "navctl-node: interrupted; %s\n", stopped);
-    *rx_dropped = lcm_port_stats().rx_dropped;
-    if (!lcm_port_close()) {
+    *rx_dropped = lcm_port_stats(lcm).rx_dropped;
+    if (!lcm_port_close(lcm)) {
         fprintf(stderr, "navctl-node: the event log %s is incomplete\n", o->log_path);
         code = log_incomplete(code, unreached_ok);
     }

@@ -14,6 +14,7 @@
 
 #include "apf.h"
 #include "can_port.h"
+#include "lcm_port.h"
 #include "mfac.h"
 #include "navctl.h"
 #include "node.h"
@@ -101,8 +102,8 @@ int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *
                     bool unreached_ok, const uint32_t *stray, uint32_t *rx_dropped);
 
 /* As node_can_finish after a run over LCM (lcm_port; no summary line). */
-int node_lcm_finish(const node_cli_t *o, int code, const char *stopped, bool unreached_ok,
-                    uint32_t *rx_dropped);
+int node_lcm_finish(lcm_port_t *lcm, const node_cli_t *o, int code, const char *stopped,
+                    bool unreached_ok, uint32_t *rx_dropped);
 
 /* The summary line of the loop's counters and the port's dropped inputs. */
 void node_print_counters(const node_counters_t *c, uint32_t rx_dropped);

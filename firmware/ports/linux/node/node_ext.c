@@ -123,12 +123,12 @@ int node_ext_prepare(node_ext_t *x, node_t *nd)
     return 0;
 }
 
-void node_ext_transport(node_ext_t *x, node_transport_t *tp, rt_pump_fn pump)
+void node_ext_transport(node_ext_t *x, node_transport_t *tp, rt_pump_fn pump, void *pump_ctx)
 {
     if (x->rt.period_us <= 0) return;
     rt_setup(PROG, &x->rt, &x->rt_stats);
     const node_transport_t inner = *tp;
-    rt_wrap(&x->rt_state, &x->rt, &inner, pump, NULL, &x->rt_stats, tp);
+    rt_wrap(&x->rt_state, &x->rt, &inner, pump, pump_ctx, &x->rt_stats, tp);
 }
 
 int node_ext_finish(node_ext_t *x, const node_t *nd, int code)

@@ -38,7 +38,7 @@ int node_ext_prepare(node_ext_t *x, node_t *nd);
 
 /* After the port is open: in real-time mode applies mlockall / SCHED_FIFO / affinity and
  * replaces *tp by the real-time transport wrapping it (pump: the port's input pump). */
-void node_ext_transport(node_ext_t *x, node_transport_t *tp, rt_pump_fn pump);
+void node_ext_transport(node_ext_t *x, node_transport_t *tp, rt_pump_fn pump, void *pump_ctx);
 
 /* After node_run: prints (and writes) the real-time report, saves --save-state when the run
  * was done. Returns the exit code: code, or NODE_EXIT_TRANSPORT if a file could not be written. */

@@ -88,11 +88,11 @@ static void on_event(void *ctx, const node_t *nd, node_event_t ev)
         fprintf(stderr, "navctl-node: configuration mismatch: node hash %016" PRIx64 ", plant hash "
                 "%016" PRIx64 "; the node hashed \"%s\". Node and plant must be started with the "
                 "same K, iterations and experiment id. Stopping.\n",
-                nd->cfg.config_hash, nd->peer_hash, o->config_text);
+                nd->cfg.config_hash, nd->s.peer_hash, o->config_text);
         break;
     case NODE_EV_PLANT_LOST:
         fprintf(stderr, "navctl-node: plant lost: no answer to request %" PRIu32 " within %" PRId64
-                " ms (iteration %u step %u); safe command u = 0 sent\n", nd->seq - 2u,
+                " ms (iteration %u step %u); safe command u = 0 sent\n", nd->s.seq - 2u,
                 nd->cfg.timeout_us / 1000, nd->iteration, nd->k);
         break;
     case NODE_EV_STOP_UNACKED:
@@ -199,14 +199,12 @@ int main(int argc, char **argv)
         code = node_run(&g_node, &tp, on_event, &o);
         code = node_can_finish(&g_can, &o.cli, code, "safe command u = 0 sent", false, NULL, &rx_dropped);
     } else {
-        if (!lcm_port_open("navctl-node", o.cli.url, o.cli.log_path)) {
-            lcm_port_close();
-            return NODE_EXIT_TRANSPORT;
-        }
-        lcm_port_transport(&tp);
-        node_ext_transport(&g_ext, &tp, lcm_port_pump_now); /* real-time mode wraps it */
+        lcm_port_t *lcm = lcm_port_open("navctl-node", o.cli.url, o.cli.log_path, LCM_PORT_TRACK);
+        if (lcm == NULL) return NODE_EXIT_TRANSPORT;
+        lcm_port_transport(lcm, &tp);
+        node_ext_transport(&g_ext, &tp, lcm_port_pump_now, lcm); /* real-time mode wraps it */
         code = node_run(&g_node, &tp, on_event, &o);
-        code = node_lcm_finish(&o.cli, code, "safe command u = 0 sent", false, &rx_dropped);
+        code = node_lcm_finish(lcm, &o.cli, code, "safe command u = 0 sent", false, &rx_dropped);
     }
     code = node_ext_finish(&g_ext, &g_node, code); /* real-time report, --save-state */
 
@@ -214,6 +212,6 @@ int main(int argc, char **argv)
            PRIx64 "\n", status_word(code), law_name(&g_node), (double)cfg.tracker.alpha,
            g_node.iterations_done, g_node.iterations_done > 0u ? (double)g_node.last_mse : 0.0,
            cfg.config_hash);
-    node_print_counters(&g_node.counters, rx_dropped);
+    node_print_counters(&g_node.s.counters, rx_dropped);
     return code;
 }

@@ -108,23 +108,23 @@ static void on_event(void *ctx, const node_nav_t *nn, node_event_t ev)
                    (double)nn->last_lap.max_abs_e[0], (double)nn->last_lap.max_abs_e[1],
                    (double)nn->last_lap.min_clearance);
         break;
-    case NODE_EV_DIVERGED:
+    case NODE_EV_SAFETY_STOP:
         fprintf(stderr, "navctl-node: safety stop at lap %" PRIu32 " step %" PRIu32 ": clearance %g "
                 "(margin %g)%s; the robot was stopped\n", nn->lap, nn->k,
                 (double)nn->last_lap.min_clearance, (double)nn->cfg.clearance_margin,
                 nn->last_lap.status == NODE_NAV_LAP_COLLISION ? ", COLLISION" : "");
         break;
+    case NODE_EV_PLANNER_ERROR:
+        fprintf(stderr, "navctl-node: planner error: %s\n", navctl_status_str(nn->planner.planner_error));
+        break;
     case NODE_EV_TRACKER_ERROR:
-        if (nn->stage == 0)
-            fprintf(stderr, "navctl-node: planner error: %s\n", navctl_status_str(nn->planner.planner_error));
-        else
-            fprintf(stderr, "navctl-node: tracker error at lap %" PRIu32 " step %" PRIu32 ": %s; the "
-                    "robot was stopped\n", nn->lap, nn->k, navctl_status_str(nn->tracker_status));
+        fprintf(stderr, "navctl-node: tracker error at lap %" PRIu32 " step %" PRIu32 ": %s; the "
+                "robot was stopped\n", nn->lap, nn->k, navctl_status_str(nn->tracker_status));
         break;
     case NODE_EV_MISMATCH:
         fprintf(stderr, "navctl-node: configuration mismatch: node hash %016" PRIx64 ", plant hash "
                 "%016" PRIx64 "; the node hashed \"%s\". Stopping.\n", nn->cfg.config_hash,
-                nn->planner.peer_hash, o->config_text);
+                nn->s.peer_hash, o->config_text);
         break;
     case NODE_EV_PLANT_LOST:
         fprintf(stderr, "navctl-node: plant lost (no answer within %" PRId64 " ms); the robot was "
@@ -209,15 +209,13 @@ int node_nav_main(int argc, char **argv)
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)strlen(o.config_text));
     s = node_nav_configure(&g_nav, &cfg);
     if (s != NAVCTL_OK) return node_refused(s);
-    if (!lcm_port_open_nav("navctl-node", o.cli.url, o.cli.log_path)) {
-        (void)lcm_port_close();
-        return NODE_EXIT_TRANSPORT;
-    }
-    node_nav_transport_t tp;
-    lcm_port_nav_transport(&tp);
+    lcm_port_t *lcm = lcm_port_open("navctl-node", o.cli.url, o.cli.log_path, LCM_PORT_NAV);
+    if (lcm == NULL) return NODE_EXIT_TRANSPORT;
+    node_transport_t tp;
+    lcm_port_transport(lcm, &tp);
     uint32_t rx_dropped = 0u;
     int code = node_nav_run(&g_nav, &tp, on_event, &o);
-    code = node_lcm_finish(&o.cli, code, "the robot was stopped", false, &rx_dropped);
+    code = node_lcm_finish(lcm, &o.cli, code, "the robot was stopped", false, &rx_dropped);
     node_status_msg_t st;
     node_nav_get_status(&g_nav, &st);
     printf("status %s law %s laps_done %" PRIu32 " path_points %" PRIu32 " path_length %.17g "

@@ -94,7 +94,7 @@ static void on_event(void *ctx, const node_plan_t *np, node_event_t ev)
             printf("plan over after %" PRIu32 " iterations: %s\n", np->j,
                    np->status == APF_REACHED ? "reached" : np->status == APF_STUCK ? "stuck" : "max_steps");
         break;
-    case NODE_EV_TRACKER_ERROR:
+    case NODE_EV_PLANNER_ERROR:
         fprintf(stderr, "navctl-node: planner error at step %" PRIu32 ": %s; safe command (hold) sent\n",
                 np->j + 1u, navctl_status_str(np->planner_error));
         break;
@@ -102,11 +102,11 @@ static void on_event(void *ctx, const node_plan_t *np, node_event_t ev)
         fprintf(stderr, "navctl-node: configuration mismatch: node hash %016" PRIx64 ", plant hash "
                 "%016" PRIx64 "; the node hashed \"%s\". Node and plant must be started with the "
                 "same dim, start, goal and experiment id. Stopping.\n",
-                np->cfg.config_hash, np->peer_hash, o->config_text);
+                np->cfg.config_hash, np->s.peer_hash, o->config_text);
         break;
     case NODE_EV_PLANT_LOST:
         fprintf(stderr, "navctl-node: plant lost: no answer to request %" PRIu32 " within %" PRId64
-                " ms (step %" PRIu32 "); safe command (hold) sent\n", np->seq - 2u,
+                " ms (step %" PRIu32 "); safe command (hold) sent\n", np->s.seq - 2u,
                 np->cfg.timeout_us / 1000, np->j);
         break;
     case NODE_EV_STOP_UNACKED:
@@ -161,7 +161,7 @@ int node_plan_main(int argc, char **argv)
     s = node_plan_configure(&g_plan, &cfg);
     if (s != NAVCTL_OK) return node_refused(s);
 
-    node_plan_transport_t tp;
+    node_transport_t tp;
     int code;
     uint32_t rx_dropped = 0u;
     if (o.cli.can) {
@@ -172,13 +172,11 @@ int node_plan_main(int argc, char **argv)
         code = node_can_finish(&g_can, &o.cli, code, "safe command (hold) sent", true,
                                &g_can_plan.rx.stray, &rx_dropped);
     } else {
-        if (!lcm_port_open_plan("navctl-node", o.cli.url, o.cli.log_path)) {
-            lcm_port_close();
-            return NODE_EXIT_TRANSPORT;
-        }
-        lcm_port_plan_transport(&tp);
+        lcm_port_t *lcm = lcm_port_open("navctl-node", o.cli.url, o.cli.log_path, LCM_PORT_PLAN);
+        if (lcm == NULL) return NODE_EXIT_TRANSPORT;
+        lcm_port_transport(lcm, &tp);
         code = node_plan_run(&g_plan, &tp, on_event, &o);
-        code = node_lcm_finish(&o.cli, code, "safe command (hold) sent", true, &rx_dropped);
+        code = node_lcm_finish(lcm, &o.cli, code, "safe command (hold) sent", true, &rx_dropped);
     }
 
     node_plan_result_t res;
@@ -188,6 +186,6 @@ int node_plan_main(int argc, char **argv)
            "n_vt %ld collisions %" PRIu32 " hash %016" PRIx64 "\n", status_name(&g_plan, code),
            scenario_method_name(cfg.planner.method), m->iterations, (double)m->length,
            (double)m->min_clear, m->turns, (double)m->Q, m->n_vt, res.collisions, cfg.config_hash);
-    node_print_counters(&g_plan.counters, rx_dropped);
+    node_print_counters(&g_plan.s.counters, rx_dropped);
     return code;
 }
