@@ -58,7 +58,7 @@ static void begin_iteration(node_t *nd, node_output_t *out, int64_t now_us)
 }
 
 /* Diverged (or tracker error): send the safe command for the current step; STOP(3) follows. */
-static void go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
+static void tr_go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
 {
     const node_msg_t m = cmd_msg(nd, nd->s.seq + 1u, NV_R(0.0), NODE_CMD_SAFE_DIVERGED);
     node_session_go_safe(&nd->s, out, &m, NODE_EXIT_DIVERGED, now_us);
@@ -85,7 +85,7 @@ static bool tr_is_answer(const void *task, node_msg_kind_t kind)
 }
 
 /* The ACK of END_ITERATION: the next iteration or STOP(0). */
-static void on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
+static void tr_on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
 {
     if (r->kind != NODE_RUN_ACK || nd->s.request.kind != NODE_MSG_RUN) {
         nd->s.counters.unexpected += 1u;
@@ -111,7 +111,7 @@ static void end_iteration(node_t *nd, navctl_real_t y, int64_t now_us, node_outp
     if (s == NAVCTL_OK) { s = mfac_last_metrics(&nd->tracker, &mse, &mx); }
     if (s != NAVCTL_OK) {
         nd->tracker_status = s;
-        go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
+        tr_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
         return;
     }
     nd->last_mse = mse;
@@ -130,7 +130,7 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
                       int64_t now_us)
 {
     node_t *nd = task;
-    if (in->kind == NODE_MSG_RUN) { on_ack(nd, &in->u.run, now_us, out); return; }
+    if (in->kind == NODE_MSG_RUN) { tr_on_ack(nd, &in->u.run, now_us, out); return; }
     const node_track_state_t *st = &in->u.state;
     if (s->request.kind == NODE_MSG_RUN &&
         !(s->phase == NODE_BEGIN && st->iteration == nd->iteration && st->k == 1u)) {
@@ -148,7 +148,7 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
     node_session_accept(s, st->seq, st->t_us);
     nd->last_y = st->y;
     if (!NV_ISFINITE(st->y) || NV_FABS(st->y) > nd->cfg.diverge_limit) {
-        go_safe(nd, out, NODE_EV_DIVERGED, now_us);
+        tr_go_safe(nd, out, NODE_EV_DIVERGED, now_us);
         return;
     }
     if (st->k > nd->cfg.tracker.K) { end_iteration(nd, st->y, now_us, out); return; }
@@ -156,7 +156,7 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
     const navctl_status_t e = mfac_step(&nd->tracker, st->y, st->yd, &u);
     if (e != NAVCTL_OK) {
         nd->tracker_status = e;
-        go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
+        tr_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
         return;
     }
     const node_msg_t m = cmd_msg(nd, s->seq + 1u, u, NODE_CMD_OK);
@@ -191,11 +191,6 @@ static void tr_status(const void *task, node_status_msg_t *st)
     st->k = nd->k;
 }
 
-static const node_task_ops_t TRACK_OPS = {
-    tr_start, tr_first, tr_is_answer, tr_answer, tr_safe, tr_stop_fields, tr_finish, tr_status,
-    NULL, false
-};
-
 /* ---------------------------------------------------------------- the mode's API */
 
 navctl_status_t node_configure(node_t *nd, const node_config_t *cfg)
@@ -207,7 +202,11 @@ navctl_status_t node_configure(node_t *nd, const node_config_t *cfg)
     if (s != NAVCTL_OK) { return s; }
     nd->cfg = *cfg;
     const node_session_config_t sc = { cfg->config_hash, cfg->seq0, cfg->resend_us, cfg->timeout_us };
-    node_session_init(&nd->s, &sc, &TRACK_OPS, nd);
+    static const node_task_ops_t ops = {
+        tr_start, tr_first, tr_is_answer, tr_answer, tr_safe, tr_stop_fields, tr_finish, tr_status,
+        NULL, false
+    };
+    node_session_init(&nd->s, &sc, &ops, nd);
     nd->iteration = 1u;
     nd->k = 1u;
     nd->last_y = NV_R(0.0);

@@ -126,7 +126,7 @@ static void begin_lap(node_nav_t *nn, node_output_t *out, int64_t now_us)
 
 /* Stops the robot (safe command with status st), reports the lap, then STOP(code) once the
  * safe command is answered. */
-static void go_safe(node_nav_t *nn, node_output_t *out, node_nav_cmd_status_t st,
+static void nv_go_safe(node_nav_t *nn, node_output_t *out, node_nav_cmd_status_t st,
                     node_nav_lap_status_t lap_status, int32_t code, node_event_t ev, int64_t now_us)
 {
     nn->cur.status = lap_status;
@@ -139,7 +139,7 @@ static void go_safe(node_nav_t *nn, node_output_t *out, node_nav_cmd_status_t st
 static void tracker_error(node_nav_t *nn, node_output_t *out, navctl_status_t e, int64_t now_us)
 {
     nn->tracker_status = e;
-    go_safe(nn, out, NODE_NAV_CMD_SAFE_ERROR, NODE_NAV_LAP_ERROR, NODE_EXIT_DIVERGED,
+    nv_go_safe(nn, out, NODE_NAV_CMD_SAFE_ERROR, NODE_NAV_LAP_ERROR, NODE_EXIT_DIVERGED,
             NODE_EV_TRACKER_ERROR, now_us);
 }
 
@@ -177,11 +177,12 @@ static void hand_over(node_nav_t *nn, node_output_t *out, int64_t now_us)
         return;
     }
     (void)rs_path_length(path_of(nn), nn->n_path, &nn->path_length);
+    node_plan_result_in(&nn->planner, &nn->s, &nn->plan_result);
+    nn->plan_result.seq = nn->s.seq + 1u; /* the seq of the request that follows */
+    nn->plan_result.exit_code = NODE_EXIT_DONE;
     node_msg_t r;
     r.kind = NODE_MSG_PLAN_RESULT;
-    node_plan_result_in(&nn->planner, &nn->s, &r.u.plan_result);
-    r.u.plan_result.seq = nn->s.seq + 1u; /* the seq of the request that follows */
-    r.u.plan_result.exit_code = NODE_EXIT_DONE;
+    r.u.plan_result = &nn->plan_result;
     node_session_push(&nn->s, out, &r);
     nn->stage = STAGE_TRACK;
     nn->lap = 1u;
@@ -192,7 +193,7 @@ static void hand_over(node_nav_t *nn, node_output_t *out, int64_t now_us)
 /* ---------------------------------------------------------------- phase 2: tracking */
 
 /* The ACK of END_ITERATION: the next lap or STOP(0). */
-static void on_ack(node_nav_t *nn, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
+static void nv_on_ack(node_nav_t *nn, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
 {
     if (r->kind != NODE_RUN_ACK || nn->s.phase != NODE_ITER_END) {
         nn->s.counters.unexpected += 1u;
@@ -285,12 +286,12 @@ static void on_state(node_nav_t *nn, const node_nav_state_t *st, int64_t now_us,
     }
     if (st->collision) { nn->collisions += 1u; }
     if (st->collision || (!isnan(c) && c < NV_R(0.0))) {
-        go_safe(nn, out, NODE_NAV_CMD_SAFE_SAFETY, NODE_NAV_LAP_COLLISION, NODE_NAV_EXIT_SAFETY,
+        nv_go_safe(nn, out, NODE_NAV_CMD_SAFE_SAFETY, NODE_NAV_LAP_COLLISION, NODE_NAV_EXIT_SAFETY,
                 NODE_EV_SAFETY_STOP, now_us);
         return;
     }
     if (isnan(c) || c < nn->cfg.clearance_margin) {
-        go_safe(nn, out, NODE_NAV_CMD_SAFE_SAFETY, NODE_NAV_LAP_SAFETY, NODE_NAV_EXIT_SAFETY,
+        nv_go_safe(nn, out, NODE_NAV_CMD_SAFE_SAFETY, NODE_NAV_LAP_SAFETY, NODE_NAV_EXIT_SAFETY,
                 NODE_EV_SAFETY_STOP, now_us);
         return;
     }
@@ -335,9 +336,10 @@ static void nv_answer(void *task, node_session_t *s, const node_msg_t *in, node_
         capture_path(nn);
         if (code == NODE_EXIT_DONE) { hand_over(nn, out, now_us); }
         else if (code > 0) { node_session_stop(s, out, code, now_us); }
+        else { /* the plan goes on */ }
         return;
     }
-    if (in->kind == NODE_MSG_RUN) { on_ack(nn, &in->u.run, now_us, out); }
+    if (in->kind == NODE_MSG_RUN) { nv_on_ack(nn, &in->u.run, now_us, out); }
     else if (in->kind == NODE_MSG_NAV_STATE) { on_state(nn, &in->u.nav_state, now_us, out); }
     else { node_session_count_mismatch(s, in->u.plan_state->seq); } /* a planner state now */
 }
@@ -429,11 +431,6 @@ static bool nv_filter(void *task, const node_session_t *s, const node_msg_t *in)
     return false;
 }
 
-static const node_task_ops_t NAV_OPS = {
-    nv_start, nv_first, nv_is_answer, nv_answer, nv_safe, nv_stop_fields, nv_finish, nv_status,
-    nv_filter, true
-};
-
 /* ---------------------------------------------------------------- the mode's API */
 
 navctl_status_t node_nav_configure(node_nav_t *nn, const node_nav_config_t *cfg)
@@ -455,7 +452,11 @@ navctl_status_t node_nav_configure(node_nav_t *nn, const node_nav_config_t *cfg)
     nn->start[1] = cfg->plan.start[1];
     nn->path_length = NV_R(0.0);
     const node_session_config_t sc = { cfg->config_hash, cfg->seq0, cfg->resend_us, cfg->timeout_us };
-    node_session_init(&nn->s, &sc, &NAV_OPS, nn);
+    static const node_task_ops_t ops = {
+        nv_start, nv_first, nv_is_answer, nv_answer, nv_safe, nv_stop_fields, nv_finish, nv_status,
+        nv_filter, true
+    };
+    node_session_init(&nn->s, &sc, &ops, nn);
     nn->lap = 1u;
     nn->k = 1u;
     nn->pos[0] = nn->start[0];

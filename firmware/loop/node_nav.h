@@ -79,6 +79,7 @@ typedef struct {
     navctl_real_t ref_y[NODE_NAV_K_CAPACITY + 1u];
     navctl_real_t start[2];
     navctl_real_t path_length;
+    node_plan_result_t plan_result; /* the plan's result published at the hand-over */
     node_session_t s;             /* the session of both phases */
     uint32_t lap;                 /* current lap n */
     uint32_t k;                   /* k of the state expected next */

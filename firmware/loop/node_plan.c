@@ -65,7 +65,7 @@ static node_msg_t hold_msg(const node_plan_t *np, const node_session_t *s, uint3
 }
 
 /* Planner error: hold the robot (safe command), then STOP(2) once it is answered. */
-static void go_safe(node_plan_t *np, node_session_t *s, node_output_t *out, navctl_status_t err,
+static void pl_go_safe(node_plan_t *np, node_session_t *s, node_output_t *out, navctl_status_t err,
                     int64_t now_us)
 {
     const node_msg_t m = hold_msg(np, s, s->seq + 1u, NODE_PLAN_CMD_SAFE_ERROR);
@@ -108,13 +108,13 @@ static void plan_pass(node_plan_t *np, node_session_t *s, const node_plan_state_
                       int64_t now_us, node_output_t *out)
 {
     if (st->n_sources > APF_SOURCE_CAPACITY) {
-        go_safe(np, s, out, NAVCTL_E_CAPACITY, now_us);
+        pl_go_safe(np, s, out, NAVCTL_E_CAPACITY, now_us);
         return;
     }
     apf_step_out_t o;
     const navctl_status_t e = apf_step(&np->planner, np->X, st->sources, (size_t)st->n_sources, &o);
     if (e != NAVCTL_OK) {
-        go_safe(np, s, out, e, now_us);
+        pl_go_safe(np, s, out, e, now_us);
         return;
     }
     if (o.vt_created) { (void)pm_add_vt(&np->pm, o.j); }
@@ -136,7 +136,7 @@ static void plan_pass(node_plan_t *np, node_session_t *s, const node_plan_state_
     np->status = o.status;
     if (o.status == APF_REACHED) {
         if (pm_add_point(&np->pm, np->cfg.goal, np->goal_clearance) != NAVCTL_OK) {
-            go_safe(np, s, out, NAVCTL_E_NONFINITE, now_us);
+            pl_go_safe(np, s, out, NAVCTL_E_NONFINITE, now_us);
             return;
         }
     }
@@ -181,7 +181,7 @@ int node_plan_answer(node_plan_t *np, node_session_t *s, const node_msg_t *in, n
         np->collisions += 1u;
     }
     if (pm_add_point(&np->pm, np->X, st->clearance) != NAVCTL_OK) {
-        go_safe(np, s, out, NAVCTL_E_NONFINITE, now_us);
+        pl_go_safe(np, s, out, NAVCTL_E_NONFINITE, now_us);
         return -1;
     }
     plan_pass(np, s, st, now_us, out);
@@ -205,7 +205,8 @@ static void pl_safe(const void *task, const node_session_t *s, node_safe_reason_
 static void pl_stop_fields(const void *task, bool abort, node_run_msg_t *stop)
 {
     (void)task;
-    stop->iteration = abort ? 0u : 1u;
+    stop->iteration = 1u;
+    if (abort) { stop->iteration = 0u; }
 }
 
 static void pl_status(const void *task, node_status_msg_t *st)
@@ -218,10 +219,11 @@ static void pl_status(const void *task, node_status_msg_t *st)
 /* Publishes the result and the planner's status. */
 static void pl_finish(void *task, node_session_t *s, node_output_t *out)
 {
-    const node_plan_t *np = task;
+    node_plan_t *np = task;
     node_msg_t m;
     m.kind = NODE_MSG_PLAN_RESULT;
-    node_plan_result_in(np, s, &m.u.plan_result);
+    node_plan_result_in(np, s, &np->result);
+    m.u.plan_result = &np->result;
     node_session_push(s, out, &m);
     m.kind = NODE_MSG_STATUS;
     node_session_base_status(s, &m.u.status);

@@ -59,6 +59,7 @@ typedef struct {
     long first_collision_j;
     apf_t planner;
     pm_t pm;
+    node_plan_result_t result;    /* the result published at the end (the message points here) */
     bool configured;
 } node_plan_t;
 

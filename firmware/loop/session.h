@@ -60,8 +60,9 @@ typedef enum {
                                command (stop) sent, STOP(7) */
 } node_event_t;
 
-/* At most this many messages come out of one step (any mode). */
-#define NODE_MAX_OUT 8u
+/* At most this many messages come out of one step (any mode): the most is a time-out of the
+ * planner (safe command, STOP, result, status). */
+#define NODE_MAX_OUT 4u
 
 typedef struct {
     uint32_t n_msgs;

@@ -220,7 +220,7 @@ typedef enum {
     NODE_MSG_BEGIN,           /* input: the driver begins the run (sends START) */
     NODE_MSG_PLAN_STATE,      /* input: *u.plan_state (port-owned, valid until the next wait) */
     NODE_MSG_PLAN_CMD,        /* node_plan_cmd_t (output) */
-    NODE_MSG_PLAN_RESULT,     /* node_plan_result_t (output) */
+    NODE_MSG_PLAN_RESULT,     /* *u.plan_result (output; points into the node state) */
     NODE_MSG_NAV_STATE,       /* node_nav_state_t (input) */
     NODE_MSG_NAV_CMD,         /* node_nav_cmd_t (output) */
     NODE_MSG_NAV_LAP,         /* node_nav_lap_t (output) */
@@ -236,7 +236,7 @@ typedef struct {
         node_status_msg_t status;
         const node_plan_state_t *plan_state; /* large (APF_SOURCE_CAPACITY sources): by pointer */
         node_plan_cmd_t plan_cmd;
-        node_plan_result_t plan_result;
+        const node_plan_result_t *plan_result; /* into the node state: valid until its next step */
         node_nav_state_t nav_state;
         node_nav_cmd_t nav_cmd;
         node_nav_lap_t nav_lap;

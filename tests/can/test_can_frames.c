@@ -395,11 +395,13 @@ static void test_plan_cmd_and_result_frames(void **state)
     static long steps[PM_VT_CAPACITY];
     for (unsigned i = 0u; i < 20u; ++i) steps[i] = (long)(10u * i + 1u);
     memset(&m, 0, sizeof m);
+    static node_plan_result_t res;
     m.kind = NODE_MSG_PLAN_RESULT;
-    m.u.plan_result.seq = 5u;
-    m.u.plan_result.metrics.n_vt = 20;
-    m.u.plan_result.metrics.n_vt_stored = 20u;
-    m.u.plan_result.vt_steps = steps;
+    m.u.plan_result = &res;
+    res.seq = 5u;
+    res.metrics.n_vt = 20;
+    res.metrics.n_vt_stored = 20u;
+    res.vt_steps = steps;
     assert_int_equal(can_plan_frames_count(&m), 4u); /* result, counts, 13 + 7 steps */
     int32_t st;
     assert_int_equal(can_plan_frames_encode(&m, 3u, &id, buf), CAN_FRAMES_OK);

@@ -212,7 +212,7 @@ static int run_lockstep(node_plan_t *np, world_t *w, direct_t *path)
     }
     const node_msg_t *r = find(&out, NODE_MSG_PLAN_RESULT);
     assert_non_null(r);
-    R = r->u.plan_result;
+    R = *r->u.plan_result;
     memcpy(R_VT, R.vt_steps, sizeof R_VT);
     assert_non_null(find(&out, NODE_MSG_STATUS));
     return node_plan_exit_code(np);
@@ -478,9 +478,9 @@ static void test_resend_then_plant_lost(void **st)
     assert_int_equal(out.msgs[1].u.run.kind, NODE_RUN_STOP);
     assert_int_equal(out.msgs[1].u.run.code, NODE_EXIT_PLANT_LOST);
     assert_int_equal(out.msgs[2].kind, NODE_MSG_PLAN_RESULT);
-    assert_int_equal(out.msgs[2].u.plan_result.exit_code, NODE_EXIT_PLANT_LOST);
-    assert_false(out.msgs[2].u.plan_result.finished);
-    assert_int_equal(out.msgs[2].u.plan_result.metrics.n_points, 1); /* the start */
+    assert_int_equal(out.msgs[2].u.plan_result->exit_code, NODE_EXIT_PLANT_LOST);
+    assert_false(out.msgs[2].u.plan_result->finished);
+    assert_int_equal(out.msgs[2].u.plan_result->metrics.n_points, 1); /* the start */
     assert_int_equal(out.msgs[3].kind, NODE_MSG_STATUS);
     assert_int_equal(NP.s.counters.timeouts, 1);
     assert_true(NP.s.counters.resends >= 20);
@@ -578,8 +578,8 @@ static void test_too_many_sources_is_a_planner_error(void **st)
     assert_int_equal(node_plan_exit_code(&NP), NODE_EXIT_USAGE);
     const node_msg_t *r = find(&out, NODE_MSG_PLAN_RESULT);
     assert_non_null(r);
-    assert_int_equal(r->u.plan_result.planner_error, NAVCTL_E_CAPACITY);
-    assert_false(r->u.plan_result.finished);
+    assert_int_equal(r->u.plan_result->planner_error, NAVCTL_E_CAPACITY);
+    assert_false(r->u.plan_result->finished);
 }
 
 static void test_collision_is_counted(void **st)

@@ -70,7 +70,7 @@ uint32_t can_plan_frames_count(const node_msg_t *m)
     case NODE_MSG_PLAN_CMD:
         return m->u.plan_cmd.vt_active ? 2u : 1u;
     case NODE_MSG_PLAN_RESULT:
-        return 2u + (n_vt_stored(&m->u.plan_result) + CAN_PLAN_VT_STEPS_PER_FRAME - 1u) /
+        return 2u + (n_vt_stored(m->u.plan_result) + CAN_PLAN_VT_STEPS_PER_FRAME - 1u) /
                         CAN_PLAN_VT_STEPS_PER_FRAME;
     default:
         return 0u;
@@ -206,13 +206,13 @@ can_frames_status_t can_plan_frames_encode(const node_msg_t *m, uint32_t index,
     } else { /* NODE_MSG_PLAN_RESULT (can_plan_frames_count is 0 for the other kinds) */
         if (index == 0u) {
             fid = CAN_ID_PLAN_RESULT;
-            n = encode_result(&m->u.plan_result, tmp);
+            n = encode_result(m->u.plan_result, tmp);
         } else if (index == 1u) {
             fid = CAN_ID_PLAN_RESULT_COUNTS;
-            n = encode_counts(&m->u.plan_result, tmp);
+            n = encode_counts(m->u.plan_result, tmp);
         } else {
             fid = CAN_ID_PLAN_VT_STEPS;
-            n = encode_vt_steps(&m->u.plan_result, index - 2u, tmp);
+            n = encode_vt_steps(m->u.plan_result, index - 2u, tmp);
         }
     }
     if (n != (int)CAN_FRAME_PAYLOAD) {

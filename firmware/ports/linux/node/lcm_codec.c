@@ -266,7 +266,7 @@ const char *lcm_codec_encode(const node_msg_t *m, uint8_t *buf, int cap, int *le
         *len = encode_plan_cmd(&m->u.plan_cmd, buf, cap);
         return NAVCTL_CH_PLAN_CMD;
     case NODE_MSG_PLAN_RESULT:
-        *len = encode_result(&m->u.plan_result, buf, cap);
+        *len = encode_result(m->u.plan_result, buf, cap);
         return NAVCTL_CH_PLAN_RESULT;
     case NODE_MSG_NAV_CMD:
         *len = encode_nav_cmd(&m->u.nav_cmd, buf, cap);
