@@ -88,12 +88,12 @@ static bool tr_is_answer(const void *task, node_msg_kind_t kind)
 static void tr_on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
 {
     if (r->kind != NODE_RUN_ACK || nd->s.request.kind != NODE_MSG_RUN) {
-        nd->s.counters.unexpected += 1u;
+        node_session_unexpected(&nd->s);
         return;
     }
     node_session_accept(&nd->s, r->seq, nd->s.t_us);
     if (nd->s.phase != NODE_ITER_END) { /* an ACK of BEGIN_ITERATION: not an answer */
-        nd->s.counters.unexpected += 1u;
+        node_session_unexpected(&nd->s);
     } else if (nd->iteration < nd->cfg.iterations) {
         nd->iteration += 1u;
         begin_iteration(nd, out, now_us);
@@ -134,7 +134,7 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
     const node_track_state_t *st = &in->u.state;
     if (s->request.kind == NODE_MSG_RUN &&
         !(s->phase == NODE_BEGIN && st->iteration == nd->iteration && st->k == 1u)) {
-        s->counters.unexpected += 1u;
+        node_session_unexpected(s);
         return;
     }
     if (s->phase == NODE_SAFE) { /* the answer to the safe command: contents do not matter */
@@ -142,7 +142,7 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
         return;
     }
     if (s->phase == NODE_RUNNING && (st->iteration != nd->iteration || st->k != nd->k)) {
-        s->counters.unexpected += 1u;
+        node_session_unexpected(s);
         return;
     }
     node_session_accept(s, st->seq, st->t_us);

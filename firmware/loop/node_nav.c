@@ -196,7 +196,7 @@ static void hand_over(node_nav_t *nn, node_output_t *out, int64_t now_us)
 static void nv_on_ack(node_nav_t *nn, const node_run_msg_t *r, int64_t now_us, node_output_t *out)
 {
     if (r->kind != NODE_RUN_ACK || nn->s.phase != NODE_ITER_END) {
-        nn->s.counters.unexpected += 1u;
+        node_session_unexpected(&nn->s);
         return;
     }
     node_session_accept(&nn->s, r->seq, nn->s.t_us);
@@ -269,7 +269,7 @@ static void on_state(node_nav_t *nn, const node_nav_state_t *st, int64_t now_us,
     }
     if ((s->phase != NODE_BEGIN && s->phase != NODE_RUNNING) || st->lap != nn->lap ||
         st->k != nn->k) {
-        s->counters.unexpected += 1u;
+        node_session_unexpected(s);
         return;
     }
     node_session_accept(s, st->seq, st->t_us);

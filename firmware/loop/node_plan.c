@@ -144,7 +144,7 @@ static void plan_pass(node_plan_t *np, node_session_t *s, const node_plan_state_
     if (o.status == APF_REACHED) { cs = NODE_PLAN_CMD_REACHED; }
     else if (o.status == APF_STUCK) { cs = NODE_PLAN_CMD_STUCK; }
     else { cs = NODE_PLAN_CMD_MAX_STEPS; }
-    s->final_code = (o.status == APF_REACHED) ? (int32_t)NODE_EXIT_DONE : (int32_t)NODE_EXIT_UNREACHED;
+    node_session_decide(s, (o.status == APF_REACHED) ? (int32_t)NODE_EXIT_DONE : (int32_t)NODE_EXIT_UNREACHED);
     const node_msg_t m = hold_msg(np, s, s->seq + 1u, cs);
     node_session_issue(s, out, &m, NODE_ITER_END, now_us);
     out->event = NODE_EV_ITERATION_END;
@@ -154,7 +154,7 @@ int node_plan_answer(node_plan_t *np, node_session_t *s, const node_msg_t *in, n
                      int64_t now_us)
 {
     if (in->kind != NODE_MSG_PLAN_STATE) { /* run control other than the START/STOP ACKs */
-        s->counters.unexpected += 1u;
+        node_session_unexpected(s);
         return -1;
     }
     const node_plan_state_t *st = in->u.plan_state;
@@ -162,7 +162,7 @@ int node_plan_answer(node_plan_t *np, node_session_t *s, const node_msg_t *in, n
     const bool moved = s->phase == NODE_RUNNING;
     const bool held = s->phase == NODE_ITER_END || s->phase == NODE_SAFE;
     if (!(begin || moved || held) || st->j != np->j) {
-        s->counters.unexpected += 1u;
+        node_session_unexpected(s);
         return -1;
     }
     if (held) { /* the answer to the final or the safe command: contents do not matter */
@@ -170,7 +170,7 @@ int node_plan_answer(node_plan_t *np, node_session_t *s, const node_msg_t *in, n
         return s->final_code;
     }
     if (!state_usable(np, st)) {
-        s->counters.malformed += 1u;
+        node_session_malformed(s);
         return -1;
     }
     node_session_accept(s, st->seq, st->t_us);

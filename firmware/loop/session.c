@@ -154,6 +154,21 @@ void node_session_count_mismatch(node_session_t *s, uint32_t seq)
     else { s->counters.unexpected += 1u; }
 }
 
+void node_session_unexpected(node_session_t *s)
+{
+    s->counters.unexpected += 1u;
+}
+
+void node_session_malformed(node_session_t *s)
+{
+    s->counters.malformed += 1u;
+}
+
+void node_session_decide(node_session_t *s, int32_t code)
+{
+    s->final_code = code;
+}
+
 /* ---------------------------------------------------------------- the state machine */
 
 static bool waiting(const node_session_t *s)

@@ -208,6 +208,15 @@ void node_session_accept(node_session_t *s, uint32_t seq, int64_t t_us);
  * stale (older than expected), else unexpected. */
 void node_session_count_mismatch(node_session_t *s, uint32_t seq);
 
+/* Counts an input with the expected seq that does not fit the request (ignored). */
+void node_session_unexpected(node_session_t *s);
+
+/* Counts an input with the expected seq whose contents are unusable (ignored). */
+void node_session_malformed(node_session_t *s);
+
+/* Decides the exit code of the run (issued with the STOP that follows the current request). */
+void node_session_decide(node_session_t *s, int32_t code);
+
 /* Serial-number comparison (RFC 1982, 32 bits): true if a precedes b. a and b exactly 2^31
  * apart are incomparable: neither precedes the other. */
 bool node_seq_lt(uint32_t a, uint32_t b);

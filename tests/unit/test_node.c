@@ -531,6 +531,109 @@ static void test_status_snapshot(void **st)
     assert_int_equal(out.n_msgs, 0);
 }
 
+/* A transport error is an input of the step function: safe command (SAFE_STOP), STOP(5) and the
+ * status come out (the first two not counted as sent, as in the first release). */
+static void test_transport_error_is_an_input(void **st)
+{
+    (void)st;
+    node_config_t c = config(MFAC_LAW_CONVENTIONAL, 5u, 1u, 7u);
+    assert_int_equal(node_configure(&N, &c), NAVCTL_OK);
+    test_plant_t p;
+    plant_init(&p, c.config_hash);
+    node_output_t out;
+    node_msg_t in = { .kind = NODE_MSG_BEGIN };
+    node_step(&N, &in, 0, &out);                          /* START (seq 7) */
+    in = plant_answer(&p, request_of(&out));
+    node_step(&N, &in, 10, &out);                         /* BEGIN (seq 8) */
+    in = plant_answer(&p, request_of(&out));
+    node_step(&N, &in, 20, &out);                         /* command k = 1 (seq 9) */
+    const uint32_t tx = N.s.counters.tx;
+    in.kind = NODE_MSG_TRANSPORT_ERROR;
+    node_step(&N, &in, 30, &out);
+    assert_int_equal(out.event, NODE_EV_DONE);
+    assert_int_equal(out.n_msgs, 3);
+    assert_int_equal(out.msgs[0].kind, NODE_MSG_TRACK_CMD);
+    assert_int_equal(out.msgs[0].u.cmd.seq, 10u);
+    assert_int_equal(out.msgs[0].u.cmd.status, NODE_CMD_SAFE_STOP);
+    assert_true(out.msgs[0].u.cmd.u == 0.0);
+    assert_int_equal(out.msgs[1].u.run.kind, NODE_RUN_STOP);
+    assert_int_equal(out.msgs[1].u.run.seq, 11u);
+    assert_int_equal(out.msgs[1].u.run.code, NODE_EXIT_TRANSPORT);
+    assert_int_equal(out.msgs[2].kind, NODE_MSG_STATUS);
+    assert_int_equal(out.msgs[2].u.status.exit_code, NODE_EXIT_TRANSPORT);
+    assert_int_equal(out.msgs[2].u.status.counters.tx, tx);
+    assert_int_equal(node_exit_code(&N), NODE_EXIT_TRANSPORT);
+}
+
+/* The driver over a transport that answers at once and fails its n-th wait. */
+typedef struct {
+    test_plant_t plant;
+    node_msg_t pending;
+    bool have;
+    int waits, fail_at, sent;
+    int64_t now;
+    node_msg_t last;
+    int events[8];
+    int n_events;
+} fake_tp_t;
+
+static int ftp_send(void *ctx, const node_msg_t *m)
+{
+    fake_tp_t *f = ctx;
+    f->sent++;
+    f->last = *m;
+    if (m->kind == NODE_MSG_RUN || m->kind == NODE_MSG_TRACK_CMD) {
+        f->pending = plant_answer(&f->plant, m);
+        f->have = true;
+    }
+    return 0;
+}
+
+static int ftp_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
+{
+    fake_tp_t *f = ctx;
+    (void)deadline_us;
+    if (++f->waits == f->fail_at) return -1;
+    f->now += 10;
+    if (!f->have) { in->kind = NODE_MSG_NONE; return 0; }
+    *in = f->pending;
+    f->have = false;
+    return 1;
+}
+
+static int64_t ftp_now(void *ctx) { return ((fake_tp_t *)ctx)->now; }
+
+static void ftp_event(void *ctx, const node_t *nd, node_event_t ev)
+{
+    fake_tp_t *f = ctx;
+    (void)nd;
+    if (f->n_events < 8) f->events[f->n_events++] = (int)ev;
+}
+
+static void test_run_ends_on_transport_error(void **st)
+{
+    (void)st;
+    node_config_t c = config(MFAC_LAW_EXPONENTIAL, 20u, 3u, 1u);
+    assert_int_equal(node_configure(&N, &c), NAVCTL_OK);
+    static fake_tp_t f;
+    memset(&f, 0, sizeof f);
+    plant_init(&f.plant, c.config_hash);
+    f.fail_at = 30;
+    const node_transport_t tp = { &f, ftp_send, ftp_wait, ftp_now };
+    assert_int_equal(node_run(&N, &tp, ftp_event, &f), NODE_EXIT_TRANSPORT);
+    assert_int_equal(f.last.kind, NODE_MSG_STATUS);
+    assert_int_equal(f.last.u.status.exit_code, NODE_EXIT_TRANSPORT);
+    assert_int_equal(f.events[f.n_events - 1], NODE_EV_DONE);
+    /* the same run without the failure completes */
+    assert_int_equal(node_configure(&N, &c), NAVCTL_OK);
+    memset(&f, 0, sizeof f);
+    plant_init(&f.plant, c.config_hash);
+    assert_int_equal(node_run(&N, &tp, ftp_event, &f), NODE_EXIT_DONE);
+    assert_int_equal(N.iterations_done, 3u);
+    const node_transport_t incomplete = { &f, ftp_send, NULL, ftp_now };
+    assert_int_equal(node_run(&N, &incomplete, NULL, NULL), NODE_EXIT_USAGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -546,6 +649,8 @@ int main(void)
         cmocka_unit_test(test_divergence_sends_safe_command),
         cmocka_unit_test(test_stop_unacked_keeps_exit_code),
         cmocka_unit_test(test_status_snapshot),
+        cmocka_unit_test(test_transport_error_is_an_input),
+        cmocka_unit_test(test_run_ends_on_transport_error),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

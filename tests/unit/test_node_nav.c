@@ -591,6 +591,87 @@ static void test_nav_actuator_limit(void **st)
     }
 }
 
+/* The hand-over from the plan to lap 1 happens in the one session: the step that gets the answer
+ * to the final planner command sends the plan's result and BEGIN_ITERATION(1), no STOP; every
+ * message that came out is counted once in tx. */
+static void test_nav_hand_over_in_one_session(void **st)
+{
+    (void)st;
+    plant_load(&P, "U");
+    node_nav_config_t c;
+    nav_config(&c, &P, 1u);
+    assert_int_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
+    node_output_t out;
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
+    int64_t now = 0;
+    nav_step(&NN, &begin, now, &out);
+    uint32_t sent = out.n_msgs, stops = 0u, handovers = 0u;
+    while (!node_nav_is_done(&NN)) {
+        bool have = false;
+        for (uint32_t i = 0u; i < out.n_msgs; i++) have = plant_answer(&P, &out.msgs[i], &IN) || have;
+        assert_true(have);
+        const bool planning = NN.stage == 0;
+        now += MS;
+        nav_step(&NN, &IN, now, &out);
+        sent += out.n_msgs;
+        for (uint32_t i = 0u; i < out.n_msgs; i++) {
+            if (planning && out.msgs[i].kind == NODE_MSG_RUN && out.msgs[i].u.run.kind == NODE_RUN_STOP) stops++;
+        }
+        if (planning && NN.stage == 1) {
+            handovers++;
+            assert_int_equal(out.event, NODE_EV_STARTED);
+            assert_int_equal(out.n_msgs, 2u);
+            assert_int_equal(out.msgs[0].kind, NODE_MSG_PLAN_RESULT);
+            assert_int_equal(out.msgs[0].u.plan_result->exit_code, NODE_EXIT_DONE);
+            assert_true(out.msgs[0].u.plan_result->finished);
+            assert_int_equal(out.msgs[1].kind, NODE_MSG_RUN);
+            assert_int_equal(out.msgs[1].u.run.kind, NODE_RUN_BEGIN_ITERATION);
+            assert_int_equal(out.msgs[1].u.run.iteration, 1u);
+            assert_int_equal(out.msgs[0].u.plan_result->seq, out.msgs[1].u.run.seq);
+        }
+    }
+    for (uint32_t i = 0u; i < out.n_msgs; i++) (void)plant_answer(&P, &out.msgs[i], &IN);
+    assert_int_equal(handovers, 1u);
+    assert_int_equal(stops, 0u);
+    assert_int_equal(node_nav_exit_code(&NN), NODE_EXIT_DONE);
+    node_status_msg_t s;
+    node_nav_get_status(&NN, &s);
+    assert_int_equal(s.counters.tx, sent);
+}
+
+/* A planner error in phase 1 is a planner error (its own event), the run ends with STOP(2). */
+static void test_nav_planner_error_event(void **st)
+{
+    (void)st;
+    plant_load(&P, "U");
+    node_nav_config_t c;
+    nav_config(&c, &P, 1u);
+    assert_int_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
+    node_output_t out;
+    nav_in_t begin;
+    begin.kind = NODE_MSG_BEGIN;
+    nav_step(&NN, &begin, 0, &out);
+    int64_t now = 0;
+    int planner_errors = 0, steps = 0;
+    while (!node_nav_is_done(&NN)) {
+        bool have = false;
+        for (uint32_t i = 0u; i < out.n_msgs; i++) have = plant_answer(&P, &out.msgs[i], &IN) || have;
+        assert_true(have);
+        if (IN.kind == NAV_IN_PLAN && IN.plan.kind == NODE_MSG_PLAN_STATE && ++steps == 5)
+            IN.plan.u.state.n_sources = APF_SOURCE_CAPACITY + 1u; /* more than the planner takes */
+        now += MS;
+        nav_step(&NN, &IN, now, &out);
+        if (out.event == NODE_EV_PLANNER_ERROR) planner_errors++;
+        assert_true(out.event != NODE_EV_TRACKER_ERROR);
+    }
+    for (uint32_t i = 0u; i < out.n_msgs; i++) (void)plant_answer(&P, &out.msgs[i], &IN);
+    assert_int_equal(planner_errors, 1);
+    assert_int_equal(node_nav_exit_code(&NN), NODE_EXIT_USAGE);
+    assert_int_equal(P.stop_code, NODE_EXIT_USAGE);
+    assert_int_equal(NN.planner.planner_error, NAVCTL_E_CAPACITY);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -607,6 +688,8 @@ int main(void)
         cmocka_unit_test(test_nav_duplicates_ignored),
         cmocka_unit_test(test_nav_validate),
         cmocka_unit_test(test_nav_actuator_limit),
+        cmocka_unit_test(test_nav_hand_over_in_one_session),
+        cmocka_unit_test(test_nav_planner_error_event),
     };
     const int rc = cmocka_run_group_tests(tests, NULL, NULL);
     scenario_free(&P.s);
