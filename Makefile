@@ -152,7 +152,7 @@ sil: setup all
 	$(PY) -m sil reproduce --transport $(TRANSPORT)
 
 bench: setup all $(BENCH_BINS) cross
-	$(PY) tools/bench/run.py --bin $(HOST)/bin
+	$(PY) -m tools.bench.run --bin $(HOST)/bin
 
 clean:
 	rm -rf $(BUILD)

@@ -2,6 +2,8 @@
 import importlib
 import sys
 
+from sil import __version__
+
 COMMANDS = {
     "track": ("sil.track", "run the tracking experiment through the SIL (node + plant processes)"),
     "plan": ("sil.plan", "run a planner scenario through the SIL"),
@@ -21,7 +23,6 @@ def main(argv: list) -> int:
         usage(sys.stdout if argv else sys.stderr)
         return 0 if argv else 2
     if argv[0] == "--version":
-        from sil import __version__
         print(f"sil {__version__}")
         return 0
     cmd = COMMANDS.get(argv[0])

@@ -27,11 +27,16 @@ import tempfile
 import time
 from typing import Optional
 
+import lcm
+
 from sil import ROOT
 from sil import plan as plan_mod
 from sil import runner
 from sil import scenario as scenario_mod
+from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
+from sil.report import plots_nav
+from sil.report.nav import build_nav_section
 from sil.transport import lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
@@ -112,18 +117,14 @@ def spec_mse(e) -> tuple:
 
 
 def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, K: int) -> dict:
-    """The run from the node's log: planned path (tools.logs.read_plan_log), per lap the driven
+    """The run from the node's log: planned path (sil.logs.readers.read_plan_log), per lap the driven
     trajectory, references, the node's lap reports and the per-axis MSE recomputed here."""
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from tools.logs import _decoded, read_plan_log
     log = run_dir / "node.lcmlog"
     out = {"plan": None, "laps": {}, "node_laps": {}, "status": None}
     if not log.is_file():
         return out
     out["plan"] = read_plan_log(log, bin_dir, goal=scn.goal)
     m = lcm_bus.types(bin_dir)
-    import lcm
     ev = lcm.EventLog(str(log), "r")
     cmd_seen, st_seen = set(), set()
     laps = out["laps"]
@@ -329,10 +330,6 @@ def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None) -> tuple:
     """For the reproduction report: runs the experiment (both laws) into out_dir/navigate,
     writes its plots into out_dir and returns (Markdown lines of the navigation section,
     True when every law completed every lap safely)."""
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from tools import plots_nav
-    from tools.report_nav import build_nav_section
     out_dir = pathlib.Path(out_dir)
     exp = effective(json.loads(pathlib.Path(experiment).read_text()))
     m = run_experiment(exp, out_dir / "navigate", bin_dir)

@@ -24,6 +24,8 @@ from typing import Optional
 
 from sil import runner
 from sil import scenario as scenario_mod
+from sil.logs.pathmetrics import path_metrics
+from sil.logs.readers import read_plan_log
 from sil.transport import lcm_bus
 
 STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
@@ -93,12 +95,7 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, method: str,
             log_name: str = "node.lcmlog") -> dict:
     """The run from the node's log: the node's reported metrics (planner_result_t), the path
     (positions the plant reported, the goal when reached), and the same metrics recomputed in
-    Python (tools/pathmetrics.py) from the logged path and clearances."""
-    from sil import ROOT
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from tools.logs import read_plan_log
-    from tools.pathmetrics import path_metrics
+    Python (sil/logs/pathmetrics.py) from the logged path and clearances."""
     log = run_dir / log_name
     if not log.is_file():
         return {"log": None, "python": None}
@@ -149,10 +146,8 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
               "sense_radius": radius, "plant_impl": plant_impl, "resend_ms": resend_ms,
               "timeout_ms": timeout_ms, "experiment_id": exp_id}
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
-    node = [str(bin_dir / "navctl-node"), "--mode", "plan", "--task", str(run_dir / "task.json"),
-            "--method", method, "--experiment-id", exp_id, "--lcm-url", url,
-            "--log", str(run_dir / "node.lcmlog"), "--resend-ms", str(resend_ms),
-            "--timeout-ms", str(timeout_ms), "--quiet"]
+    node = node_argv(bin_dir, run_dir, method, exp_id, runner.lcm_bus_args(url, run_dir),
+                     resend_ms, timeout_ms)
     plant = [sys.executable, "-m", "sil.plants.robot", str(scen_path), "--experiment-id", exp_id,
              "--sense-radius", repr(radius), "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * timeout_ms + 1000), "--ready-file", str(run_dir / "plant.ready"),
@@ -164,6 +159,14 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     wall = time.monotonic() - t0
     return finish_scenario(scn, method, run_dir, bin_dir, config, exp_id, node_rc, plant_rc, error,
                            wall, plant_impl)
+
+
+def node_argv(bin_dir: pathlib.Path, run_dir: pathlib.Path, method: str, exp_id: str, bus: list,
+              resend_ms: int, timeout_ms: int) -> list:
+    """navctl-node --mode plan's command line; bus: runner.lcm_bus_args or can_bus_args."""
+    return [str(bin_dir / "navctl-node"), "--mode", "plan", "--task", str(run_dir / "task.json"),
+            "--method", method, "--experiment-id", exp_id, *bus, "--resend-ms", str(resend_ms),
+            "--timeout-ms", str(timeout_ms), "--quiet"]
 
 
 def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Path, config: dict,
@@ -226,6 +229,63 @@ def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Pa
     return metrics_out
 
 
+# ------------------------------------------------------------------ over CAN
+def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
+             ifname: str = runner.IFNAME, faults: Optional[dict] = None, resend_ms: int = 200,
+             timeout_ms: int = 5000, name: str = "") -> tuple:
+    """(job, context) of one planner run over CAN FD (writes task.json and config.json)."""
+    bin_dir = pathlib.Path(bin_dir).resolve()
+    path = scenario_path(scenario)
+    ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
+    scn = load(path, method, ov)
+    run_dir = pathlib.Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "metrics.json").unlink(missing_ok=True)
+    radius = scn.planner["Po"]
+    exp_id = experiment_id(scn, radius)
+    (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
+    config = {"scenario": scn.name, "scenario_file": str(path), "method": method,
+              "overrides": ov, "planner": scn.planner, "sense_radius": radius,
+              "plant_impl": "python", "resend_ms": resend_ms, "timeout_ms": timeout_ms,
+              "experiment_id": exp_id, "transport": "can", "ifname": ifname}
+    (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
+    node = node_argv(pathlib.Path(bin_dir), run_dir, method, exp_id,
+                     runner.can_bus_args(ifname, run_dir), resend_ms, timeout_ms)
+    job = {"name": name or run_dir.name, "kind": "plan", "run_dir": str(run_dir),
+           "node_argv": node, "faults": faults or {},
+           "plant": {"scenario": str(path), "overrides": ov, "sense_radius": radius,
+                     "experiment_id": exp_id}}
+    return job, (scn, method, config, exp_id)
+
+
+def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Optional[str]) -> dict:
+    """metrics.json of a CAN planner run (navctl-plan's keys + the SIL's), from node.candump."""
+    scn, method, config, exp_id = ctx
+    run_dir = pathlib.Path(run_dir).resolve()
+    node_rc, plant_rc, wall, error = runner.outcome(result, error)
+    m = finish_scenario(scn, method, run_dir, pathlib.Path(bin_dir), config, exp_id, node_rc,
+                        plant_rc, error, wall, "python", log_name="node.candump")
+    m["transport"] = "can"
+    m["can"] = runner.can_line(run_dir)
+    if result:
+        m["plant_counts"] = result.get("plant_counts")
+    runner.write_metrics(run_dir, m)
+    return m
+
+
+def can_run(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
+            ifname: str = runner.IFNAME) -> tuple:
+    """(job, finish) of one planner run for runner.run_can."""
+    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname)
+    return job, lambda result, error: finish_plan(ctx, run_dir, bin_dir, result, error)
+
+
+def run_plan_can(runs: list, bin_dir, ifname: str = runner.IFNAME, **kw) -> list:
+    """Planner runs [(scenario, method, run_dir, overrides)] over CAN in one go."""
+    return runner.run_can([can_run(sc, m, rd, bin_dir, ov, ifname) for sc, m, rd, ov in runs],
+                          bin_dir, ifname=ifname, **kw)[0]
+
+
 def run_plan(scenario_path_or_name, method: str, run_dir, bin_dir=None,
              overrides: Optional[dict] = None) -> dict:
     """One planner run through the SIL (for the reproduction runner): loads and validates the
@@ -248,7 +308,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="override a planner key of the file (repeatable; as navctl-plan)")
     ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
                     help="lcm (default: a private network namespace) or can: CAN FD frames on a "
-                    "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
+                    "SocketCAN interface inside the CAN VM (sil/runner.py)")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
@@ -297,15 +357,13 @@ def main(argv: list) -> int:
         return 2
     run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-"))
     if args.transport == "can":
-        from sil import can_sil
-        from sil.transport.vm import VmError
         if args.sense_radius is not None:
             sys.stderr.write("sil plan: --sense-radius is not available with --transport can\n")
             return 2
         try:
-            m = can_sil.run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
-                                     ifname=args.ifname, use_vm=True if args.vm else None)[0]
-        except VmError as exc:
+            m = run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
+                             ifname=args.ifname, use_vm=True if args.vm else None)[0]
+        except runner.VmError as exc:
             sys.stderr.write(f"sil plan: {exc}\n")
             return 5
         return _report(args, scn, m)

@@ -18,7 +18,12 @@ import subprocess
 import sys
 import time
 
-from sil import ROOT
+from sil import ROOT, __version__
+from sil import transports
+from sil.navigate import report_lines
+from sil.report import plots
+from sil.report.paper import build_report
+from sil.scenario import load as load_scenario
 
 GOLDEN = {"conventional": {10: 2.1710991058e-02, 85: 3.2637355879e-05},
           "exponential": {10: 2.0657738515e-02, 85: 4.2932320534e-07}}
@@ -89,14 +94,8 @@ RUNNERS = {"inproc": (track_inproc, plan_inproc)}
 
 
 def available_transports() -> dict:
-    """The transports this build can run (SIL transports register in sil.transports)."""
-    runners = dict(RUNNERS)
-    try:
-        from sil import transports  # noqa: WPS433 (optional until the SIL transports exist)
-        runners.update(transports.RUNNERS)
-    except ImportError:
-        pass
-    return runners
+    """The transports this build can run: inproc and the SIL transports (sil.transports)."""
+    return {**RUNNERS, **transports.RUNNERS}
 
 
 # ----------------------------------------------------------------------------- main
@@ -127,7 +126,7 @@ def main(argv: list) -> int:
     ap.add_argument("--plant-impl", choices=("python", "c"), default=None,
                     help="tracking plant process over a bus: python (default) or its C twin "
                     "(the default over CAN, see CAN_ITERATIONS)")
-    ap.add_argument("--version", action="version", version=f"sil reproduce {__import__('sil').__version__}")
+    ap.add_argument("--version", action="version", version=f"sil reproduce {__version__}")
     args = ap.parse_args(argv)
     runners = available_transports()
     transport = args.transport or ("lcm" if "lcm" in runners else "inproc")
@@ -165,7 +164,6 @@ def main(argv: list) -> int:
 
     def outcomes():
         if transport == "can":  # every run in one boot of the CAN VM
-            from sil import transports
             print(f"{len(jobs)} runs over CAN in one VM boot ...", flush=True)
             try:
                 yield from transports.batch_can(jobs, iterations, out, args.plant_impl)
@@ -206,10 +204,8 @@ def main(argv: list) -> int:
                         key=lambda k: (SCENARIOS.index(k[0]), METHODS.index(k[1])))}
     results["plots"] = make_plots(out, results)
     results["wall_s"] = time.monotonic() - t0
-    from tools.report import build_report
     report = build_report(results)
     try:  # navigation (issue 11): both laws after the others, its plots and section appended
-        from sil.navigate import report_lines
         nav_lines, nav_ok = report_lines(out)
         report += "\n" + "\n".join(nav_lines)
         if not nav_ok:
@@ -229,8 +225,6 @@ def main(argv: list) -> int:
 
 def make_plots(out: pathlib.Path, results: dict) -> list:
     """Writes the PNGs into out; returns their file names (for the report)."""
-    from tools import plots
-    from sil.scenario import load as load_scenario
     names = []
     for law, traces in results["traces"].items():
         if traces:

@@ -1,14 +1,36 @@
-"""What the SIL runners share (sil/track.py, sil/plan.py, sil/navigate.py, tools/replay.py):
-preparing a run folder, the plant + node process list, and launching them in a private network
-namespace through `python -m sil.transport.lcm_bus launch` and collecting their exit codes."""
+"""The one SIL runner: an experiment kind (sil/track.py, sil/plan.py, sil/navigate.py,
+tools/replay.py) runs over a transport through it.
+
+- The node's bus options: `lcm_bus_args` (LCM in a private namespace) or `can_bus_args` (CAN FD
+  on vcan); a kind builds its node command line once with either, nothing rewrites it.
+- LCM: preparing a run folder, the plant + node process list, and launching them in a private
+  network namespace through `python -m sil.transport.lcm_bus launch`, collecting their exit codes.
+- CAN: `run_can` runs any number of jobs (a kind's job dict and its finish function) on vcan, on
+  this host when its kernel has vcan, else in one boot of the CAN VM (sil/transport/can_batch.py);
+  `outcome` and `can_line` read what a job left.
+"""
 from __future__ import annotations
 
 import json
 import pathlib
 import subprocess
 import sys
+from typing import Optional
 
-from sil.transport import netns
+from sil.transport import can_batch, netns
+from sil.transport.vm import VmError  # noqa: F401 - raised by run_can; the kinds' mains catch it
+
+IFNAME = "vcan0"
+
+
+def lcm_bus_args(url: str, run_dir: pathlib.Path) -> list:
+    """The node's options for LCM on url, with its event log run_dir/node.lcmlog."""
+    return ["--lcm-url", url, "--log", str(run_dir / "node.lcmlog")]
+
+
+def can_bus_args(ifname: str, run_dir: pathlib.Path) -> list:
+    """The node's options for CAN FD on ifname, with its frame log run_dir/node.candump."""
+    return ["--transport", "can", "--ifname", ifname, "--log", str(run_dir / "node.candump")]
 
 
 def clear(run_dir: pathlib.Path, names) -> None:
@@ -77,3 +99,63 @@ def enter_namespace(prog: str):
         sys.stderr.write(f"{prog}: {exc}\n")
         return 5
     return None
+
+
+# ------------------------------------------------------------------ CAN (host vcan or the VM)
+def build_dir_of(bin_dir: pathlib.Path) -> pathlib.Path:
+    """BUILD of BUILD/host/bin (the CAN VM's kernel lives in BUILD/vm)."""
+    return pathlib.Path(bin_dir).resolve().parent.parent
+
+
+def outcome(result: Optional[dict], error: Optional[str]) -> tuple:
+    """(node exit code, plant exit code, seconds, error) of a CAN job from its exit.json (result;
+    None: the run did not finish inside the VM)."""
+    if result is None and error is None:
+        error = "the run did not finish inside the VM"
+    if not result:
+        return 5, None, 0.0, error
+    return result.get("node"), result.get("plant"), result.get("seconds", 0.0), error
+
+
+def can_line(run_dir: pathlib.Path) -> Optional[dict]:
+    """The node's `can IF rx_frames ...` counters, or None."""
+    f = run_dir / "node.out"
+    if not f.is_file():
+        return None
+    for line in f.read_text(errors="replace").splitlines():
+        p = line.split()
+        if len(p) >= 3 and p[0] == "can":
+            d = {"ifname": p[1]}
+            d.update({p[i]: int(p[i + 1]) for i in range(2, len(p) - 1, 2)})
+            return d
+    return None
+
+
+def write_metrics(run_dir: pathlib.Path, m: dict) -> None:
+    """run_dir/metrics.json: m without its summary line."""
+    (run_dir / "metrics.json").write_text(json.dumps({k: v for k, v in m.items() if k != "summary"},
+                                                     indent=1) + "\n")
+
+
+def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
+            timeout: float = 7200.0, use_vm: Optional[bool] = None) -> tuple:
+    """Every run on vcan in one go: on this host when its kernel has vcan, else (or with use_vm
+    True) in one VM boot. runs: [(job, finish)], job a kind's can_batch job dict, finish(result,
+    error) its metrics from the job's exit.json (None: it did not finish). Returns ([metrics],
+    batch info {"boot_s", "output"}). Raises VmError when the VM is not ready."""
+    bin_dir = pathlib.Path(bin_dir).resolve()
+    if not runs:
+        return [], {"boot_s": 0.0, "output": ""}
+    jobs = [job for job, _ in runs]
+    work = pathlib.Path(work_dir or pathlib.Path(jobs[0]["run_dir"])).resolve()
+    r = can_batch.run_jobs(jobs, build_dir_of(bin_dir), work, rwdirs, ifname, timeout, use_vm)
+    error = None
+    if r["boot"].timed_out:
+        error = f"the CAN VM timed out after {r['boot'].seconds:.0f} s"
+    ms = []
+    for (_, finish), res in zip(runs, r["results"]):
+        err = error if res is None else None
+        if res is None and error is None:
+            err = "the run did not finish inside the VM: " + r["output"][-500:].strip()
+        ms.append(finish(res, err))
+    return ms, {"boot_s": r["boot"].seconds, "output": r["output"]}

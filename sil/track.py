@@ -18,7 +18,12 @@ import tempfile
 import time
 from typing import Dict, List, Optional
 
+import numpy as np
+
 from sil import runner
+from sil.logs import candump
+from sil.logs.metrics import recompute_iterations
+from sil.plants.tracking import parse_ak
 from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
@@ -63,7 +68,6 @@ def _check_value(key: str, value):
     if key == "plant_impl" and value not in ("c", "python"):
         raise ExperimentError(f"plant_impl must be c or python, not {value!r}")
     if key == "a_k":
-        from sil.plants.tracking import parse_ak
         try:
             parse_ak(value)
         except ValueError as exc:
@@ -120,15 +124,18 @@ def _num(x) -> str:
 
 
 def node_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: str,
-              url: str) -> List[str]:
+              url: str, bus: Optional[List[str]] = None) -> List[str]:
+    """navctl-node's command line; bus: its bus options (runner.lcm_bus_args / can_bus_args;
+    default LCM on url)."""
+    if bus is None:
+        bus = runner.lcm_bus_args(url, run_dir)
     argv = [str(bin_dir / "navctl-node"), "--law", exp["law"]]
     for key in ("alpha", "eta", "rho", "lambda", "mu", "beta", "phi1", "eps"):
         argv += [f"--{key}", _num(exp[key])]
     argv += ["--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
              "--diverge-limit", _num(exp["diverge_limit"]),
              "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]),
-             "--experiment-id", exp_id, "--lcm-url", url, "--log", str(run_dir / "node.lcmlog"),
-             "--quiet"]
+             "--experiment-id", exp_id, *bus, "--quiet"]
     if exp.get("period_us"):
         argv += ["--period-us", str(exp["period_us"]), "--rt-report", str(run_dir / "realtime.json")]
         if exp.get("rt_priority"):
@@ -158,10 +165,6 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
     """Metrics of a run from the node's own log: per iteration MSE and max |e| with SPEC's
     sequential formula, recomputed from the states the node received (first copy of each seq),
     checked against the MSE the node reported; the safe commands; the final counters."""
-    from sil import ROOT
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from tools.metrics import recompute_iterations
     m = lcm_bus.types(bin_dir)
     log = run_dir / "node.lcmlog"
     res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
@@ -218,7 +221,6 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
 
 def trace(run_dir: pathlib.Path, bin_dir: pathlib.Path, iteration: int):
     """(y[1..K+1], yd[2..K+2]) of one iteration from the node's log (numpy arrays)."""
-    import numpy as np
     m = lcm_bus.types(bin_dir)
     got = {}
     for _, data, _ in lcm_bus.read_log(run_dir / "node.lcmlog", {lcm_bus.CH_TRACK_STATE}):
@@ -298,6 +300,97 @@ def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, e
     return metrics
 
 
+# ------------------------------------------------------------------ over CAN
+def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
+              faults: Optional[dict] = None, inject: Optional[list] = None, name: str = "") -> dict:
+    """The can_batch job of one tracking experiment over CAN FD (writes config.json)."""
+    bin_dir = pathlib.Path(bin_dir).resolve()
+    run_dir = pathlib.Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    exp_id = experiment_id(exp)
+    (run_dir / "config.json").write_text(json.dumps({**exp, "experiment_id": exp_id,
+                                                     "transport": "can", "ifname": ifname},
+                                                    indent=1) + "\n")
+    node = node_argv(pathlib.Path(bin_dir), exp, run_dir, exp_id, "",
+                     runner.can_bus_args(ifname, run_dir))
+    job = {"name": name or run_dir.name, "kind": "track", "run_dir": str(run_dir),
+           "node_argv": node, "faults": faults or {}, "inject": inject or [],
+           "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
+                     "iterations": exp["iterations"], "experiment_id": exp_id}}
+    if exp.get("plant_impl") == "c":
+        job["plant_argv"] = [str(pathlib.Path(bin_dir) / "navctl-tracking-plant-can"),
+                             "--ifname", ifname, "--a-k", exp["a_k"], "--plant", exp["plant"],
+                             "--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
+                             "--experiment-id", exp_id, "--log", str(run_dir / "plant.candump"),
+                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+    return job
+
+
+def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
+    """analyse() for a CAN run: from node.candump (first copy of each seq)."""
+    res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
+           "counters": None, "config_hash": None, "messages": {"received": 0, "sent": 0}}
+    log = pathlib.Path(run_dir) / "node.candump"
+    if not log.is_file():
+        return res
+    seen = set()
+    states: Dict[int, Dict[int, tuple]] = {}
+    ended = []
+    for ch, msg, _ in candump.messages(log):
+        if ch in (candump.CH_TRACK_STATE, candump.CH_RUN_PLANT):
+            res["messages"]["received"] += 1
+        else:
+            res["messages"]["sent"] += 1
+        first = (ch, msg.seq) not in seen
+        if ch == candump.CH_NODE_STATUS:
+            res["counters"] = {k: getattr(msg, k) for k in (
+                "rx", "tx", "resends", "duplicates", "stale", "unexpected", "malformed",
+                "timeouts")}
+            continue
+        seen.add((ch, msg.seq))
+        if not first:
+            continue
+        if ch == candump.CH_TRACK_STATE:
+            states.setdefault(msg.iteration, {}).setdefault(msg.k, (msg.y, msg.yd))
+        elif ch == candump.CH_RUN_NODE:
+            if msg.kind == 4:
+                ended.append((msg.iteration, msg.mse, msg.max_abs_e))
+            elif msg.kind == 1:
+                res["config_hash"] = f"{msg.config_hash:016x}"
+        elif ch == candump.CH_TRACK_CMD and msg.status != 0:
+            res["safe_commands"].append({"iteration": msg.iteration, "k": msg.k, "u": msg.u,
+                                         "status": msg.status})
+    recompute_iterations(res, states, ended, K)
+    return res
+
+
+def finish_track(exp: dict, run_dir, bin_dir, result: Optional[dict], error: Optional[str]) -> dict:
+    """metrics.json of a CAN tracking run from its exit.json (result) and node.candump."""
+    run_dir = pathlib.Path(run_dir).resolve()
+    node_rc, plant_rc, wall, error = runner.outcome(result, error)
+    res = analyse_track_can(run_dir, exp["K"])
+    m = finish_experiment(exp, run_dir, pathlib.Path(bin_dir), experiment_id(exp),
+                          node_rc, plant_rc, error, wall, res)
+    m["transport"] = "can"
+    if result:
+        m["plant_counts"] = result.get("plant_counts")
+    m["can"] = runner.can_line(run_dir)
+    runner.write_metrics(run_dir, m)
+    return m
+
+
+def can_run(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME, **job_kw) -> tuple:
+    """(job, finish) of one tracking run for runner.run_can."""
+    job = track_job(exp, run_dir, bin_dir, ifname, **job_kw)
+    return job, lambda result, error: finish_track(exp, run_dir, bin_dir, result, error)
+
+
+def run_track_can(runs: list, bin_dir, ifname: str = runner.IFNAME, **kw) -> list:
+    """Tracking runs [(exp, run_dir)] over CAN in one go (runner.run_can); their metrics."""
+    return runner.run_can([can_run(exp, rd, bin_dir, ifname) for exp, rd in runs], bin_dir,
+                          ifname=ifname, **kw)[0]
+
+
 # ------------------------------------------------------------------ command line
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m sil track", description=__doc__,
@@ -322,7 +415,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--load-state", dest="load_state", help="start from a saved learned state")
     ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
                     help="lcm (default: a private network namespace) or can: CAN FD frames on a "
-                    "SocketCAN interface inside the CAN VM (sil/can_sil.py)")
+                    "SocketCAN interface inside the CAN VM (sil/runner.py)")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
@@ -359,12 +452,10 @@ def main(argv: list) -> int:
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
             return 2
-        from sil import can_sil
-        from sil.transport.vm import VmError
         try:
-            m = can_sil.run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
-                                       use_vm=True if args.vm else None)[0]
-        except VmError as exc:
+            m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
+                              use_vm=True if args.vm else None)[0]
+        except runner.VmError as exc:
             sys.stderr.write(f"sil track: {exc}\n")
             return 5
     else:

@@ -4,18 +4,20 @@ returns the same metrics dict (the run's metrics.json) plus, for tracking, the y
 the iterations the plots show."""
 import pathlib
 
+from sil import plan, runner, track
+from sil.logs.readers import read_track_log
+from sil.transport import lcm_bus
+
 TRACE_ITERATIONS = (1, 10, 100)
 
 
 def _bin_dir() -> pathlib.Path:
-    from sil.transport import lcm_bus
     return pathlib.Path(lcm_bus.default_bin_dir()).resolve()
 
 
 def track_lcm(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
               plant_impl: str = "python") -> dict:
     """One tracking experiment through node and plant processes over LCM."""
-    from sil import track
     exp = track.effective({}, {"law": law, "alpha": alpha, "iterations": iterations,
                                "plant_impl": plant_impl})
     m = track.run_experiment(exp, run_dir, _bin_dir())
@@ -34,7 +36,6 @@ def track_lcm(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
 
 def plan_lcm(scenario: str, method: str, run_dir: pathlib.Path) -> dict:
     """One planner scenario through node and robot plant processes over LCM."""
-    from sil import plan
     m = plan.run_plan(scenario, method, run_dir, _bin_dir())
     if m.get("exit_code") not in (None, 0, 1):
         raise RuntimeError(f"node exit {m['exit_code']} ({m.get('status')}): {m.get('error', '')}".strip())
@@ -42,26 +43,20 @@ def plan_lcm(scenario: str, method: str, run_dir: pathlib.Path) -> dict:
 
 
 def batch_can(jobs: list, iterations: int, out: pathlib.Path, plant_impl: str = "python") -> list:
-    """The whole reproduction over CAN in ONE boot of the CAN VM (sil/can_sil.py): jobs are
+    """The whole reproduction over CAN in ONE boot of the CAN VM (sil/runner.py): jobs are
     reproduce's ("track", law, alpha) / ("plan", scenario, method); returns [(job, metrics or
     the exception)], tracking metrics with the traces of the plotted iterations."""
-    from sil import ROOT, can_sil, track
-    import sys
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from tools.logs import read_track_log
-    tr, pl = [], []
+    runs = []
     for kind, a, b in jobs:
         if kind == "track":
             exp = track.effective({}, {"law": a, "alpha": b, "iterations": iterations,
                                        "plant_impl": plant_impl})
-            tr.append((exp, out / f"track-{a}-alpha{b:g}"))
+            runs.append(track.can_run(exp, out / f"track-{a}-alpha{b:g}", _bin_dir()))
         else:
-            pl.append((a, b, out / f"plan-{a}-{b}", None))
-    tms, pms, info = can_sil.run_batch_can(tr, pl, _bin_dir(), work_dir=out, rwdirs=[out])
-    res, ti, pi = [], iter(tms), iter(pms)
-    for job in jobs:
-        m = next(ti) if job[0] == "track" else next(pi)
+            runs.append(plan.can_run(a, b, out / f"plan-{a}-{b}", _bin_dir()))
+    ms, _info = runner.run_can(runs, _bin_dir(), work_dir=out, rwdirs=[out])
+    res = []
+    for job, m in zip(jobs, ms):
         ok = (0, 3) if job[0] == "track" else (0, 1)
         if m.get("exit_code") not in ok:
             res.append((job, RuntimeError(f"node exit {m.get('exit_code')} ({m.get('status')}): "
@@ -79,17 +74,5 @@ def batch_can(jobs: list, iterations: int, out: pathlib.Path, plant_impl: str = 
     return res
 
 
-def _available() -> dict:
-    runners = {}
-    try:
-        from sil import track  # noqa: F401
-        from sil import plan  # noqa: F401
-        runners["lcm"] = (track_lcm, plan_lcm)
-        # over CAN the runs go to one VM boot together (reproduce calls batch_can)
-        runners["can"] = (None, None)
-    except ImportError:
-        pass
-    return runners
-
-
-RUNNERS = _available()
+# over CAN the runs go to one VM boot together (reproduce calls batch_can)
+RUNNERS = {"lcm": (track_lcm, plan_lcm), "can": (None, None)}

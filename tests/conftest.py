@@ -1,13 +1,11 @@
-"""pytest set-up shared by every Python test: import paths and where the built programs are."""
+"""pytest set-up shared by every Python test: where the built programs are (the project itself
+is installed in .venv in editable mode: no import paths to set)."""
 import os
 import pathlib
-import sys
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 
 @pytest.fixture(scope="session")

@@ -36,10 +36,18 @@ import sys
 import time
 from typing import Callable, Dict, List, Optional
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-for _p in (ROOT, ROOT / "tests" / "sil"):
-    if str(_p) not in sys.path:
-        sys.path.insert(0, str(_p))
+import can  # noqa: F401 - imported once by the plant server, inherited by every plant
+
+from sil import ROOT, track
+from sil.logs.metrics import mse_and_max
+from sil.logs.readers import decoded
+from sil.transport import can_bus as cb
+from sil.transport import lcm_bus
+from sil.transport import lcm_bus as lb
+from sil.transport import netns
+from sil.transport.vm import CanVm, VmError
+from tools import faults_can_plant as fcp
+from tools.fault_matrix.judge import assert_log_complete
 
 # protocol timing and run length per transport (a short re-send keeps 20 % loss fast; the CAN
 # VM runs under software emulation, hence its longer times and fewer iterations)
@@ -311,9 +319,6 @@ def plant_server(sdir: str, idle_s: float = 900.0) -> int:
     """Serves fork requests (SDIR/ID.req) until SDIR/stop exists or idle_s without one."""
     sdir = pathlib.Path(sdir)
     sdir.mkdir(parents=True, exist_ok=True)
-    from tools import faults_can_plant as fcp
-    from sil.transport import can_bus as cb
-    import can  # noqa: F401 - imported once, inherited by every plant
     codec = cb.Codec()
     (sdir / "ready").write_text(f"{os.getpid()}\n")
     children: Dict[int, str] = {}
@@ -374,21 +379,18 @@ class Ev:
 
 
 def lcm_events(log: pathlib.Path, bindir: pathlib.Path) -> List[Ev]:
-    import faultlib as fl
-    from sil.transport import lcm_bus as lb
     kinds = {lb.CH_TRACK_CMD: "cmd", lb.CH_RUN_NODE: "run", lb.CH_TRACK_STATE: "state",
              lb.CH_RUN_PLANT: "ack", lb.CH_NODE_STATUS: "status"}
     out = []
     if not log.is_file():
         return out
-    for ch, msg, data, ts in fl.decoded(log, bindir, with_ts=True):
+    for ch, msg, data, ts in decoded(log, bindir, with_ts=True):
         f = {k: getattr(msg, k) for k in msg.__slots__}
         out.append(Ev(ts, kinds[ch], msg.seq & 0xFFFFFFFF, f, (ch, data)))
     return out
 
 
 def can_events(log: pathlib.Path, codec) -> List[Ev]:
-    from sil.transport import can_bus as cb
     kinds = {"TrackCmd": "cmd", "RunNode": "run", "TrackState": "state", "RunPlant": "ack",
              "NodeStatus": "status"}
     out = []
@@ -424,8 +426,7 @@ def counters(evs):
 
 def results(evs, K):
     """Per completed iteration, the MSE recomputed from the states in the log (SPEC's sequential
-    formula, tools/metrics.py), and whether each equals the MSE the node sent."""
-    from tools.metrics import mse_and_max
+    formula, sil/logs/metrics.py), and whether each equals the MSE the node sent."""
     states: Dict[int, Dict[int, tuple]] = {}
     for e in first_copies(evs, ("state",)):
         states.setdefault(e.f["iteration"], {}).setdefault(e.f["k"], (e.f["y"], e.f["yd"]))
@@ -523,7 +524,6 @@ def reference_mse(bindir: pathlib.Path, iterations: int) -> List[float]:
 
 
 def experiment(transport: str):
-    from sil import track
     s = SETTINGS[transport]
     exp = track.effective({}, {"iterations": s["iterations"], "resend_ms": s["resend_ms"],
                                "timeout_ms": s["timeout_ms"]})
@@ -540,8 +540,6 @@ def node_supports_can(bindir: pathlib.Path) -> bool:
 
 
 def lcm_spec(row: Row, d: pathlib.Path, bindir: pathlib.Path) -> dict:
-    from sil import track
-    from sil.transport import lcm_bus
     exp, eid = experiment("lcm")
     node = track.node_argv(bindir, exp, d, eid, lcm_bus.DEFAULT_URL) + list(row.node_opts)
     procs = []
@@ -563,8 +561,6 @@ def lcm_spec(row: Row, d: pathlib.Path, bindir: pathlib.Path) -> dict:
 
 def can_spec(row: Row, d: pathlib.Path, bindir: pathlib.Path, ifname: str,
              server: Optional[pathlib.Path] = None) -> dict:
-    from sil import track
-    from sil.transport import lcm_bus
     exp, eid = experiment("can")
     node = track.node_argv(bindir, exp, d, eid, lcm_bus.DEFAULT_URL)
     i = node.index("--lcm-url")
@@ -699,13 +695,11 @@ def judge(row: Row, transport: str, d: pathlib.Path, bindir: pathlib.Path, ref: 
     else:
         why = None
         if transport == "lcm":
-            import faultlib as fl
             try:
-                fl.assert_log_complete(d, bindir, K, unanswered_tail=row.log_tail)
+                assert_log_complete(d, bindir, K, unanswered_tail=row.log_tail)
             except AssertionError as exc:
                 why = str(exc)
         else:
-            from sil.transport import can_bus as cb
             plog = d / "plant.candump"
             pk = None
             if plog.is_file():
@@ -721,7 +715,6 @@ def judge(row: Row, transport: str, d: pathlib.Path, bindir: pathlib.Path, ref: 
         out["results"] = ("n/a", "n/a")
     else:
         if transport == "lcm":
-            from sil import track
             a = track.analyse(d, bindir, K)
             mse, agrees = a["mse"], a["node_mse_agrees"] is not False
         else:
@@ -798,7 +791,6 @@ def markdown(rows: List[dict], wall: float, header: str) -> str:
 
 # ====================================================================== main
 def run_lcm(rows, out: pathlib.Path, bindir: pathlib.Path, ref, log) -> List[dict]:
-    from sil.transport import netns
     res = []
     try:
         netns.unshare_prefix()
@@ -823,8 +815,6 @@ def run_lcm(rows, out: pathlib.Path, bindir: pathlib.Path, ref, log) -> List[dic
 
 
 def run_can(rows, out: pathlib.Path, bindir: pathlib.Path, build: pathlib.Path, ref, log):
-    from sil.transport import can_bus as cb
-    from sil.transport.vm import CanVm, VmError
 
     def not_run(why):
         return [{"fault": r.title, "key": r.key, "transport": "can", "holds": False,
@@ -932,7 +922,6 @@ def main(argv=None) -> int:
         if a.judge_only:
             codec = None
             if t == "can":
-                from sil.transport import can_bus as cb
                 codec = cb.Codec()
             allres += [judge(r, t, out / t / r.key, bindir, ref, codec) for r in rows]
         elif t == "lcm":

@@ -19,11 +19,9 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-from sil.plants import tracking_can  # noqa: E402
-from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes, parse_nan_at  # noqa: E402
+from sil.plants import tracking_can
+from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
 
 def _parser():

@@ -22,11 +22,10 @@ import time
 from typing import Dict, List, Tuple
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-from sil import runner  # noqa: E402
-from sil.transport import lcm_bus, netns  # noqa: E402
+from sil import runner
+from sil.transport import lcm_bus, netns
+from sil import track
 
 REQUESTS = (lcm_bus.CH_RUN_NODE, lcm_bus.CH_TRACK_CMD)
 ANSWERS = (lcm_bus.CH_RUN_PLANT, lcm_bus.CH_TRACK_STATE)
@@ -139,7 +138,6 @@ def _describe(ch: str, data: bytes, bin_dir) -> str:
 def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
     """Replays run_dir; returns {"reproduced", "requests", "first_difference", "exit_code",
     "recorded_exit_code", "out"}. Raises ValueError on unusable input."""
-    from sil import track
     run_dir = pathlib.Path(run_dir).resolve()
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     log = run_dir / "node.lcmlog"

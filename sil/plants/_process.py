@@ -9,9 +9,12 @@ arithmetic.
   closing the bus, exit codes 0 stopped, 4 node lost, 5 transport error, 6 mismatch).
 - lcm_open: the LCM udpm namespace guard, the generated types and the bus with its event log.
 """
+import pathlib
+import signal
 import sys
 import time
 
+from sil.transport import lcm_bus, netns
 from sil.transport.lcm_bus import seq_lt
 
 
@@ -110,13 +113,11 @@ def write_exit(who: str, code: int, counts: dict) -> None:
 def lcm_open(who: str, args, runner: str):
     """(msgs, bus) for a plant's args (lcm_url, bin, log), or the exit code 5 when LCM udpm
     is asked for outside a private network namespace."""
-    from sil.transport import lcm_bus, netns
     url = args.lcm_url or lcm_bus.DEFAULT_URL
     if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
         sys.stderr.write(f"{who}: refusing LCM udpm outside a private network namespace "
                          f"(run through `python -m sil {runner}`)\n")
         return 5
-    import pathlib
     msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)
     return msgs, lcm_bus.Bus(url, args.log)
 
@@ -125,7 +126,6 @@ def serve_lcm(who: str, proc, bus, args, linger_s=None) -> int:
     """The LCM plant main loop until STOP, node lost or SIGTERM; closes the bus. args:
     ready_file, timeout_ms, start_timeout_ms. With linger_s, re-sent requests after STOP are
     answered while they come (until linger_s of quiet)."""
-    import signal
 
     def _stop(_sig, _frame):
         raise KeyboardInterrupt  # close the log cleanly on SIGTERM too

@@ -44,6 +44,7 @@ import sys
 from sil import scenario as scenario_mod
 from sil.plants import robot as robot_mod
 from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.transport import lcm_bus as lb
 
 CH_NAV_CMD = "NAVCTL_NAV_CMD"        # nav_command_t, node -> plant
 CH_NAV_STATE = "NAVCTL_NAV_STATE"    # nav_state_t, plant -> node
@@ -158,7 +159,6 @@ class NavPlantProcess(LcmLockstep):
 
     def __init__(self, bus, msgs, scn, params: dict, radius: float, K: int, laps: int,
                  experiment_id: str):
-        from sil.transport import lcm_bus as lb
         self.lb, self.bus, self.m, self.scn = lb, bus, msgs, scn
         self.probe = robot_mod.Robot(scn, radius)      # phase 1: the sensing query position
         self.robot = Mecanum(params, scn.start)        # phase 2: the base

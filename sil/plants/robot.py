@@ -23,6 +23,7 @@ import sys
 
 from sil import scenario as scenario_mod
 from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.transport import lcm_bus as lb
 
 # Channel names: the same as msgs/navctl/channels.h
 CH_PLAN_CMD = "NAVCTL_PLAN_CMD"        # planner_command_t, node -> plant
@@ -121,7 +122,6 @@ class RobotProcess(LcmLockstep):
     """The protocol side of the robot plant (transport: sil.transport.lcm_bus.Bus)."""
 
     def __init__(self, bus, msgs, robot: Robot, experiment_id: str, step_us: int):
-        from sil.transport import lcm_bus as lb
         self.lb, self.bus, self.m, self.robot = lb, bus, msgs, robot
         self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
         self.hash = lb.fnv1a64(self.text)

@@ -10,6 +10,7 @@ hash. Exit: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error,
 """
 import argparse
 import math
+import random
 import re
 import sys
 import time
@@ -17,6 +18,7 @@ import time
 import numpy as np
 
 from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.transport import lcm_bus as lb
 
 PI = 3.14159265358979323846  # the same double as the C twin's PLANT_PI
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -137,7 +139,6 @@ class AnswerFaults:
     def _dropped(self, seq: int, attempt: int) -> bool:
         if self.drop_prob <= 0.0:
             return False
-        import random
         return random.Random((self.drop_seed << 40) ^ (seq << 8) ^ attempt).random() < self.drop_prob
 
     def send(self, publish, reply, seq: int) -> None:
@@ -213,7 +214,6 @@ class PlantProcess(LcmLockstep):
 
     def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
                  experiment_id: str, step_us: int):
-        from sil.transport import lcm_bus as lb
         self.lb, self.bus, self.m, self.plant = lb, bus, msgs, plant
         self.K = K
         self.text = lb.track_config_text(K, iterations, experiment_id)

@@ -36,9 +36,14 @@ import subprocess
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from sil import scenario as scenario_mod
+from sil.plants.robot import Robot
+from sil.plants.robot_can import RobotCanPlant
+from sil.plants.tracking import TrackingPlant
+from sil.plants.tracking_can import CanPlant
+from sil.transport import can_bus as cb
+from sil.transport.vm import CanVm, VmError
+
 
 
 class FaultBus:
@@ -77,14 +82,9 @@ class FaultBus:
 def _plant(job: dict, bus, codec):
     p = job["plant"]
     if job["kind"] == "track":
-        from sil.plants.tracking import TrackingPlant
-        from sil.plants.tracking_can import CanPlant
         return CanPlant(bus, codec, TrackingPlant(p.get("a_k", "paper"), p.get("plant", "paper")),
                         int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
                         int(p.get("step_us", 1000)))
-    from sil import scenario as scenario_mod
-    from sil.plants.robot import Robot
-    from sil.plants.robot_can import RobotCanPlant
     scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
     radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
     return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
@@ -93,7 +93,6 @@ def _plant(job: dict, bus, codec):
 
 def run_job(job: dict, ifname: str, codec) -> dict:
     """Runs one job in the guest (see the module text); returns its exit.json."""
-    from sil.transport import can_bus as cb
     run_dir = pathlib.Path(job["run_dir"])
     run_dir.mkdir(parents=True, exist_ok=True)
     for n in ("exit.json", "node.candump", "plant.candump", "bus.candump"):
@@ -215,7 +214,6 @@ def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0
 
 def guest_main(jobs_path: str) -> int:
     """The guest side: every job of the file in a row."""
-    from sil.transport import can_bus as cb
     spec = json.loads(pathlib.Path(jobs_path).read_text())
     ifname = spec.get("ifname", "vcan0")
     codec = cb.Codec()
@@ -287,7 +285,6 @@ def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
     in one boot of the CAN VM. work_dir (a host folder, writable from the guest) gets
     can_jobs.json and the output. Returns {"boot": result, "results": [exit.json dicts or
     None], "output": text}. Raises sil.transport.vm.VmError when the VM is not prepared."""
-    from sil.transport.vm import CanVm, VmError
     work = pathlib.Path(work_dir).resolve()
     cmd, dirs = prepare_jobs(jobs, work, rwdirs, ifname)
     native = (not use_vm) and host_has_vcan()

@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import binascii
 import errno
-import struct
 import pathlib
+import struct
 import time
 from typing import Dict, Iterator, Optional, Tuple
+
+import can
+import cantools
+import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DBC_PATH = ROOT / "msgs" / "navctl.dbc"
@@ -81,7 +85,6 @@ class Codec:
     fast=False uses cantools for every frame."""
 
     def __init__(self, dbc_path: pathlib.Path = DBC_PATH, fast: bool = True):
-        import cantools
         self.db = cantools.database.load_file(str(dbc_path), strict=True)
         self.by_id = {m.frame_id: m for m in self.db.messages}
         self.by_name = {m.name: m for m in self.db.messages}
@@ -195,7 +198,6 @@ def decode_candump(path, codec: Optional[Codec] = None) -> Dict[str, Dict[str, l
 
 def candump_arrays(path, codec: Optional[Codec] = None):
     """decode_candump as numpy arrays (float64 for doubles and timestamps, int64/uint64 else)."""
-    import numpy as np
     res = {}
     for name, d in decode_candump(path, codec).items():
         res[name] = {}
@@ -216,7 +218,6 @@ class CanBus:
 
     def __init__(self, ifname: str, log_path: Optional[str] = None,
                  enobufs_budget_s: float = 1.0):
-        import can
         self._can = can
         self.ifname = ifname
         self.bus = can.Bus(interface="socketcan", channel=ifname, fd=True,

@@ -6,6 +6,7 @@ The generated Python types (lcm-gen, at build time) live in BUILD/gen/lcm/python
 finds them from the folder of the host programs (BUILD/host/bin).
 """
 import importlib
+import importlib.util
 import json
 import os
 import pathlib
@@ -14,6 +15,10 @@ import subprocess
 import sys
 import time
 from typing import Dict, Iterator, List, Optional, Tuple
+
+import lcm
+
+from sil.transport import netns
 
 # Channel names: the same as msgs/navctl/channels.h
 CH_RUN_NODE = "NAVCTL_RUN_NODE"        # run_control_t, node -> plant
@@ -38,14 +43,30 @@ def gen_python_dir(bin_dir: pathlib.Path) -> pathlib.Path:
 
 
 def types(bin_dir: Optional[pathlib.Path] = None):
-    """The generated `navctl` package (tracker_state_t, tracker_command_t, run_control_t,
-    node_status_t). Raises FileNotFoundError if the build has not generated them."""
+    """The generated `navctl` LCM package of that build (tracker_state_t, tracker_command_t,
+    run_control_t, node_status_t, ...), loaded from its folder under a private module name
+    (no search-path entry: the name `navctl` stays the project's package). Raises
+    FileNotFoundError if the build has not generated them."""
     gen = gen_python_dir(bin_dir or default_bin_dir())
-    if not (gen / "navctl" / "__init__.py").is_file():
+    init = gen / "navctl" / "__init__.py"
+    if not init.is_file():
         raise FileNotFoundError(f"generated LCM types missing in {gen} (run make)")
-    if str(gen) not in sys.path:
-        sys.path.insert(0, str(gen))
-    return importlib.import_module("navctl")
+    return _load_types(str(init))
+
+
+_TYPES: Dict[str, object] = {}  # __init__.py path -> the loaded package
+
+
+def _load_types(init: str):
+    if init not in _TYPES:
+        name = f"_navctl_lcm_types_{len(_TYPES)}"
+        spec = importlib.util.spec_from_file_location(
+            name, init, submodule_search_locations=[str(pathlib.Path(init).parent)])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod  # the package's relative imports find it there
+        spec.loader.exec_module(mod)
+        _TYPES[init] = mod
+    return _TYPES[init]
 
 
 def fnv1a64(text: str) -> int:
@@ -84,7 +105,6 @@ class Bus:
     Use only inside a private network namespace."""
 
     def __init__(self, url: str = DEFAULT_URL, log_path: Optional[str] = None):
-        import lcm  # imported here: reading logs needs no bus
         self._lcm_mod = lcm
         self.lc = lcm.LCM(url)
         self.log = lcm.EventLog(log_path, "w", overwrite=True) if log_path else None
@@ -116,7 +136,6 @@ class Bus:
 def read_log(path, channels=None) -> Iterator[Tuple[str, bytes, int]]:
     """(channel, data, timestamp_us) of every event in an LCM log, in order (optionally only
     those on `channels`)."""
-    import lcm
     log = lcm.EventLog(str(path), "r")
     try:
         for ev in log:
@@ -190,7 +209,6 @@ def launch(spec: dict) -> int:
 def inject(url: str, channel: str, payloads: List[bytes], count: int, period_s: float) -> int:
     """Test helper: publishes each payload in turn on channel, count times, period_s apart
     (malformed or stray messages for fault tests). Inside a private namespace only."""
-    import lcm
     lc = lcm.LCM(url)
     for i in range(count):
         lc.publish(channel, payloads[i % len(payloads)])
@@ -209,7 +227,6 @@ def main(argv: List[str]) -> int:
             spec = json.load(f)
         return launch(spec)
     if len(argv) == 5 and argv[0] == "inject":
-        from sil.transport import netns
         if [n for n in netns.interfaces() if n != "lo"]:
             sys.stderr.write("lcm_bus inject: refusing outside a private network namespace\n")
             return 5

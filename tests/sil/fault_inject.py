@@ -13,10 +13,8 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-from sil.transport import lcm_bus, netns  # noqa: E402
+from sil.transport import lcm_bus, netns
 
 
 def echo(ready: str, every: int, back: int) -> int:

@@ -20,14 +20,12 @@ import os
 import pathlib
 import shlex
 import subprocess
-import sys
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
 
-from sil.transport import can_bus as cb  # noqa: E402
+from sil.transport import can_bus as cb
 from sil.transport.vm import CanVm  # noqa: E402
 
 ITERATIONS = 5
@@ -100,7 +98,7 @@ def vm_run(bindir):
     Python (sil/transport/can_batch.py) playing the plant for every SIL job in a row on vcan1:
     the tracker for both laws, cansend injections, frame faults, the planner, the C plant.
     Returns (work dir, {name: CommandResult}, boot, {job: (run_dir, exit.json)})."""
-    from sil import can_sil
+    from sil import plan, track
     from sil.transport import can_batch
     build = bindir.parent.parent
     check = build / "test" / "can" / "can_port_check"
@@ -134,19 +132,19 @@ def vm_run(bindir):
               {"after_rx": 800, "cmd": f"cansend {IF} 101##1{bytes(bad_crc).hex()}"},
               {"after_rx": 900, "cmd": f"cansend {IF} 101##1{stale.hex()}"}]
     runs = {name: work / name for name in JOBS}
-    jobs = [can_sil.track_job(_track_exp(law), runs[f"sil_{law}"], bindir, IF) for law in LAWS]
-    jobs.append(can_sil.track_job(_track_exp("conventional"), runs["inject"], bindir, IF,
+    jobs = [track.track_job(_track_exp(law), runs[f"sil_{law}"], bindir, IF) for law in LAWS]
+    jobs.append(track.track_job(_track_exp("conventional"), runs["inject"], bindir, IF,
                                   inject=inject))
-    jobs.append(can_sil.track_job(_track_exp("conventional", 2), runs["drop_one"], bindir, IF,
+    jobs.append(track.track_job(_track_exp("conventional", 2), runs["drop_one"], bindir, IF,
                                   faults={"drop_frames": [300]}))
-    jobs.append(can_sil.track_job(_track_exp("conventional", 2, timeout_ms=1500, resend_ms=100),
+    jobs.append(track.track_job(_track_exp("conventional", 2, timeout_ms=1500, resend_ms=100),
                                   runs["drop_all"], bindir, IF, faults={"drop_after": 100}))
-    jobs.append(can_sil.track_job(_track_exp("conventional", 2), runs["ifdown"], bindir, IF,
+    jobs.append(track.track_job(_track_exp("conventional", 2), runs["ifdown"], bindir, IF,
                                   faults={"ifdown_after": 100}))
-    pjob, pctx = can_sil.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["plan_concave"], bindir,
+    pjob, pctx = plan.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["plan_concave"], bindir,
                                   ifname=IF)
     jobs.append(pjob)
-    jobs.append(can_sil.track_job(_track_exp("exponential", plant_impl="c"), runs["c_plant"],
+    jobs.append(track.track_job(_track_exp("exponential", plant_impl="c"), runs["c_plant"],
                                   bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
@@ -260,8 +258,8 @@ def _hexes(xs):
 
 
 def _node_mse(run_dir):
-    from sil import can_sil
-    return can_sil.analyse_track_can(run_dir, 500)
+    from sil import plan, track
+    return track.analyse_track_can(run_dir, 500)
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -286,8 +284,8 @@ def test_tracker_over_can_bit_identical(vm_run, bindir, law, tmp_path):
     arr = cb.candump_arrays(run_dir / "bus.candump")
     ends = arr["RunNode"]["kind"] == cb.END_ITERATION
     assert _hexes(arr["RunNode"]["mse"][ends]) == _hexes(v for _, v in ref)
-    # tools/logs.py reads the candump log as it reads an LCM log
-    from tools.logs import read_track_log
+    # sil/logs/readers.py reads the candump log as it reads an LCM log
+    from sil.logs.readers import read_track_log
     t = read_track_log(run_dir / "bus.candump")
     assert sorted(t) == list(range(1, ITERATIONS + 1)) and len(t[1]["y"]) == 501
 
@@ -334,9 +332,9 @@ def test_interface_down_transport_error(vm_run):
 
 
 def test_planner_over_can_bit_identical(vm_run, bindir, tmp_path):
-    from sil import can_sil
+    from sil import plan, track
     run_dir, ex = _job(vm_run, "plan_concave")
-    m = can_sil.finish_plan(vm_run[3]["_plan_ctx"], run_dir, bindir, ex, None)
+    m = plan.finish_plan(vm_run[3]["_plan_ctx"], run_dir, bindir, ex, None)
     js = tmp_path / "ref.json"
     subprocess.run([str(bindir / "navctl-plan"), str(ROOT / "sil" / "scenarios" / f"{PLAN_SCENARIO}.json"),
                     "--method", PLAN_METHOD, "--json", str(js)], check=True, capture_output=True)

@@ -12,7 +12,7 @@ import pytest
 
 from sil import navigate
 from sil.plants import mecanum
-from tools.report_nav import build_nav_section, verdict
+from sil.report.nav import build_nav_section, verdict
 
 SCENARIOS_2D = ("concave", "I", "L", "U")
 

@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from sil import scenario as scn_mod
-from tools.pathmetrics import path_metrics
+from sil.logs.pathmetrics import path_metrics
 
 SCENARIOS = ["concave", "I", "L", "U", "3D-1", "3D-2", "3D-3"]
 METHODS = ["traditional", "gnron", "conv_vt", "exp_vt"]

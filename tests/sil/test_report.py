@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from tools import report
+from sil.report import paper as report
 
 
 def test_value_verdicts():

@@ -17,8 +17,8 @@ from faultlib import env_for
 from sil import plan as sil_plan
 from sil import scenario as scn_mod
 from sil.transport import lcm_bus, netns
-from tools.logs import read_plan_log, read_track_log
-from tools.pathmetrics import path_metrics
+from sil.logs.readers import read_plan_log, read_track_log
+from sil.logs.pathmetrics import path_metrics
 
 SCENARIOS = ["concave", "I", "L", "U", "3D-1", "3D-2", "3D-3"]
 METHODS = ["traditional", "gnron", "conv_vt", "exp_vt"]

@@ -10,10 +10,7 @@ import pathlib
 import subprocess
 import sys
 
-if __package__ in (None, ""):
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent.parent))
-
-from tools.bench import callgrind  # noqa: E402
+from tools.bench import callgrind
 
 METHODS = ("traditional", "gnron", "conv_vt", "exp_vt")
 SOURCES = (0, 16, 64, 256)

@@ -12,11 +12,11 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import sys
+from sil import track
+from sil.transport import can_batch
+from sil.transport.vm import CanVm
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 ITERATIONS = 4
 K = 500
@@ -25,9 +25,6 @@ K = 500
 def measure(bin_dir) -> dict:
     """One VM boot: the ping-pong, then a C-plant and a Python-plant run. Returns the figures
     ({"pingpong": {...}, "c": {...}, "python": {...}}) or {"skipped": reason}."""
-    from sil import can_sil, track
-    from sil.transport import can_batch
-    from sil.transport.vm import CanVm
     bin_dir = pathlib.Path(bin_dir).resolve()
     build = bin_dir.parent.parent
     check = build / "test" / "can" / "can_port_check"
@@ -39,7 +36,7 @@ def measure(bin_dir) -> dict:
     jobs = []
     for impl in ("c", "python"):
         exp = track.effective({}, {"iterations": ITERATIONS, "plant_impl": impl})
-        jobs.append(can_sil.track_job(exp, work / impl, bin_dir, "vcan0"))
+        jobs.append(track.track_job(exp, work / impl, bin_dir, "vcan0"))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work])
     boot, res = vm.run_many([("pingpong", f"{check} vcan0 selftest"), ("sil", cmd)], work,
                             timeout=900, rwdirs=sorted(dirs))

@@ -11,12 +11,10 @@ sibling trees of mk/float.mk (build/float/bin, build/pmath/bin, build/float-pmat
 """
 import pathlib
 import subprocess
-import sys
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent.parent))
 
-from tools.bench import callgrind  # noqa: E402
+from tools.bench import callgrind
 
 SWEEP_N = 1000000
 CALLS = 20000

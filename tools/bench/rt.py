@@ -8,11 +8,9 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-from sil import track  # noqa: E402
-from sil.transport import netns  # noqa: E402
+from sil import track
+from sil.transport import netns
 
 CASES = [  # label, period_us, rt_priority, cpu
     ("default scheduler", 1000, 0, -1),

@@ -9,9 +9,8 @@ import subprocess
 import sys
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent.parent))
 
-from tools.bench import callgrind  # noqa: E402
+from tools.bench import callgrind
 
 
 def bench_tracker(bin_dir: pathlib.Path) -> None:

@@ -10,11 +10,9 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-from sil import track  # noqa: E402
-from sil.transport import lcm_bus, netns  # noqa: E402
+from sil import track
+from sil.transport import lcm_bus, netns
 
 
 def pingpong(bin_dir: pathlib.Path, count: int = 20000) -> dict:

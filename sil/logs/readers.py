@@ -1,7 +1,6 @@
 """Readers of the SIL's LCM event logs (node.lcmlog, plant.lcmlog) into numpy arrays, with the
 generated LCM types (sil.transport.lcm_bus.types).
 
-    from tools.logs import read_plan_log, read_track_log
     p = read_plan_log("run/node.lcmlog", goal=[10, 10])
     p["path"]          # (N, dim) float array: start, one point per move, the goal when reached
     p["clearance"]     # (N,) world clearances of those points (from the plant's states)
@@ -12,7 +11,7 @@ generated LCM types (sil.transport.lcm_bus.types).
     t[n]["y"], t[n]["yd"], t[n]["u"]   # iteration n: y[1..K+1], yd[1..K+1] (yd[k] is the
                                         # reference sent with y[k-1]; yd[1] = nan), u[1..K]
 
-A candump log of a CAN run (node.candump, bus.candump; tools/candump.py) is read the same way.
+A candump log of a CAN run (node.candump, bus.candump; sil/logs/candump.py) is read the same way.
 Each request and each answer counts once (the first copy by sequence number: re-sends and
 duplicate answers carry the same bytes); payloads whose size is not the type's are skipped
 (the node judges them malformed and ignores them too).
@@ -21,18 +20,13 @@ from __future__ import annotations
 
 import math
 import pathlib
-import sys
 from typing import Dict, Iterable, Iterator, Optional, Tuple
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from sil.plants.robot import CH_PLAN_CMD, CH_PLAN_RESULT, CH_PLAN_STATE  # noqa: E402
-from sil.transport import lcm_bus  # noqa: E402
-from tools import candump  # noqa: E402
+from sil.logs import candump
+from sil.plants.robot import CH_PLAN_CMD, CH_PLAN_RESULT, CH_PLAN_STATE
+from sil.transport import lcm_bus
 
 PLAN_STATUS = {1: "reached", 2: "stuck", 3: "max_steps"}
 
@@ -40,12 +34,39 @@ PLAN_STATUS = {1: "reached", 2: "stuck", 3: "max_steps"}
 def events(path, channels: Optional[Iterable[str]] = None) -> Iterator[Tuple[str, bytes, int]]:
     """(channel, payload, timestamp_us) of every event of an LCM log in order (optionally only
     those on `channels`; LCM_SELF_TEST and other channels are then left out). A candump log
-    (*.candump, tools/candump.py) gives one event per complete message, with an empty payload."""
+    (*.candump, sil/logs/candump.py) gives one event per complete message, with an empty payload."""
     if candump.is_candump(path):
         for ch, _msg, ts in candump.messages(path, channels=channels):
             yield ch, b"", int(ts * 1e6)
         return
     yield from lcm_bus.read_log(path, set(channels) if channels is not None else None)
+
+
+def decoded(log, bindir, with_ts=False):
+    """(channel, message, payload) of every well-formed event of a node or plant log, in order
+    (with_ts: and the event's timestamp, microseconds of the wall clock)."""
+    m = lcm_bus.types(bindir)
+    dec = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
+           lcm_bus.CH_TRACK_CMD: m.tracker_command_t, lcm_bus.CH_TRACK_STATE: m.tracker_state_t,
+           lcm_bus.CH_NODE_STATUS: m.node_status_t}
+    out = []
+    events = lcm_bus.read_log(log)
+    while True:
+        try:
+            ch, data, ts = next(events)
+        except StopIteration:
+            break
+        except Exception:  # noqa: BLE001 - a log cut short by SIGKILL: keep what was written
+            break
+        t = dec.get(ch)
+        if t is None or len(data) != len(t().encode()):
+            continue
+        try:
+            msg = t.decode(data)
+        except Exception:  # noqa: BLE001 - malformed (counted by the node)
+            continue
+        out.append((ch, msg, bytes(data), ts) if with_ts else (ch, msg, bytes(data)))
+    return out
 
 
 def _sizes(m) -> Dict[str, int]:

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tools.report import PAPER_TABLE1  # noqa: E402
+from sil.report.paper import PAPER_TABLE1  # noqa: E402
 
 DPI = 110
 

@@ -1,29 +1,22 @@
 """Readers of the CAN SIL's candump -L logs (node.candump, plant.candump, bus.candump) as the
-messages tools/logs.py reads from LCM logs: the frames of msgs/navctl.dbc are decoded with
+messages sil/logs/readers.py reads from LCM logs: the frames of msgs/navctl.dbc are decoded with
 cantools' layouts (sil.transport.can_bus.Codec) and the multi-frame planner messages are put
 back together, so that each message looks like its LCM type (same attribute names):
 
-    from tools.candump import messages
     for channel, msg, ts in messages("run/node.candump"):
         ...   # channel: the LCM channel name of the message (NAVCTL_TRACK_STATE, ...)
 
-tools.logs.read_track_log / read_plan_log accept a .candump path and give the same arrays as
+sil.logs.readers.read_track_log / read_plan_log accept a .candump path and give the same arrays as
 for an LCM log. Frames that fail their checks (length, CRC, range) are skipped, as the node
 skips them; incomplete planner states (a lost PlanSources frame) are left out, as the node
 leaves them out.
 """
 from __future__ import annotations
 
-import pathlib
-import sys
 from types import SimpleNamespace
 from typing import Iterable, Iterator, Optional, Tuple
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from sil.transport import can_bus as cb  # noqa: E402
+from sil.transport import can_bus as cb
 
 CH_RUN_NODE, CH_RUN_PLANT = "NAVCTL_RUN_NODE", "NAVCTL_RUN_PLANT"
 CH_TRACK_CMD, CH_TRACK_STATE = "NAVCTL_TRACK_CMD", "NAVCTL_TRACK_STATE"

@@ -1,0 +1,1 @@
+"""The fault matrix (`make faults`, tools/faults.py) by concern."""
