@@ -219,19 +219,25 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
     return res
 
 
-def trace(run_dir: pathlib.Path, bin_dir: pathlib.Path, iteration: int):
-    """(y[1..K+1], yd[2..K+2]) of one iteration from the node's log (numpy arrays)."""
+def traces(run_dir: pathlib.Path, bin_dir: pathlib.Path, iterations) -> dict:
+    """{n: (y[1..K+1], yd[2..K+2])} of the iterations n (numpy arrays) from the node's log, in
+    one read (per n and k the first state in the log)."""
     m = lcm_bus.types(bin_dir)
-    got = {}
+    decode = m.tracker_state_t.decode
+    got = {n: {} for n in iterations}
     for _, data, _ in lcm_bus.read_log(run_dir / "node.lcmlog", {lcm_bus.CH_TRACK_STATE}):
         try:
-            s = m.tracker_state_t.decode(data)
+            s = decode(data)
         except Exception:  # noqa: BLE001 - malformed (counted by the node)
             continue
-        if s.iteration == iteration:
-            got.setdefault(s.k, (s.y, s.yd))
-    ks = sorted(got)
-    return np.array([got[k][0] for k in ks]), np.array([got[k][1] for k in ks])
+        it = got.get(s.iteration)
+        if it is not None:
+            it.setdefault(s.k, (s.y, s.yd))
+    out = {}
+    for n, it in got.items():
+        ks = sorted(it)
+        out[n] = (np.array([it[k][0] for k in ks]), np.array([it[k][1] for k in ks]))
+    return out
 
 
 def _json_num(x):

@@ -24,12 +24,11 @@ def track_lcm(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
     if m["exit_code"] not in (0, 3):
         raise RuntimeError(f"node exit {m['exit_code']} ({m['status']}): {m.get('error', '')}".strip())
     traces = {}
-    for n in sorted(set(TRACE_ITERATIONS) | {iterations}):
-        if n <= m["iterations_done"]:
-            y, yd_next = track.trace(run_dir, _bin_dir(), n)
-            # the state at step k carries y[k] and yd[k+1]: align yd to y's index
-            yd = [0.5] + list(yd_next[:-1]) if len(yd_next) else []
-            traces[n] = (list(y), yd)
+    wanted = [n for n in sorted(set(TRACE_ITERATIONS) | {iterations}) if n <= m["iterations_done"]]
+    for n, (y, yd_next) in track.traces(run_dir, _bin_dir(), wanted).items():
+        # the state at step k carries y[k] and yd[k+1]: align yd to y's index
+        yd = [0.5] + list(yd_next[:-1]) if len(yd_next) else []
+        traces[n] = (list(y), yd)
     m["traces"] = traces
     return m
 

@@ -5,7 +5,7 @@ plant, for tools/faults.py inside the CAN VM:
         --corrupt-bytes OFF[:MASK],...] [--reorder-every N] [--duplicate-every N]
         [--nan-at N:K] [--fault-log FILE]  TRACKING_CAN_OPTIONS...
 
-The answer faults are sil.plants.tracking.AnswerFaults (the same code as the LCM plant's
+The answer faults are sil.transport.faults.AnswerFaults (the same code as the LCM plant's
 --drop-prob etc.); --duplicate-every N sends every N-th answer twice and then the answer three
 before it (a duplicate and a stale sequence number, as tests/sil/fault_inject.py does on LCM);
 --nan-at N:K makes the state of iteration N, step K carry y = NaN. Everything else is passed
@@ -21,7 +21,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 from sil.plants import tracking_can
-from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes, parse_nan_at
+from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
 
 def _parser():
@@ -37,16 +37,17 @@ def _parser():
     return ap
 
 
-def make_plant_class(faults: AnswerFaults, duplicate_every: int, nan_at, note):
+def make_plant_class(faults: AnswerFaults, nan_at):
+    """tracking_can.CanPlant with its answers through faults (the Lockstep hook), the NaN state
+    at nan_at and, after STOP, re-sent requests answered for faults.linger_s of quiet."""
     base = tracking_can.CanPlant
 
     class FaultyCanPlant(base):
         def __init__(self, *a, **kw):
             self._stopped_at = None
             self._last_frame = time.monotonic()
-            self._history = []  # earlier replies, for the stale copies
-            self._answers = 0
             super().__init__(*a, **kw)
+            self.faults = faults
 
         # `stopped` turns true only after linger_s without a frame once STOP was answered
         @property
@@ -67,25 +68,8 @@ def make_plant_class(faults: AnswerFaults, duplicate_every: int, nan_at, note):
             s = super()._state(seq)
             if nan_at is not None and (self.n, self.k) == nan_at:
                 s["y"] = math.nan
-                note("nan", seq)
+                faults.note("nan", seq)
             return s
-
-        def _send_reply(self):
-            seq = self.last_seq
-            first = faults.seq != seq
-            faults.send(self.bus.send, self.reply, seq)
-            self.counts["tx"] += 1
-            if not first:
-                return
-            self._answers += 1
-            self._history.append(self.reply)
-            del self._history[:-8]
-            if duplicate_every and self._answers % duplicate_every == 0:
-                self.bus.send(*self.reply)
-                note("duplicate", seq)
-                if len(self._history) > 3:
-                    self.bus.send(*self._history[-4])
-                    note("stale", seq)
 
     return FaultyCanPlant
 
@@ -95,18 +79,13 @@ def main(argv=None) -> int:
     ours, rest = _parser().parse_known_args(argv)
     try:
         nan_at = parse_nan_at(ours.nan_at)
-        if ours.duplicate_every < 0:
-            raise ValueError("--duplicate-every is >= 0")
         faults = AnswerFaults(ours.drop_prob, ours.drop_seed, ours.corrupt_every,
                               parse_corrupt_bytes(ours.corrupt_bytes), ours.reorder_every,
-                              ours.fault_log)
+                              ours.fault_log, ours.duplicate_every)
     except ValueError as exc:
         sys.stderr.write(f"faults_can_plant: {exc}\n")
         return 2
-
-    def note(fault, seq):
-        faults._note(fault, seq, 0)
-    tracking_can.CanPlant = make_plant_class(faults, ours.duplicate_every, nan_at, note)
+    tracking_can.CanPlant = make_plant_class(faults, nan_at)
     try:
         code = tracking_can.main(rest)
     finally:

@@ -26,7 +26,7 @@ import numpy as np
 
 from sil.logs import candump
 from sil.plants.robot import CH_PLAN_CMD, CH_PLAN_RESULT, CH_PLAN_STATE
-from sil.transport import lcm_bus
+from sil.transport import lcm_bus, lcm_codec
 
 PLAN_STATUS = {1: "reached", 2: "stuck", 3: "max_steps"}
 
@@ -91,16 +91,17 @@ def _decoded(path, m, channels) -> Iterator[Tuple[str, object, bool]]:
             seen_c.add(key)
         return
     size = _sizes(m)
-    decoders = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
-                lcm_bus.CH_TRACK_STATE: m.tracker_state_t, lcm_bus.CH_TRACK_CMD: m.tracker_command_t,
-                lcm_bus.CH_NODE_STATUS: m.node_status_t, CH_PLAN_STATE: m.planner_state_t,
-                CH_PLAN_CMD: m.planner_command_t, CH_PLAN_RESULT: m.planner_result_t}
+    types = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
+             lcm_bus.CH_TRACK_STATE: m.tracker_state_t, lcm_bus.CH_TRACK_CMD: m.tracker_command_t,
+             lcm_bus.CH_NODE_STATUS: m.node_status_t, CH_PLAN_STATE: m.planner_state_t,
+             CH_PLAN_CMD: m.planner_command_t, CH_PLAN_RESULT: m.planner_result_t}
+    decoders = {ch: lcm_codec.decoder(t) for ch, t in types.items()}  # lcm-gen's values, faster
     seen = set()
     for ch, data, _ in events(path, channels):
         if len(data) != size.get(ch, -1):
             continue
         try:
-            msg = decoders[ch].decode(data)
+            msg = decoders[ch](data)
         except Exception:  # noqa: BLE001 - malformed (the node counts and ignores it)
             continue
         key = (ch, msg.seq)

@@ -4,7 +4,11 @@ arithmetic.
 
 - Lockstep: the request/reply rules. Each request is answered once with the request's seq; a
   request whose seq was just answered gets the stored reply again (the plant never steps
-  twice); older seqs are ignored. Subclasses send a stored reply with `_send_reply`.
+  twice); older seqs are ignored. The node's run control (START with the hash check,
+  BEGIN_ITERATION, END_ITERATION, STOP) is handled once (`_run_control`); a plant supplies
+  `_begin(iteration)` (reset its physics, advance the clock), `_commit_state(seq)` and
+  `_commit_ack(seq, code)`, and a transport `_transmit(*reply)`. Replies go out through the
+  fault-injecting wrapper when one is set (`faults`: sil.transport.faults.AnswerFaults).
 - serve_lcm / serve_can: the process main loop (ready file, node-lost time-outs, SIGTERM,
   closing the bus, exit codes 0 stopped, 4 node lost, 5 transport error, 6 mismatch).
 - lcm_open: the LCM udpm namespace guard, the generated types and the bus with its event log.
@@ -14,13 +18,17 @@ import signal
 import sys
 import time
 
-from sil.transport import lcm_bus, netns
+from sil.transport import lcm_bus, lcm_codec, netns
 from sil.transport.lcm_bus import seq_lt
 
 
 class Lockstep:
     """Request/reply state of a plant process (module text). `reply` is what `_send_reply`
     sends again for a duplicate seq; its form is the transport's."""
+
+    who = "plant"   # the name in messages
+    advice = ""     # what a configuration mismatch message advises
+    faults = None   # sil.transport.faults.AnswerFaults on the answers, or None
 
     def _init_lockstep(self, reply=None):
         self.have_last = False
@@ -30,8 +38,42 @@ class Lockstep:
         self.t_us = 0
         self.first_sample = True
 
-    def _send_reply(self):
+    def _transmit(self, *reply):
         raise NotImplementedError
+
+    def _send_reply(self):
+        if self.faults is not None:
+            self.faults.send(self._transmit, self.reply, self.last_seq)
+        else:
+            self._transmit(*self.reply)
+        self.counts["tx"] += 1
+
+    def _run_control(self, kind: int, seq: int, iteration: int, config_hash: int, C) -> None:
+        """One run-control request (the seq rules passed): START (hash check, ACK),
+        BEGIN_ITERATION (the first state of the iteration), END_ITERATION (ACK), STOP (ACK,
+        stopped). C: the constants (the LCM run_control_t or sil.transport.can_bus)."""
+        code = C.CODE_MISMATCH if self.mismatch else C.CODE_OK
+        if kind == C.START:
+            self._check_hash(config_hash, self.who, self.advice)
+            self._commit_ack(seq, C.CODE_MISMATCH if self.mismatch else C.CODE_OK)
+        elif kind == C.BEGIN_ITERATION:
+            if not self.started or iteration < 1:
+                self.counts["unexpected"] += 1
+                return
+            self._begin(iteration)
+            self._commit_state(seq)
+        elif kind == C.END_ITERATION:
+            if self.end_needs_start and not self.started:
+                self.counts["unexpected"] += 1
+                return
+            self._commit_ack(seq, code)
+        elif kind == C.STOP:
+            self._commit_ack(seq, code)
+            self.stopped = True
+        else:
+            self.counts["unexpected"] += 1
+
+    end_needs_start = True  # END_ITERATION before a good START is unexpected
 
     def _new_request(self, seq: int) -> bool:
         if self.have_last and seq == self.last_seq:
@@ -67,12 +109,22 @@ class Lockstep:
 class LcmLockstep(Lockstep):
     """Lockstep over sil.transport.lcm_bus.Bus: reply = (channel, bytes)."""
 
-    def _send_reply(self):
-        self.bus.publish(*self.reply)
-        self.counts["tx"] += 1
+    def _transmit(self, channel, data):
+        self.bus.publish(channel, data)
 
     def _commit(self, seq: int, channel: str, msg):
-        self._store(seq, (channel, msg.encode()))
+        self._store(seq, (channel, lcm_codec.encoder(type(msg))(msg)))
+
+    def _commit_ack(self, seq: int, code: int):
+        self._commit(seq, lcm_bus.CH_RUN_PLANT, self._ack(seq, code))
+
+    def on_run(self, channel, data):
+        """A run_control_t from the node."""
+        R = self.m.run_control_t
+        r = self._request(data, R, self._run_size)
+        if r is not None:
+            self._run_control(r.kind, r.seq & 0xFFFFFFFF, r.iteration,
+                              r.config_hash & 0xFFFFFFFFFFFFFFFF, R)
 
     def _request(self, data, lcm_type, size: int):
         """A received request counted, decoded and checked against the seq rules: the message

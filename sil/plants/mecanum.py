@@ -157,6 +157,9 @@ class Mecanum:
 class NavPlantProcess(LcmLockstep):
     """The protocol side of the mecanum plant (transport: sil.transport.lcm_bus.Bus)."""
 
+    who = "mecanum plant"
+    end_needs_start = False
+
     def __init__(self, bus, msgs, scn, params: dict, radius: float, K: int, laps: int,
                  experiment_id: str):
         self.lb, self.bus, self.m, self.scn = lb, bus, msgs, scn
@@ -178,21 +181,7 @@ class NavPlantProcess(LcmLockstep):
         bus.subscribe(CH_NAV_CMD, self.on_nav_cmd)
 
     def _plan_state(self, seq: int):
-        r = self.probe
-        s = self.m.planner_state_t()
-        s.seq = self.lb.to_i32(seq)
-        s.t_us = self.t_us
-        s.j = self.j
-        s.dim = 2
-        s.position = list(r.x)
-        s.clearance = r.clearance()
-        s.goal_clearance = r.goal_clearance
-        s.collision = 1 if s.clearance < 0 else 0
-        src = r.sources()
-        s.n_sources = len(src)
-        src = src[:robot_mod.SOURCE_CAPACITY]
-        s.sources = src + [[0.0, 0.0, 0.0] for _ in range(robot_mod.SOURCE_CAPACITY - len(src))]
-        return s
+        return robot_mod.planner_state(self.m, seq, self.t_us, self.j, self.probe)
 
     def _nav_state(self, seq: int, lap: int, k: int):
         s = self.m.nav_state_t()
@@ -208,36 +197,21 @@ class NavPlantProcess(LcmLockstep):
             self.counts["collisions"] += 1
         return s
 
-    def on_run(self, channel, data):
-        R = self.m.run_control_t
-        r = self._request(data, R, self._run_size)
-        if r is None:
-            return
-        seq = r.seq & 0xFFFFFFFF
-        if r.kind == R.START:
-            self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "mecanum plant")
-            self._commit(seq, self.lb.CH_RUN_PLANT,
-                         self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK))
-        elif r.kind == R.BEGIN_ITERATION:
-            if not self.started or r.iteration < 1:
-                self.counts["unexpected"] += 1
-                return
-            if self.phase == "plan":
-                self.probe.reset()
-                self.j = 0
-                self._commit(seq, robot_mod.CH_PLAN_STATE, self._plan_state(seq))
-            else:
-                self.robot.reset(r.iteration)
-                self.counts["laps"] += 1
-                self.t_us += self.step_us
-                self._commit(seq, CH_NAV_STATE, self._nav_state(seq, r.iteration, 1))
-        elif r.kind in (R.END_ITERATION, R.STOP):
-            code = R.CODE_MISMATCH if self.mismatch else R.CODE_OK
-            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, code))
-            if r.kind == R.STOP:
-                self.stopped = True
+    def _begin(self, iteration: int):
+        if self.phase == "plan":
+            self.probe.reset()
+            self.j = 0
         else:
-            self.counts["unexpected"] += 1
+            self.robot.reset(iteration)
+            self.counts["laps"] += 1
+            self.t_us += self.step_us
+            self._lap = iteration
+
+    def _commit_state(self, seq: int):
+        if self.phase == "plan":
+            self._commit(seq, robot_mod.CH_PLAN_STATE, self._plan_state(seq))
+        else:
+            self._commit(seq, CH_NAV_STATE, self._nav_state(seq, self._lap, 1))
 
     def on_plan_cmd(self, channel, data):
         C = self.m.planner_command_t

@@ -117,9 +117,37 @@ class Robot:
         return sense(self.scn, self.x, self.radius)
 
 
+def planner_state(msgs, seq: int, t_us: int, j: int, robot: Robot, counts=None):
+    """The planner_state_t of robot where it is (sensed sources beyond SOURCE_CAPACITY are
+    counted in n_sources but not carried); counts: over_capacity and collisions go there."""
+    s = msgs.planner_state_t()
+    s.seq = lb.to_i32(seq)
+    s.t_us = t_us
+    s.j = j
+    s.dim = robot.dim
+    s.position = list(robot.x)
+    s.clearance = robot.clearance()
+    s.goal_clearance = robot.goal_clearance
+    s.collision = 1 if s.clearance < 0 else 0
+    src = robot.sources()
+    s.n_sources = len(src)
+    if len(src) > SOURCE_CAPACITY:
+        if counts is not None:
+            counts["over_capacity"] += 1
+        src = src[:SOURCE_CAPACITY]
+    s.sources = src + [[0.0, 0.0, 0.0] for _ in range(SOURCE_CAPACITY - len(src))]
+    if s.collision and counts is not None:
+        counts["collisions"] += 1
+    return s
+
+
 # ------------------------------------------------------------------ the plant process
 class RobotProcess(LcmLockstep):
     """The protocol side of the robot plant (transport: sil.transport.lcm_bus.Bus)."""
+
+    who = "robot plant"
+    advice = (". Node and plant must be started with the same dim, start, goal and experiment "
+              "id. Stopping.")
 
     def __init__(self, bus, msgs, robot: Robot, experiment_id: str, step_us: int):
         self.lb, self.bus, self.m, self.robot = lb, bus, msgs, robot
@@ -139,55 +167,15 @@ class RobotProcess(LcmLockstep):
         return super()._ack(seq, code, 1, self.robot.dim)
 
     def _state(self, seq: int):
-        r = self.robot
-        s = self.m.planner_state_t()
-        s.seq = self.lb.to_i32(seq)
-        s.t_us = self.t_us
-        s.j = self.j
-        s.dim = r.dim
-        s.position = list(r.x)
-        s.clearance = r.clearance()
-        s.goal_clearance = r.goal_clearance
-        s.collision = 1 if s.clearance < 0 else 0
-        src = r.sources()
-        s.n_sources = len(src)
-        if len(src) > SOURCE_CAPACITY:
-            self.counts["over_capacity"] += 1
-            src = src[:SOURCE_CAPACITY]
-        s.sources = src + [[0.0, 0.0, 0.0] for _ in range(SOURCE_CAPACITY - len(src))]
-        if s.collision:
-            self.counts["collisions"] += 1
-        return s
+        return planner_state(self.m, seq, self.t_us, self.j, self.robot, self.counts)
 
-    def on_run(self, channel, data):
-        R = self.m.run_control_t
-        r = self._request(data, R, self._run_size)
-        if r is None:
-            return
-        seq = r.seq & 0xFFFFFFFF
-        if r.kind == R.START:
-            self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "robot plant",
-                             ". Node and plant must be started with the same dim, start, goal "
-                             "and experiment id. Stopping.")
-            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK))
-        elif r.kind == R.BEGIN_ITERATION:
-            if not self.started or r.iteration < 1:
-                self.counts["unexpected"] += 1
-                return
-            self.robot.reset()
-            self.j = 0
-            self._advance_clock()
-            self._commit(seq, CH_PLAN_STATE, self._state(seq))
-        elif r.kind in (R.END_ITERATION, R.STOP):
-            if r.kind == R.END_ITERATION and not self.started:
-                self.counts["unexpected"] += 1
-                return
-            code = R.CODE_MISMATCH if self.mismatch else R.CODE_OK
-            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, code))
-            if r.kind == R.STOP:
-                self.stopped = True
-        else:
-            self.counts["unexpected"] += 1
+    def _begin(self, iteration: int):
+        self.robot.reset()
+        self.j = 0
+        self._advance_clock()
+
+    def _commit_state(self, seq: int):
+        self._commit(seq, CH_PLAN_STATE, self._state(seq))
 
     def on_cmd(self, channel, data):
         C = self.m.planner_command_t
@@ -206,7 +194,7 @@ class RobotProcess(LcmLockstep):
             self.counts["moves"] += 1
         self.j = c.j  # any other status: hold the position
         self._advance_clock()
-        self._commit(seq, CH_PLAN_STATE, self._state(seq))
+        self._commit_state(seq)
 
 
 def _set_pair(text: str):

@@ -53,6 +53,10 @@ def state_frames(codec: cb.Codec, seq: int, t_us: int, j: int, dim: int, positio
 class RobotCanPlant(Lockstep):
     """The protocol side of the robot plant over a CanBus-like object (send(id, data))."""
 
+    who = "robot plant (CAN)"
+    advice = (". Node and plant must be started with the same dim, start, goal and experiment "
+              "id. Stopping.")
+
     def __init__(self, bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
                  step_us: int = 1000):
         self.bus, self.codec, self.robot = bus, codec, robot
@@ -73,6 +77,17 @@ class RobotCanPlant(Lockstep):
     def _commit(self, seq: int, frames: list):
         self._store(seq, frames)
 
+    def _begin(self, iteration: int):
+        self.robot.reset()
+        self.j = 0
+        self._advance_clock()
+
+    def _commit_state(self, seq: int):
+        self._commit(seq, self._state(seq))
+
+    def _commit_ack(self, seq: int, code: int):
+        self._commit(seq, self._ack(seq, code))
+
     def _ack(self, seq: int, code: int):
         return [self.codec.encode("RunPlant", dict(
             seq=seq, t_us=self.t_us, kind=cb.ACK, config_hash=self.hash, iteration=1,
@@ -86,11 +101,8 @@ class RobotCanPlant(Lockstep):
             self.counts["over_capacity"] += 1
         if clear < 0:
             self.counts["collisions"] += 1
-        frames = state_frames(self.codec, seq, self.t_us, self.j, r.dim, r.x, clear,
-                              r.goal_clearance, src)
-        if len(src) > SOURCE_CAPACITY:  # n_sources says how many were sensed
-            pass
-        return frames
+        return state_frames(self.codec, seq, self.t_us, self.j, r.dim, r.x, clear,
+                            r.goal_clearance, src)
 
     def on_frame(self, frame_id: int, data: bytes) -> None:
         """Handles one received frame."""
@@ -125,33 +137,11 @@ class RobotCanPlant(Lockstep):
                 self.counts["moves"] += 1
             self.j = s["j"]  # any other status: hold the position
             self._advance_clock()
-            self._commit(seq, self._state(seq))
+            self._commit_state(seq)
             return
         if not self._new_request(seq):
             return
-        kind = s["kind"]
-        if kind == cb.START:
-            self._check_hash(s["config_hash"], "robot plant (CAN)",
-                             ". Node and plant must be started with the same dim, start, goal "
-                             "and experiment id. Stopping.")
-            self._commit(seq, self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
-        elif kind == cb.BEGIN_ITERATION:
-            if not self.started or s["iteration"] < 1:
-                self.counts["unexpected"] += 1
-                return
-            self.robot.reset()
-            self.j = 0
-            self._advance_clock()
-            self._commit(seq, self._state(seq))
-        elif kind in (cb.END_ITERATION, cb.STOP):
-            if kind == cb.END_ITERATION and not self.started:
-                self.counts["unexpected"] += 1
-                return
-            self._commit(seq, self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
-            if kind == cb.STOP:
-                self.stopped = True
-        else:
-            self.counts["unexpected"] += 1
+        self._run_control(s["kind"], seq, s["iteration"], s["config_hash"], cb)
 
 
 def _set_pair(text: str):

@@ -10,15 +10,12 @@ hash. Exit: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error,
 """
 import argparse
 import math
-import random
 import re
 import sys
-import time
-
-import numpy as np
 
 from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
 from sil.transport import lcm_bus as lb
+from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
 PI = 3.14159265358979323846  # the same double as the C twin's PLANT_PI
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -94,123 +91,14 @@ def parse_ak(s: str):
     raise ValueError(f"invalid a(k) {s!r} (paper|hou|zero|const:V)")
 
 
-# ------------------------------------------------------------------ answer faults (tests)
-class AnswerFaults:
-    """Fault injection on the plant's outgoing answers (tools/faults.py, tests), transport-blind:
-    `send(publish, reply, seq)` stands for `publish(*reply)`, reply = (channel or frame id, bytes).
-
-    - drop_prob P, drop_seed S: each transmission (first or re-sent) of the answer to seq is
-      dropped when a draw seeded by (S, seq, attempt) is below P: the same seed drops the same
-      transmissions whatever the timing.
-    - corrupt_every N, corrupt_bytes [(offset, xor mask), ...]: the first transmission of every
-      N-th answer goes out with those bytes flipped (its re-sent copy is intact).
-    - reorder_every N: the first transmission of every N-th answer is held back and delivered
-      right after the next answer (an answer arriving after a later one, a stale copy).
-    Each fault is written to fault_log (JSON lines: t_us wall clock, fault, seq, attempt).
-    After STOP the plant keeps answering re-sent requests for linger_s of quiet (a dropped
-    STOP acknowledgement would otherwise leave the node waiting)."""
-
-    linger_s = 1.0
-
-    def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
-                 corrupt_bytes=(), reorder_every: int = 0, fault_log=None):
-        if not 0.0 <= drop_prob <= 1.0:
-            raise ValueError(f"invalid --drop-prob {drop_prob!r} (0..1)")
-        if corrupt_every < 0 or reorder_every < 0:
-            raise ValueError("--corrupt-every and --reorder-every are >= 0")
-        self.drop_prob, self.drop_seed = drop_prob, drop_seed
-        self.corrupt_every, self.corrupt_bytes = corrupt_every, list(corrupt_bytes)
-        self.reorder_every = reorder_every
-        self.log = open(fault_log, "w", buffering=1) if fault_log else None
-        self.seq = None
-        self.attempt = 0
-        self.answers = 0
-        self.held = None  # (seq, reply)
-        self.counts = dict(dropped=0, corrupted=0, held=0)
-
-    def active(self) -> bool:
-        return self.drop_prob > 0.0 or self.corrupt_every > 0 or self.reorder_every > 0
-
-    def _note(self, fault: str, seq: int, attempt: int) -> None:
-        if self.log is not None:
-            self.log.write(f'{{"t_us": {int(time.time() * 1e6)}, "fault": "{fault}", '
-                           f'"seq": {seq}, "attempt": {attempt}}}\n')
-
-    def _dropped(self, seq: int, attempt: int) -> bool:
-        if self.drop_prob <= 0.0:
-            return False
-        return random.Random((self.drop_seed << 40) ^ (seq << 8) ^ attempt).random() < self.drop_prob
-
-    def send(self, publish, reply, seq: int) -> None:
-        if seq != self.seq:
-            self.seq, self.attempt = seq, 0
-            self.answers += 1
-        attempt = self.attempt
-        self.attempt += 1
-        first = attempt == 0
-        if self._dropped(seq, attempt):
-            self.counts["dropped"] += 1
-            self._note("drop", seq, attempt)
-            return
-        if first and self.corrupt_every and self.answers % self.corrupt_every == 0:
-            data = bytearray(reply[1])
-            for off, mask in self.corrupt_bytes:
-                data[off % len(data)] ^= mask
-            self.counts["corrupted"] += 1
-            self._note("corrupt", seq, attempt)
-            publish(reply[0], bytes(data))
-            return
-        if first and self.reorder_every and self.answers % self.reorder_every == 0 and self.held is None:
-            self.held = (seq, reply)
-            self.counts["held"] += 1
-            self._note("hold", seq, attempt)
-            return
-        publish(*reply)
-        if self.held is not None and self.held[0] != seq:
-            self._note("release", self.held[0], 0)
-            publish(*self.held[1])
-            self.held = None
-
-    def close(self) -> None:
-        if self.log is not None:
-            self.log.close()
-            self.log = None
-
-
-def parse_corrupt_bytes(text: str):
-    """[(offset, mask)] from "OFF[:MASK],..." (mask default 0xFF; offsets may be negative)."""
-    out = []
-    try:
-        for part in text.split(","):
-            off, _, mask = part.partition(":")
-            m = int(mask, 0) if mask else 0xFF
-            if not 1 <= m <= 0xFF:
-                raise ValueError
-            out.append((int(off, 0), m))
-    except ValueError:
-        raise ValueError(f"invalid --corrupt-bytes {text!r} (OFF[:MASK],...; mask 1..0xff)") from None
-    return out
-
-
-def parse_nan_at(text):
-    """(N, K) from "N:K" (both >= 1), None for None; ValueError if malformed."""
-    if text is None:
-        return None
-    try:
-        nan_at = tuple(int(x) for x in text.split(":"))
-    except ValueError:
-        nan_at = ()
-    if len(nan_at) != 2 or min(nan_at) < 1:
-        raise ValueError(f"invalid --nan-at {text!r} (N:K, both >= 1)")
-    return nan_at
-
-
 # ------------------------------------------------------------------ the plant process
 class PlantProcess(LcmLockstep):
     """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
 
+    who = "tracking plant"
+    advice = (". Node and plant must be started with the same K, iterations and experiment id. "
+              "Stopping.")
     nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
-    faults = None  # fault injection on the answers (AnswerFaults), tools/faults.py and tests
 
     def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
                  experiment_id: str, step_us: int):
@@ -219,10 +107,7 @@ class PlantProcess(LcmLockstep):
         self.text = lb.track_config_text(K, iterations, experiment_id)
         self.hash = lb.fnv1a64(self.text)
         self.step_us = step_us
-        # yd[k+1] for k = 1..K+1, computed once with math (numpy only stores it)
-        self.yd = np.zeros(K + 3)
-        for k in range(1, K + 3):
-            self.yd[k] = yd_next(k)
+        self.yd = [0.0] + [yd_next(k) for k in range(1, K + 3)]  # yd[k+1] for k = 1..K+2
         self._init_lockstep()  # reply: (channel, bytes)
         self.n = self.k = 0
         self.y = 0.0
@@ -232,59 +117,22 @@ class PlantProcess(LcmLockstep):
         bus.subscribe(lb.CH_RUN_NODE, self.on_run)
         bus.subscribe(lb.CH_TRACK_CMD, self.on_cmd)
 
-    def _yd(self, k: int) -> float:
-        return float(self.yd[k]) if k < len(self.yd) else yd_next(k)
-
-    def _send_reply(self):
-        if self.faults is not None:
-            self.faults.send(self.bus.publish, self.reply, self.last_seq)
-        else:
-            self.bus.publish(*self.reply)
-        self.counts["tx"] += 1
-
     def _ack(self, seq: int, code: int):
         return super()._ack(seq, code, self.n, self.K)
 
-    def _state(self, seq: int):
+    def _begin(self, iteration: int):
+        self.n, self.k, self.y = iteration, 1, 0.0  # y[1] = 0 every iteration
+        self._advance_clock()
+
+    def _commit_state(self, seq: int):
         s = self.m.tracker_state_t()
         s.seq = self.lb.to_i32(seq)
         s.t_us = self.t_us
         s.iteration = self.n
         s.k = self.k
         s.y = self.y
-        s.yd = self._yd(self.k)
-        return s
-
-    def on_run(self, channel, data):
-        R = self.m.run_control_t
-        r = self._request(data, R, self._run_size)
-        if r is None:
-            return
-        seq = r.seq & 0xFFFFFFFF
-        if r.kind == R.START:
-            self._check_hash(r.config_hash & 0xFFFFFFFFFFFFFFFF, "tracking plant",
-                             ". Node and plant must be started with the same K, iterations and "
-                             "experiment id. Stopping.")
-            reply = self._ack(seq, R.CODE_MISMATCH if self.mismatch else R.CODE_OK)
-            self._commit(seq, self.lb.CH_RUN_PLANT, reply)
-        elif r.kind == R.BEGIN_ITERATION:
-            if not self.started or r.iteration < 1:
-                self.counts["unexpected"] += 1
-                return
-            self.n, self.k, self.y = r.iteration, 1, 0.0  # y[1] = 0 every iteration
-            self._advance_clock()
-            self._commit(seq, self.lb.CH_TRACK_STATE, self._state(seq))
-        elif r.kind == R.END_ITERATION:
-            if not self.started:
-                self.counts["unexpected"] += 1
-                return
-            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, R.CODE_OK))
-        elif r.kind == R.STOP:
-            code = R.CODE_MISMATCH if self.mismatch else R.CODE_OK
-            self._commit(seq, self.lb.CH_RUN_PLANT, self._ack(seq, code))
-            self.stopped = True
-        else:
-            self.counts["unexpected"] += 1
+        s.yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
+        self._commit(seq, lb.CH_TRACK_STATE, s)
 
     def on_cmd(self, channel, data):
         c = self._request(data, self.m.tracker_command_t, self._cmd_size)
@@ -299,7 +147,7 @@ class PlantProcess(LcmLockstep):
         if self.nan_at == (self.n, self.k):
             self.y = math.nan
         self._advance_clock()
-        self._commit(seq, self.lb.CH_TRACK_STATE, self._state(seq))
+        self._commit_state(seq)
 
 
 def main(argv=None) -> int:

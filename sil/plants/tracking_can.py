@@ -23,6 +23,10 @@ from sil.transport.lcm_bus import TRACK_CONFIG_TAG, fnv1a64, seq_lt, track_confi
 class CanPlant(Lockstep):
     """The protocol side of the plant over a CanBus-like object (send(id, data), recv(t))."""
 
+    who = "tracking plant (CAN)"
+    advice = (". Node and plant must be started with the same K, iterations and experiment id. "
+              "Stopping.")
+
     def __init__(self, bus, codec: cb.Codec, plant: TrackingPlant, K: int, iterations: int,
                  experiment_id: str = "", step_us: int = 1000):
         self.bus, self.codec, self.plant = bus, codec, plant
@@ -40,9 +44,8 @@ class CanPlant(Lockstep):
                            crc_errors=0, unknown_id=0, status=0)
 
     # ------------------------------------------------------------ replies
-    def _send_reply(self):
-        self.bus.send(*self.reply)
-        self.counts["tx"] += 1
+    def _transmit(self, frame_id, data):
+        self.bus.send(frame_id, data)
 
     def _commit(self, seq: int, name: str, fields: dict):
         self._store(seq, self.codec.encode(name, fields))
@@ -50,6 +53,16 @@ class CanPlant(Lockstep):
     def _ack(self, seq: int, code: int) -> dict:
         return dict(seq=seq, t_us=self.t_us, kind=cb.ACK, config_hash=self.hash,
                     iteration=self.n, K=self.K, code=code)
+
+    def _begin(self, iteration: int):
+        self.n, self.k, self.y = iteration, 1, 0.0  # y[1] = 0 every iteration
+        self._advance_clock()
+
+    def _commit_state(self, seq: int):
+        self._commit(seq, "TrackState", self._state(seq))
+
+    def _commit_ack(self, seq: int, code: int):
+        self._commit(seq, "RunPlant", self._ack(seq, code))
 
     def _state(self, seq: int) -> dict:
         yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
@@ -80,33 +93,9 @@ class CanPlant(Lockstep):
             self.y = self.plant.step(self.k, self.y, s["u"])
             self.k += 1
             self._advance_clock()
-            self._commit(seq, "TrackState", self._state(seq))
+            self._commit_state(seq)
             return
-        kind = s["kind"]
-        if kind == cb.START:
-            self._check_hash(s["config_hash"], "tracking plant (CAN)",
-                             ". Node and plant must be started with the same K, iterations and "
-                             "experiment id. Stopping.")
-            self._commit(seq, "RunPlant",
-                         self._ack(seq, cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK))
-        elif kind == cb.BEGIN_ITERATION:
-            if not self.started or s["iteration"] < 1:
-                self.counts["unexpected"] += 1
-                return
-            self.n, self.k, self.y = s["iteration"], 1, 0.0  # y[1] = 0 every iteration
-            self._advance_clock()
-            self._commit(seq, "TrackState", self._state(seq))
-        elif kind == cb.END_ITERATION:
-            if not self.started:
-                self.counts["unexpected"] += 1
-                return
-            self._commit(seq, "RunPlant", self._ack(seq, cb.CODE_OK))
-        elif kind == cb.STOP:
-            code = cb.CODE_MISMATCH if self.mismatch else cb.CODE_OK
-            self._commit(seq, "RunPlant", self._ack(seq, code))
-            self.stopped = True
-        else:
-            self.counts["unexpected"] += 1
+        self._run_control(s["kind"], seq, s["iteration"], s["config_hash"], cb)
 
 
 def main(argv=None) -> int:

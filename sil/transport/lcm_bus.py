@@ -11,6 +11,7 @@ import json
 import os
 import pathlib
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -105,23 +106,28 @@ class Bus:
     Use only inside a private network namespace."""
 
     def __init__(self, url: str = DEFAULT_URL, log_path: Optional[str] = None):
-        self._lcm_mod = lcm
         self.lc = lcm.LCM(url)
         self.log = lcm.EventLog(log_path, "w", overwrite=True) if log_path else None
+        # the log's writer itself (the per-message path: lcm.EventLog.write_event only forwards)
+        self._write = self.log.c_eventlog.write_event if self.log is not None else None
 
     def subscribe(self, channel: str, handler) -> None:
         """handler(channel, data) for every message on channel (logged first)."""
+        write, now = self._write, time.time
+        if write is None:
+            self.lc.subscribe(channel, handler)
+            return
+
         def logged(ch, data):
-            if self.log is not None:
-                self.log.write_event(int(time.time() * 1e6), ch, data)
+            write(int(now() * 1e6), ch, data)
             handler(ch, data)
         self.lc.subscribe(channel, logged)
 
     def publish(self, channel: str, data: bytes) -> None:
         """Publishes raw bytes and logs them."""
         self.lc.publish(channel, data)
-        if self.log is not None:
-            self.log.write_event(int(time.time() * 1e6), channel, data)
+        if self._write is not None:
+            self._write(int(time.time() * 1e6), channel, data)
 
     def handle_timeout(self, ms: int) -> int:
         """Dispatches at most one message within ms; >0 if one was handled."""
@@ -131,18 +137,43 @@ class Bus:
         if self.log is not None:
             self.log.close()
             self.log = None
+            self._write = None
+
+
+LOG_MAGIC = b"\xed\xa1\xda\x01"
+_LOG_HEADER = struct.Struct(">qqii")  # event number, timestamp_us, channel length, data length
 
 
 def read_log(path, channels=None) -> Iterator[Tuple[str, bytes, int]]:
     """(channel, data, timestamp_us) of every event in an LCM log, in order (optionally only
-    those on `channels`)."""
-    log = lcm.EventLog(str(path), "r")
-    try:
-        for ev in log:
-            if channels is None or ev.channel in channels:
-                yield ev.channel, ev.data, ev.timestamp
-    finally:
-        log.close()
+    those on `channels`). The same events as lcm.EventLog gives, read here in one go (the file
+    at once, each event by one struct unpack): the next event starts at the next magic; a
+    channel length outside 1..999, a negative data length, a short event or a non-magic right
+    after an event ends the log."""
+    with open(path, "rb") as f:
+        buf = f.read()
+    end_of_log, pos = len(buf), 0
+    while True:
+        at = buf.find(LOG_MAGIC, pos)
+        if at < 0 or at + 28 > end_of_log:
+            return
+        _num, ts, clen, dlen = _LOG_HEADER.unpack_from(buf, at + 4)
+        if clen <= 0 or clen >= 1000 or dlen < 0:
+            sys.stderr.write(f"Log event has invalid {'channel' if not 0 < clen < 1000 else 'data'} "
+                             f"length: {clen if not 0 < clen < 1000 else dlen}\n")
+            return
+        pos = at + 28
+        data_at = pos + clen
+        end = data_at + dlen
+        if end > end_of_log:
+            return
+        if end + 4 <= end_of_log and buf[end:end + 4] != LOG_MAGIC:
+            sys.stderr.write("Invalid header after log data\n")
+            return
+        channel = buf[pos:data_at].decode()
+        if channels is None or channel in channels:
+            yield channel, buf[data_at:end], ts
+        pos = end
 
 
 # ------------------------------------------------------------------ supervisor

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import ROOT, need_private_netns
 
-from sil.plants.tracking import AnswerFaults, parse_corrupt_bytes
+from sil.transport.faults import AnswerFaults, parse_corrupt_bytes
 
 
 def _faults_tool():

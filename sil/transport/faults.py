@@ -1,0 +1,142 @@
+"""The fault-injecting bus wrapper of the SIL: a plant's answers go out through AnswerFaults
+(drop, corrupt, reorder, duplicate + stale), transport-blind (an LCM publish or a CAN send);
+the plants' fault options (sil/plants/tracking.py --drop-prob ...), the fault matrix
+(tools/faults.py, tools/faults_can_plant.py) and the tests share it. A plant holds only the
+hook (Lockstep.faults, None in production). NaN states and silence (SIGSTOP, a dead plant) are
+the fault matrix's (tools/fault_matrix/run.py)."""
+import random
+import time
+
+
+class AnswerFaults:
+    """Fault injection on a plant's outgoing answers (the plants' fault options, tools/faults.py,
+    tests), transport-blind:
+    `send(publish, reply, seq)` stands for `publish(*reply)`, reply = (channel or frame id, bytes).
+
+    - drop_prob P, drop_seed S: each transmission (first or re-sent) of the answer to seq is
+      dropped when a draw seeded by (S, seq, attempt) is below P: the same seed drops the same
+      transmissions whatever the timing.
+    - corrupt_every N, corrupt_bytes [(offset, xor mask), ...]: the first transmission of every
+      N-th answer goes out with those bytes flipped (its re-sent copy is intact).
+    - reorder_every N: the first transmission of every N-th answer is held back and delivered
+      right after the next answer (an answer arriving after a later one, a stale copy).
+    - duplicate_every N: every N-th answer goes out twice and then the answer three before it
+      (a duplicate and a stale sequence number).
+    Each fault is written to fault_log (JSON lines: t_us wall clock, fault, seq, attempt).
+    After STOP the plant keeps answering re-sent requests for linger_s of quiet (a dropped
+    STOP acknowledgement would otherwise leave the node waiting)."""
+
+    linger_s = 1.0
+
+    def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
+                 corrupt_bytes=(), reorder_every: int = 0, fault_log=None,
+                 duplicate_every: int = 0):
+        if not 0.0 <= drop_prob <= 1.0:
+            raise ValueError(f"invalid --drop-prob {drop_prob!r} (0..1)")
+        if corrupt_every < 0 or reorder_every < 0:
+            raise ValueError("--corrupt-every and --reorder-every are >= 0")
+        if duplicate_every < 0:
+            raise ValueError("--duplicate-every is >= 0")
+        self.duplicate_every = duplicate_every
+        self.history = []  # earlier answers (first transmissions), for the stale copies
+        self.drop_prob, self.drop_seed = drop_prob, drop_seed
+        self.corrupt_every, self.corrupt_bytes = corrupt_every, list(corrupt_bytes)
+        self.reorder_every = reorder_every
+        self.log = open(fault_log, "w", buffering=1) if fault_log else None
+        self.seq = None
+        self.attempt = 0
+        self.answers = 0
+        self.held = None  # (seq, reply)
+        self.counts = dict(dropped=0, corrupted=0, held=0)
+
+    def active(self) -> bool:
+        return (self.drop_prob > 0.0 or self.corrupt_every > 0 or self.reorder_every > 0
+                or self.duplicate_every > 0)
+
+    def note(self, fault: str, seq: int, attempt: int = 0) -> None:
+        """Writes one fault to the fault log."""
+        if self.log is not None:
+            self.log.write(f'{{"t_us": {int(time.time() * 1e6)}, "fault": "{fault}", '
+                           f'"seq": {seq}, "attempt": {attempt}}}\n')
+
+    def _dropped(self, seq: int, attempt: int) -> bool:
+        if self.drop_prob <= 0.0:
+            return False
+        return random.Random((self.drop_seed << 40) ^ (seq << 8) ^ attempt).random() < self.drop_prob
+
+    def send(self, publish, reply, seq: int) -> None:
+        """publish(*reply) for the answer to seq, through the faults."""
+        first = seq != self.seq
+        self._send(publish, reply, seq)
+        if first and self.duplicate_every:
+            self.history.append(reply)
+            del self.history[:-8]
+            if self.answers % self.duplicate_every == 0:
+                publish(*reply)
+                self.note("duplicate", seq)
+                if len(self.history) > 3:
+                    publish(*self.history[-4])
+                    self.note("stale", seq)
+
+    def _send(self, publish, reply, seq: int) -> None:
+        if seq != self.seq:
+            self.seq, self.attempt = seq, 0
+            self.answers += 1
+        attempt = self.attempt
+        self.attempt += 1
+        first = attempt == 0
+        if self._dropped(seq, attempt):
+            self.counts["dropped"] += 1
+            self.note("drop", seq, attempt)
+            return
+        if first and self.corrupt_every and self.answers % self.corrupt_every == 0:
+            data = bytearray(reply[1])
+            for off, mask in self.corrupt_bytes:
+                data[off % len(data)] ^= mask
+            self.counts["corrupted"] += 1
+            self.note("corrupt", seq, attempt)
+            publish(reply[0], bytes(data))
+            return
+        if first and self.reorder_every and self.answers % self.reorder_every == 0 and self.held is None:
+            self.held = (seq, reply)
+            self.counts["held"] += 1
+            self.note("hold", seq, attempt)
+            return
+        publish(*reply)
+        if self.held is not None and self.held[0] != seq:
+            self.note("release", self.held[0], 0)
+            publish(*self.held[1])
+            self.held = None
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+            self.log = None
+
+
+def parse_corrupt_bytes(text: str):
+    """[(offset, mask)] from "OFF[:MASK],..." (mask default 0xFF; offsets may be negative)."""
+    out = []
+    try:
+        for part in text.split(","):
+            off, _, mask = part.partition(":")
+            m = int(mask, 0) if mask else 0xFF
+            if not 1 <= m <= 0xFF:
+                raise ValueError
+            out.append((int(off, 0), m))
+    except ValueError:
+        raise ValueError(f"invalid --corrupt-bytes {text!r} (OFF[:MASK],...; mask 1..0xff)") from None
+    return out
+
+
+def parse_nan_at(text):
+    """(N, K) from "N:K" (both >= 1), None for None; ValueError if malformed."""
+    if text is None:
+        return None
+    try:
+        nan_at = tuple(int(x) for x in text.split(":"))
+    except ValueError:
+        nan_at = ()
+    if len(nan_at) != 2 or min(nan_at) < 1:
+        raise ValueError(f"invalid --nan-at {text!r} (N:K, both >= 1)")
+    return nan_at
