@@ -162,6 +162,19 @@ def write_exit(who: str, code: int, counts: dict) -> None:
     sys.stderr.write(f"{who}: exit {code} " + " ".join(f"{k} {v}" for k, v in counts.items()) + "\n")
 
 
+def lcm_plant_options(ap) -> None:
+    """The options of an LCM plant process after its own (experiment id, simulated step, bus,
+    log, time-outs, ready file, the build's folder)."""
+    ap.add_argument("--experiment-id", default="")
+    ap.add_argument("--step-us", type=int, default=1000, help="simulated time per step, us")
+    ap.add_argument("--lcm-url", default=None)
+    ap.add_argument("--log", default=None, help="the plant's own LCM event log")
+    ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
+    ap.add_argument("--start-timeout-ms", type=int, default=30000)
+    ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
+    ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+
+
 def lcm_open(who: str, args, runner: str):
     """(msgs, bus) for a plant's args (lcm_url, bin, log), or the exit code 5 when LCM udpm
     is asked for outside a private network namespace."""

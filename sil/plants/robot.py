@@ -22,7 +22,7 @@ import struct
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.plants._process import LcmLockstep, lcm_open, lcm_plant_options, serve_lcm, write_exit
 from sil.transport import lcm_bus as lb
 
 # Channel names: the same as msgs/navctl/channels.h
@@ -213,14 +213,7 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE",
                     help="planner key override (as navctl-plan; Po is the default sensing radius)")
     ap.add_argument("--sense-radius", type=float, default=None, help="sensing radius (default Po)")
-    ap.add_argument("--experiment-id", default="")
-    ap.add_argument("--step-us", type=int, default=1000, help="simulated time per step, us")
-    ap.add_argument("--lcm-url", default=None)
-    ap.add_argument("--log", default=None, help="the plant's own LCM event log")
-    ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
-    ap.add_argument("--start-timeout-ms", type=int, default=30000)
-    ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
-    ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+    lcm_plant_options(ap)
     try:
         args = ap.parse_args(argv)
         scn = scenario_mod.load(args.scenario, None, dict(args.set))

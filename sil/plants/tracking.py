@@ -13,7 +13,7 @@ import math
 import re
 import sys
 
-from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.plants._process import LcmLockstep, lcm_open, lcm_plant_options, serve_lcm, write_exit
 from sil.transport import lcm_bus as lb
 from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
@@ -158,14 +158,7 @@ def main(argv=None) -> int:
     ap.add_argument("--plant", default="paper", choices=["paper", "script"])
     ap.add_argument("--K", type=int, default=500)
     ap.add_argument("--iterations", type=int, default=100)
-    ap.add_argument("--experiment-id", default="")
-    ap.add_argument("--step-us", type=int, default=1000, help="simulated time per step, us")
-    ap.add_argument("--lcm-url", default=None)
-    ap.add_argument("--log", default=None, help="the plant's own LCM event log")
-    ap.add_argument("--timeout-ms", type=int, default=10000, help="node lost after this long")
-    ap.add_argument("--start-timeout-ms", type=int, default=30000)
-    ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
-    ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+    lcm_plant_options(ap)
     ap.add_argument("--nan-at", default=None, metavar="N:K",
                     help="fault injection (tests): the state of iteration N, step K carries y = NaN")
     ap.add_argument("--drop-prob", type=float, default=0.0, metavar="P",
