@@ -66,7 +66,7 @@ apt:
 
 # The pinned requirements, then this project itself in editable mode (pyproject.toml), so that
 # `python -m sil ...` and `import sil` work from any directory with the venv active.
-$(VENV)/.stamp: requirements.txt pyproject.toml
+$(VENV)/.stamp: requirements.txt pyproject.toml setup.py
 	@command -v $(PYTHON3) >/dev/null || bash tools/setup_apt.sh python3 python3-venv
 	$(PYTHON3) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet -r requirements.txt
