@@ -1,0 +1,1 @@
+"""Runnable examples of the navctl package (python -m navctl.examples.NAME)."""
