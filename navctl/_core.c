@@ -537,6 +537,10 @@ static int track_run(track_job_t *j)
     const unsigned K = t->cfg.K;
     const size_t row = (size_t)K + 1u;
     int diverged = 0;
+    /* the reference depends on k only: yd[k+1] for k = 0..K computed once per run, with the
+     * same function and so the same bits as navctl-track's per-step call */
+    double yd_tab[MFAC_K_CAPACITY + 1u];
+    for (unsigned k = 0; k <= K; ++k) { yd_tab[k] = tracking_plant_yd_next(k); }
     for (long n = 1; n <= j->iterations && !diverged; ++n) {
         double *yr = NULL;
         double *ydr = NULL;
@@ -551,7 +555,7 @@ static int track_run(track_job_t *j)
         double y = 0.0; /* y[1] = 0 every iteration */
         for (unsigned k = 1; k <= K; ++k) {
             navctl_real_t u;
-            navctl_status_t s = mfac_step(t, (navctl_real_t)y, (navctl_real_t)tracking_plant_yd_next(k), &u);
+            navctl_status_t s = mfac_step(t, (navctl_real_t)y, (navctl_real_t)yd_tab[k], &u);
             if (s != NAVCTL_OK) {
                 j->err = s;
                 j->fail_n = n;
@@ -562,7 +566,7 @@ static int track_run(track_job_t *j)
             }
             if (yr != NULL) {
                 yr[k - 1u] = y;
-                ydr[k - 1u] = tracking_plant_yd_next(k - 1u);
+                ydr[k - 1u] = yd_tab[k - 1u];
                 ur[k - 1u] = (double)u;
             }
             y = tracking_plant_step(&j->plant, k, y, (double)u);
@@ -577,7 +581,7 @@ static int track_run(track_job_t *j)
         if (diverged) { break; }
         if (yr != NULL) {
             yr[K] = y;
-            ydr[K] = tracking_plant_yd_next(K);
+            ydr[K] = yd_tab[K];
         }
         navctl_status_t s = mfac_end_iteration(t, (navctl_real_t)y);
         navctl_real_t m;

@@ -451,3 +451,11 @@ def test_example_script_runs(tmp_path):
                        timeout=120, env={**os.environ, "MPLBACKEND": "Agg"})
     assert p.returncode == 0, p.stderr
     assert out.stat().st_size > 1000 and "exponential" in p.stdout
+
+
+def test_readme_python_example_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## Python: `import navctl`", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    exec(compile(block, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "done 4.293232053441864e-07" in out and "invalid parameter alpha" in out
