@@ -28,3 +28,5 @@ bench: $(PYEXT_STAMP)
 pyext-clean:
 	rm -f navctl/_core*.so
 clean: pyext-clean
+# tests/py compares the float build with the float host programs
+test-py: $(BUILD)/float/bin/navctl-track $(BUILD)/float/bin/navctl-plan

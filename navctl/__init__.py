@@ -145,8 +145,12 @@ def track(plant: str = "paper", a_k: str = "paper", iterations: int = 100, *,
 # ------------------------------------------------------------------------------ planner
 
 def _scenario_dir() -> pathlib.Path:
-    import sil
-    return pathlib.Path(sil.__file__).resolve().parent / "scenarios"
+    """sil/scenarios, found without importing sil (the harness package)."""
+    import importlib.util
+    spec = importlib.util.find_spec("sil")
+    if spec is None or not spec.submodule_search_locations:
+        raise ScenarioError("the public scenarios are not installed (package sil)", -1)
+    return pathlib.Path(list(spec.submodule_search_locations)[0]) / "scenarios"
 
 
 def scenarios() -> list:
