@@ -58,45 +58,48 @@ static PyObject *raise_core(navctl_status_t s, double u)
 
 /* ------------------------------------------------------------------ argument conversion */
 
-/* A real-valued keyword: any int or float but bool. False with TypeError set. */
+/* A real value: any object with __float__ or __index__ (float, int, numpy scalars) but bool.
+ * 1 on success; 0 with TypeError set. An int too large for a double gives +-inf (which the
+ * core's range check then refuses, naming the parameter). */
 static int get_real_arg(PyObject *v, const char *name, double *out)
 {
     if (PyFloat_CheckExact(v)) {
         *out = PyFloat_AS_DOUBLE(v);
         return 1;
     }
-    if (PyBool_Check(v) || !(PyFloat_Check(v) || PyLong_Check(v) || PyIndex_Check(v))) {
+    PyNumberMethods *nb = Py_TYPE(v)->tp_as_number;
+    if (PyBool_Check(v) || nb == NULL || (nb->nb_float == NULL && nb->nb_index == NULL)) {
         PyErr_Format(PyExc_TypeError, "%s must be a number, not %.100s", name, Py_TYPE(v)->tp_name);
         return 0;
     }
     double d = PyFloat_AsDouble(v);
     if (d == -1.0 && PyErr_Occurred()) {
-        if (PyErr_ExceptionMatches(PyExc_OverflowError)) {
-            PyErr_Clear();
-            PyObject *zero = PyLong_FromLong(0);
-            if (zero == NULL) { return 0; }
-            const int neg = PyObject_RichCompareBool(v, zero, Py_LT);
-            Py_DECREF(zero);
-            if (neg < 0) { return 0; }
-            d = neg ? -HUGE_VAL : HUGE_VAL;
-        } else {
-            return 0;
-        }
+        if (!PyErr_ExceptionMatches(PyExc_OverflowError)) { return 0; }
+        PyErr_Clear();
+        PyObject *zero = PyLong_FromLong(0);
+        if (zero == NULL) { return 0; }
+        const int neg = PyObject_RichCompareBool(v, zero, Py_LT);
+        Py_DECREF(zero);
+        if (neg < 0) { return 0; }
+        d = neg ? -HUGE_VAL : HUGE_VAL;
     }
     *out = d;
     return 1;
 }
 
-/* An integer keyword (not bool): 1 on success; 0 with TypeError set. Values outside long are
- * clamped (the core's range check then names the parameter). */
+/* An integer value (int or an object with __index__, not bool): 1 on success; 0 with
+ * TypeError set. Values outside long are clamped (the range check then names the parameter). */
 static int get_long_arg(PyObject *v, const char *name, long *out)
 {
-    if (PyBool_Check(v) || !PyLong_Check(v)) {
+    if (PyBool_Check(v) || !PyIndex_Check(v)) {
         PyErr_Format(PyExc_TypeError, "%s must be an integer, not %.100s", name, Py_TYPE(v)->tp_name);
         return 0;
     }
+    PyObject *i = PyNumber_Index(v);
+    if (i == NULL) { return 0; }
     int overflow = 0;
-    long x = PyLong_AsLongAndOverflow(v, &overflow);
+    long x = PyLong_AsLongAndOverflow(i, &overflow);
+    Py_DECREF(i);
     if (x == -1 && PyErr_Occurred()) { return 0; }
     if (overflow != 0) { x = overflow > 0 ? LONG_MAX : LONG_MIN; }
     *out = x;
@@ -1026,7 +1029,7 @@ static PyObject *Session_new(PyTypeObject *type, PyObject *args, PyObject *kwarg
 /* Reads a sequence of exactly n reals into out. */
 static int read_vec(PyObject *seq, const char *what, size_t n, navctl_real_t *out)
 {
-    PyObject *f = PySequence_Fast(seq, what);
+    PyObject *f = PySequence_Fast(seq, "a point must be a sequence of numbers");
     if (f == NULL) { return 0; }
     if ((size_t)PySequence_Fast_GET_SIZE(f) != n) {
         PyErr_Format(PyExc_ValueError, "%s must have %zu values", what, n);
@@ -1099,6 +1102,7 @@ static PyObject *Session_step(SessionObject *self, PyObject *args, PyObject *kwa
             PyObject *p = PySequence_Fast_GET_ITEM(f, (Py_ssize_t)i);
             own[i][2] = 0;
             Py_ssize_t len = PySequence_Check(p) ? PySequence_Size(p) : -1;
+            if (len < 0) { PyErr_Clear(); }
             size_t want = (len == 3) ? 3u : (size_t)dim;
             if (!read_vec(p, "a source", want, own[i])) {
                 free(own);

@@ -459,3 +459,35 @@ def test_readme_python_example_runs(capsys):
     exec(compile(block, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "done 4.293232053441864e-07" in out and "invalid parameter alpha" in out
+
+
+def test_hostile_inputs_give_clear_errors():
+    t = navctl.Tracker(K=np.int64(50))               # numpy scalars are numbers
+    assert isinstance(t.step(np.float64(0.1), np.float32(0.2)), float)
+    with pytest.raises(TypeError):
+        t.step("0.1", 0.2)
+    with pytest.raises(TypeError):
+        t.load_state("NVMF")
+    for blob in (b"", b"NVMF", bytes(5000)):
+        with pytest.raises(navctl.InputError):
+            navctl.Tracker().load_state(blob)
+    with pytest.raises(navctl.ParameterError):
+        navctl.track(alpha=10 ** 400)                   # an int beyond double: +inf, refused
+    with pytest.raises(navctl.ParameterError):
+        navctl.track(iterations=10 ** 30)
+    s = navctl.Planner("U").session("gnron")
+    with pytest.raises(ValueError):
+        s.step([4.0])
+    with pytest.raises(TypeError):
+        s.step([4.0, 4.0], sources=[3])
+    with pytest.raises(navctl.NumericError):          # more than APF_SOURCE_CAPACITY
+        s.step([4.0, 4.0], sources=[(6.0, 9.0)] * (navctl._core.APF_SOURCE_CAPACITY + 1))
+    assert s.j == 0                                   # refused steps leave the plan unchanged
+    with pytest.raises(navctl.ScenarioError) as exc:
+        navctl.Planner({"name": "x", "dim": 2, "start": [0, 0], "goal": [1, math.nan],
+                        "planner": {}})
+    assert exc.value.field == "goal[1]"
+    with pytest.raises(navctl.ScenarioError):
+        navctl.Planner("U").plan("gnron", J=1.5)
+    with pytest.raises(TypeError):
+        navctl.Planner(42)
