@@ -34,6 +34,8 @@ INCLUDE_DIRS = ["firmware/core", "firmware/ports/linux", "sil/plants"]
 # The project's flags (Makefile: CSTD). -ffp-contract=off: no fused multiply-add, the bits of
 # the host programs; warnings as errors only in the project's own build (NAVCTL_WERROR=1).
 ARITH_FLAGS = ["-std=c11", "-ffp-contract=off", "-fno-fast-math"]
+# Only PyInit_* is exported: the core's calls stay direct (no PLT) and the two builds never clash.
+VIS_FLAGS = ["-fvisibility=hidden"]
 WARN_FLAGS = ["-Wall", "-Wextra", "-pedantic"]
 # Flags that would change the results: refused wherever they come from (sysconfig, CFLAGS).
 BIT_CHANGING = ("-ffast-math", "-Ofast", "-funsafe-math-optimizations", "-fassociative-math",
@@ -79,7 +81,7 @@ def _extension(name: str, defines: list) -> Extension:
         include_dirs=INCLUDE_DIRS,
         define_macros=defines + [("NAVCTL_VERSION_STR", f'"{_version()}"'),
                                  ("_POSIX_C_SOURCE", "200809L")],
-        extra_compile_args=ARITH_FLAGS + WARN_FLAGS + werror,
+        extra_compile_args=ARITH_FLAGS + VIS_FLAGS + WARN_FLAGS + werror,
         libraries=["m"],
         depends=_depends(),
     )
