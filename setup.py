@@ -24,6 +24,7 @@ EXT_SOURCES = [
     "navctl/_core.c",                       # the binding (CPython C API)
     *CORE_SOURCES,                          # the tracker, the planner, the metrics
     "sil/plants/tracking_plant.c",          # the SPEC 2.3 plant twin (navctl.track)
+    "sil/plants/tracking_experiment.c",     # the experiment loop, shared with navctl-track
     "firmware/ports/linux/scenario.c",      # scenario files and --set (navctl.Planner)
     "firmware/ports/linux/json.c",
     "firmware/ports/linux/cli.c",

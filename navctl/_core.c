@@ -24,6 +24,7 @@
 #include "mfac.h"
 #include "pathmetrics.h"
 #include "scenario.h"
+#include "tracking_experiment.h"
 #include "tracking_plant.h"
 
 #ifdef NAVCTL_REAL_FLOAT
@@ -512,97 +513,40 @@ static PyTypeObject TrackerType = {
 
 /* ------------------------------------------------------------------ track: the experiment */
 
-/* The navctl-track loop (firmware/ports/linux/track_main.c), writing into caller buffers:
- * mse/mx (iterations entries), and when y != NULL the trace (rows of K+1: y[k], yd[k], u[k]
- * with u[K+1] = NaN; NaN after a divergence). Returns 0 done, 3 diverged. */
+/* navctl.track's sink: mse/mx (iterations entries), and when y_tr != NULL the trace (rows of
+ * K+1: y[k], yd[k], u[k], u[K+1] = NaN; NaN after a divergence). */
 typedef struct {
-    mfac_t *t;
-    tracking_plant_t plant;
-    long iterations;
-    double diverge_limit;
     double *mse;
     double *mx;
     double *y_tr;
     double *yd_tr;
     double *u_tr;
-    long n_done;       /* iterations completed */
-    long n_rows;       /* trace rows written (the diverged iteration included) */
-    navctl_status_t err;
-    long fail_n;
-    unsigned fail_k;
-    double fail_y;
-    int tracker_error; /* 1: the tracker refused a step or the end of an iteration */
-} track_job_t;
+    size_t row;   /* K + 1 */
+    long n_rows;  /* trace rows started (the diverged iteration included) */
+} track_buffers_t;
 
-static int track_run(track_job_t *j)
+static void track_on_step(void *ctx, long n, unsigned k, double y, double yd, double u)
 {
-    mfac_t *t = j->t;
-    const unsigned K = t->cfg.K;
-    const size_t row = (size_t)K + 1u;
-    int diverged = 0;
-    /* the reference depends on k only: yd[k+1] for k = 0..K computed once per run, with the
-     * same function and so the same bits as navctl-track's per-step call */
-    double yd_tab[MFAC_K_CAPACITY + 1u];
-    for (unsigned k = 0; k <= K; ++k) { yd_tab[k] = tracking_plant_yd_next(k); }
-    for (long n = 1; n <= j->iterations && !diverged; ++n) {
-        double *yr = NULL;
-        double *ydr = NULL;
-        double *ur = NULL;
-        if (j->y_tr != NULL) {
-            yr = j->y_tr + (size_t)(n - 1) * row;
-            ydr = j->yd_tr + (size_t)(n - 1) * row;
-            ur = j->u_tr + (size_t)(n - 1) * row;
-            for (size_t i = 0; i < row; ++i) { yr[i] = NAN; ydr[i] = NAN; ur[i] = NAN; }
-            j->n_rows = n;
+    track_buffers_t *b = ctx;
+    const size_t base = (size_t)(n - 1) * b->row;
+    if (n > b->n_rows) {
+        for (size_t i = 0; i < b->row; ++i) {
+            b->y_tr[base + i] = NAN;
+            b->yd_tr[base + i] = NAN;
+            b->u_tr[base + i] = NAN;
         }
-        double y = 0.0; /* y[1] = 0 every iteration */
-        for (unsigned k = 1; k <= K; ++k) {
-            navctl_real_t u;
-            navctl_status_t s = mfac_step(t, (navctl_real_t)y, (navctl_real_t)yd_tab[k], &u);
-            if (s != NAVCTL_OK) {
-                j->err = s;
-                j->fail_n = n;
-                j->fail_k = k;
-                j->tracker_error = 1;
-                diverged = 1;
-                break;
-            }
-            if (yr != NULL) {
-                yr[k - 1u] = y;
-                ydr[k - 1u] = yd_tab[k - 1u];
-                ur[k - 1u] = (double)u;
-            }
-            y = tracking_plant_step(&j->plant, k, y, (double)u);
-            if (!isfinite(y) || fabs(y) > j->diverge_limit) {
-                j->fail_n = n;
-                j->fail_k = k + 1u;
-                j->fail_y = fabs(y);
-                diverged = 1;
-                break;
-            }
-        }
-        if (diverged) { break; }
-        if (yr != NULL) {
-            yr[K] = y;
-            ydr[K] = yd_tab[K];
-        }
-        navctl_status_t s = mfac_end_iteration(t, (navctl_real_t)y);
-        navctl_real_t m;
-        navctl_real_t a;
-        if (s == NAVCTL_OK) { s = mfac_last_metrics(t, &m, &a); }
-        if (s != NAVCTL_OK) {
-            j->err = s;
-            j->fail_n = n;
-            j->fail_k = K + 1u;
-            j->tracker_error = 1;
-            diverged = 1;
-            break;
-        }
-        j->mse[n - 1] = (double)m;
-        j->mx[n - 1] = (double)a;
-        j->n_done = n;
+        b->n_rows = n;
     }
-    return diverged ? 3 : 0;
+    b->y_tr[base + k - 1u] = y;
+    b->yd_tr[base + k - 1u] = yd;
+    b->u_tr[base + k - 1u] = u;
+}
+
+static void track_on_iteration(void *ctx, long n, double mse, double mx)
+{
+    track_buffers_t *b = ctx;
+    b->mse[n - 1] = mse;
+    b->mx[n - 1] = mx;
 }
 
 static PyObject *new_real_buffer(size_t n)
@@ -625,8 +569,7 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
     tracker_setup_t ts;
     mfac_config_default(&ts.cfg);
     ts.u_max = 0.0;
-    track_job_t job;
-    memset(&job, 0, sizeof job);
+    tracking_experiment_t job;
     job.plant.ak = PLANT_AK_PAPER;
     job.plant.ak_const = 0.0;
     job.plant.model = PLANT_MODEL_PAPER;
@@ -688,9 +631,9 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
         PyMem_RawFree(t);
         return raise_core(s, NAN);
     }
-    job.t = t;
     const size_t nit = (size_t)job.iterations;
-    const size_t ntr = trace ? nit * ((size_t)ts.cfg.K + 1u) : 0u;
+    const size_t row = (size_t)ts.cfg.K + 1u;
+    const size_t ntr = trace ? nit * row : 0u;
     PyObject *b_mse = new_real_buffer(nit);
     PyObject *b_mx = new_real_buffer(nit);
     PyObject *b_y = trace ? new_real_buffer(ntr) : Py_NewRef(Py_None);
@@ -701,29 +644,35 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
         PyMem_RawFree(t);
         return NULL;
     }
-    job.mse = (double *)PyByteArray_AS_STRING(b_mse);
-    job.mx = (double *)PyByteArray_AS_STRING(b_mx);
+    track_buffers_t bufs = { (double *)PyByteArray_AS_STRING(b_mse), (double *)PyByteArray_AS_STRING(b_mx),
+                             NULL, NULL, NULL, row, 0 };
     if (trace) {
-        job.y_tr = (double *)PyByteArray_AS_STRING(b_y);
-        job.yd_tr = (double *)PyByteArray_AS_STRING(b_yd);
-        job.u_tr = (double *)PyByteArray_AS_STRING(b_u);
+        bufs.y_tr = (double *)PyByteArray_AS_STRING(b_y);
+        bufs.yd_tr = (double *)PyByteArray_AS_STRING(b_yd);
+        bufs.u_tr = (double *)PyByteArray_AS_STRING(b_u);
     }
-    int rc;
+    /* the loop of navctl-track (sil/plants/tracking_experiment.c), without the GIL */
+    const tracking_controller_t ctl = tracking_controller_mfac(t);
+    const tracking_sink_t sink = { trace ? track_on_step : NULL, track_on_iteration, &bufs };
+    tracking_outcome_t r;
     Py_BEGIN_ALLOW_THREADS
-    rc = track_run(&job);
+    tracking_experiment_run(&ctl, &job, &sink, &r);
     Py_END_ALLOW_THREADS
     PyMem_RawFree(t);
 
     char msg[256];
     msg[0] = '\0';
-    if (rc != 0 && job.tracker_error) {
-        snprintf(msg, sizeof msg, "iteration %ld step %u: tracker error: %s", job.fail_n, job.fail_k,
-                 navctl_status_str(job.err));
-    } else if (rc != 0) {
+    if (r.tracker_error && r.fail_k <= ts.cfg.K) {
+        snprintf(msg, sizeof msg, "iteration %ld step %u: tracker error: %s", r.fail_n, r.fail_k,
+                 navctl_status_str(r.err));
+    } else if (r.tracker_error) {
+        snprintf(msg, sizeof msg, "iteration %ld: %s", r.fail_n, navctl_status_str(r.err));
+    } else if (r.diverged) {
         snprintf(msg, sizeof msg, "diverged at iteration %ld step %u: |y| = %g exceeds the limit %g",
-                 job.fail_n, job.fail_k, job.fail_y, job.diverge_limit);
+                 r.fail_n, r.fail_k, r.fail_y, job.diverge_limit);
     }
-    return Py_BuildValue("(ilsNNNNNl)", rc, job.n_done, msg, b_mse, b_mx, b_y, b_yd, b_u, job.n_rows);
+    return Py_BuildValue("(ilsNNNNNl)", r.diverged ? 3 : 0, r.n_done, msg, b_mse, b_mx, b_y, b_yd,
+                         b_u, bufs.n_rows);
 }
 
 /* ------------------------------------------------------------------ planner */

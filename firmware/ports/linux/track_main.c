@@ -1,7 +1,7 @@
 /*
  * track_main.c - navctl-track: the SPEC 2.3 tracking experiment in one process.
  * The controller (firmware/core/mfac) and the plant twin (sil/plants/tracking_plant) meet
- * only through y, yd and u, as they do over a bus.
+ * only through y, yd and u, as they do over a bus, in sil/plants/tracking_experiment.c.
  * Exit: 0 done, 2 bad option or configuration, 3 diverged.
  */
 #include <math.h>
@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "mfac.h"
+#include "tracking_experiment.h"
 #include "tracking_plant.h"
 
 static mfac_t g_tracker; /* ~33 kB: static storage, set up once (the port owns it) */
@@ -41,6 +42,29 @@ static int bad(const char *msg, const char *arg)
     fprintf(stderr, "navctl-track: %s%s%s\n", msg, arg ? ": " : "", arg ? arg : "");
     usage(stderr);
     return 2;
+}
+
+/* Output of the experiment (tracking_experiment_run's callbacks). */
+typedef struct {
+    FILE *csv;
+    FILE *trace;
+    int quiet;
+    double mse; /* of the last completed iteration */
+} track_out_t;
+
+static void on_step(void *ctx, long n, unsigned k, double y, double yd, double u)
+{
+    track_out_t *o = ctx;
+    if (isnan(u)) fprintf(o->trace, "%ld,%u,%.17g,%.17g,nan\n", n, k, y, yd);
+    else fprintf(o->trace, "%ld,%u,%.17g,%.17g,%.17g\n", n, k, y, yd, u);
+}
+
+static void on_iteration(void *ctx, long n, double mse, double mx)
+{
+    track_out_t *o = ctx;
+    o->mse = mse;
+    if (!o->quiet) printf("%9ld  %-24.17g  %-24.17g\n", n, mse, mx);
+    if (o->csv) fprintf(o->csv, "%ld,%.17g,%.17g\n", n, mse, mx);
 }
 
 int main(int argc, char **argv)
@@ -133,43 +157,23 @@ int main(int argc, char **argv)
     const char *law = cfg.law == MFAC_LAW_CONVENTIONAL ? "conventional" : "exponential";
     if (!quiet) printf("# law %s alpha %.17g K %u\n%9s  %-24s  %-24s\n", law, (double)cfg.alpha,
                        cfg.K, "iteration", "mse", "max_abs_e");
-    int diverged = 0;
-    long n;
-    double mse = NAN, mx = NAN;
-    for (n = 1; n <= iterations && !diverged; ++n) {
-        double y = 0.0; /* y[1] = 0 every iteration */
-        for (unsigned k = 1; k <= cfg.K; ++k) {
-            navctl_real_t u;
-            s = mfac_step(&g_tracker, (navctl_real_t)y, (navctl_real_t)tracking_plant_yd_next(k), &u);
-            if (s != NAVCTL_OK) {
-                fprintf(stderr, "navctl-track: iteration %ld step %u: tracker error: %s\n", n, k,
-                        navctl_status_str(s));
-                diverged = 1;
-                break;
-            }
-            if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,%.17g\n", n, k, y, tracking_plant_yd_next(k - 1u), (double)u);
-            y = tracking_plant_step(&plant, k, y, (double)u);
-            if (!isfinite(y) || fabs(y) > diverge_limit) {
-                fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
-                        "the limit %g; safe command u = 0 applied\n", n, k + 1, fabs(y), diverge_limit);
-                diverged = 1;
-                break;
-            }
-        }
-        if (diverged) break;
-        if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,nan\n", n, cfg.K + 1u, y, tracking_plant_yd_next(cfg.K));
-        s = mfac_end_iteration(&g_tracker, (navctl_real_t)y);
-        navctl_real_t m, a;
-        if (s == NAVCTL_OK) s = mfac_last_metrics(&g_tracker, &m, &a);
-        if (s != NAVCTL_OK) {
-            fprintf(stderr, "navctl-track: iteration %ld: %s\n", n, navctl_status_str(s));
-            diverged = 1;
-            break;
-        }
-        mse = (double)m;
-        mx = (double)a;
-        if (!quiet) printf("%9ld  %-24.17g  %-24.17g\n", n, mse, mx);
-        if (csv) fprintf(csv, "%ld,%.17g,%.17g\n", n, mse, mx);
+    /* the experiment loop is sil/plants/tracking_experiment.c (shared with navctl.track) */
+    track_out_t o = { csv, trace, quiet, NAN };
+    const tracking_experiment_t x = { iterations, diverge_limit, plant };
+    const tracking_sink_t sink = { trace ? on_step : NULL, on_iteration, &o };
+    const tracking_controller_t ctl = tracking_controller_mfac(&g_tracker);
+    tracking_outcome_t r;
+    tracking_experiment_run(&ctl, &x, &sink, &r);
+    const int diverged = r.diverged;
+    const double mse = o.mse;
+    if (r.tracker_error && r.fail_k <= cfg.K) {
+        fprintf(stderr, "navctl-track: iteration %ld step %u: tracker error: %s\n", r.fail_n, r.fail_k,
+                navctl_status_str(r.err));
+    } else if (r.tracker_error) {
+        fprintf(stderr, "navctl-track: iteration %ld: %s\n", r.fail_n, navctl_status_str(r.err));
+    } else if (diverged) {
+        fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
+                "the limit %g; safe command u = 0 applied\n", r.fail_n, r.fail_k, r.fail_y, diverge_limit);
     }
     if (csv && fclose(csv) != 0) { perror(csv_path); return 2; }
     if (trace && fclose(trace) != 0) { perror(trace_path); return 2; }
