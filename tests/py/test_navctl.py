@@ -491,3 +491,41 @@ def test_hostile_inputs_give_clear_errors():
         navctl.Planner("U").plan("gnron", J=1.5)
     with pytest.raises(TypeError):
         navctl.Planner(42)
+
+
+def _spin(state):
+    count = 0
+    while not state["finished"]:
+        if state["started"]:
+            count += 1
+    return count
+
+
+def test_track_releases_the_gil():
+    """While one thread is inside navctl.track, another runs Python code. With the GIL held,
+    the other thread would only get the interpreter's switch intervals around the call (a few
+    ms); released, it runs the whole call long."""
+    import time
+    interval = sys.getswitchinterval()
+    # the spinning loop's rate: passes in 4 switch intervals
+    state = {"started": True, "finished": False}
+    timer = threading.Timer(4 * interval, lambda: state.update(finished=True))
+    timer.start()
+    per_4_intervals = _spin(state)
+    timer.join()
+
+    state = {"started": False, "finished": False}
+
+    def work():
+        state["started"] = True
+        t0 = time.perf_counter()
+        navctl.track(iterations=10000)
+        state["seconds"] = time.perf_counter() - t0
+        state["finished"] = True
+
+    th = threading.Thread(target=work)
+    th.start()
+    count = _spin(state)
+    th.join()
+    assert state["seconds"] > 8 * interval, "the run is too short to tell"
+    assert count > 2 * per_4_intervals
