@@ -205,12 +205,9 @@ class Planner:
         self._core = _build(real)
         self.real = real
         self._text = _scenario_bytes(scenario)
-        # parse once now, so that a bad file fails here (with navctl-plan's message)
-        self._core.PlannerSession(self._text, "gnron", [])
-
-    @property
-    def name(self) -> str:
-        return self.session("gnron").info["name"]
+        # loaded once now, so that a malformed file fails here with navctl-plan's message;
+        # the ranges are checked per plan, after the overrides (navctl-plan's order)
+        self.name, self.dim = self._core.scenario_info(self._text)
 
     def _sets(self, overrides: dict) -> list:
         return [_set_value(k, v) for k, v in overrides.items()]

@@ -926,6 +926,25 @@ out:
     return result;
 }
 
+PyDoc_STRVAR(scenario_info_doc,
+"scenario_info(scenario_json: bytes) -> (name, dim)\n\n"
+"Loads the scenario as navctl-plan does before --set and --method (structure, types); raises\n"
+"ScenarioError with its message.");
+
+static PyObject *core_scenario_info(PyObject *Py_UNUSED(mod), PyObject *text)
+{
+    Py_buffer view;
+    char err[512];
+    scenario_t s;
+    if (PyObject_GetBuffer(text, &view, PyBUF_SIMPLE) != 0) { return NULL; }
+    bool ok = scenario_parse((const char *)view.buf, (size_t)view.len, &s, err, sizeof err);
+    PyBuffer_Release(&view);
+    if (!ok) { return raise_status(-1, err, NULL, NAN); }
+    PyObject *r = Py_BuildValue("(si)", s.name, s.dim);
+    scenario_free(&s);
+    return r;
+}
+
 /* ------------------------------------------------------------------ PlannerSession type */
 
 typedef struct {
@@ -1146,6 +1165,7 @@ static PyTypeObject SessionType = {
 static PyMethodDef module_methods[] = {
     {"track", core_track, METH_VARARGS, track_doc},
     {"plan", core_plan, METH_VARARGS, plan_doc},
+    {"scenario_info", core_scenario_info, METH_O, scenario_info_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -529,3 +529,15 @@ def test_track_releases_the_gil():
     th.join()
     assert state["seconds"] > 8 * interval, "the run is too short to tell"
     assert count > 2 * per_4_intervals
+
+
+def test_overrides_can_repair_a_scenario_as_with_set(bindir, tmp_path):
+    d = json.loads((ROOT / "sil" / "scenarios" / "I.json").read_text())
+    d["planner"]["kappa"] = -1.0                      # out of range in the file ...
+    p = navctl.Planner(d)                             # ... loads (navctl-plan loads it too)
+    assert p.name == "I" and p.dim == 2
+    with pytest.raises(navctl.ScenarioError):
+        p.plan("gnron")
+    (tmp_path / "k.json").write_text(json.dumps(d))
+    assert_plan_equal(p.plan("gnron", kappa=15), cli_plan(bindir, tmp_path, tmp_path / "k.json",
+                                                           "gnron", ["kappa=15"]))
