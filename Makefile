@@ -70,7 +70,7 @@ $(VENV)/.stamp: requirements.txt pyproject.toml setup.py
 	@command -v $(PYTHON3) >/dev/null || bash tools/setup_apt.sh python3 python3-venv
 	$(PYTHON3) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet -r requirements.txt
-	$(VENV)/bin/pip install --quiet --no-deps -e .
+	NAVCTL_NO_EXT=1 $(VENV)/bin/pip install --quiet --no-deps -e .
 	@touch $@
 
 venv: $(VENV)/.stamp

@@ -88,10 +88,14 @@ def _extension(name: str, defines: list) -> Extension:
     )
 
 
+# NAVCTL_NO_EXT=1: no extension (the Makefile's editable install into .venv; mk/pyext.mk then
+# builds it in place, once, with the project's -Werror)
+EXTENSIONS = [] if os.environ.get("NAVCTL_NO_EXT") == "1" else [
+    _extension("navctl._core", []),
+    _extension("navctl._core_f", [("NAVCTL_REAL_FLOAT", None)]),
+]
+
 setup(
-    ext_modules=[
-        _extension("navctl._core", []),
-        _extension("navctl._core_f", [("NAVCTL_REAL_FLOAT", None)]),
-    ],
+    ext_modules=EXTENSIONS,
     cmdclass={"build_ext": BuildExt},
 )
