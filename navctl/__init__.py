@@ -87,8 +87,17 @@ class Tracker(abc.ABC):
     family (form, L, m) will be keywords of this class.
     """
 
-    def __new__(cls, *, real: str = "double", **params):
-        return _build(real).Tracker(**params)
+    def __new__(cls, *, law: str = "conventional", alpha: float = 1.0, eta: float = 1.0,
+                rho: float = 0.2, lambda_: float = 1.0, mu: float = 2.0, beta: float = 0.4,
+                phi1: float = 0.4, eps: float = 0.01, K: int = 500, u_max: Optional[float] = None,
+                real: str = "double", **more):
+        # SPEC's defaults, spelled out for help() and editors (tests check that they are the
+        # core's mfac_config_default); every value is checked by the core, not here
+        args = {"law": law, "alpha": alpha, "eta": eta, "rho": rho, "lambda_": lambda_, "mu": mu,
+                "beta": beta, "phi1": phi1, "eps": eps, "K": K, "u_max": u_max, **more}
+        if "lambda" in more:      # Tracker(**{"lambda": 2}): the C side takes either spelling
+            args.pop("lambda_")
+        return _build(real).Tracker(**args)
 
 
 for _b in _BUILDS.values():
@@ -120,7 +129,10 @@ class TrackResult:
 
 
 def track(plant: str = "paper", a_k: str = "paper", iterations: int = 100, *,
-          trace: bool = False, real: str = "double", **params) -> TrackResult:
+          law: str = "conventional", alpha: float = 1.0, eta: float = 1.0, rho: float = 0.2,
+          lambda_: float = 1.0, mu: float = 2.0, beta: float = 0.4, phi1: float = 0.4,
+          eps: float = 0.01, K: int = 500, diverge_limit: float = 1e6,
+          trace: bool = False, real: str = "double", **more) -> TrackResult:
     """The whole SPEC 2.3 experiment in C, as navctl-track runs it, with the GIL released.
 
     Keywords are navctl-track's options with '-' written '_': law, alpha, eta, rho, lambda_
@@ -128,13 +140,17 @@ def track(plant: str = "paper", a_k: str = "paper", iterations: int = 100, *,
     (paper|script), diverge_limit. trace=True also returns y, yd, u per step; real="float"
     runs the float build of the core."""
     core = _build(real)
-    args = {"plant": plant, "a_k": a_k, "iterations": iterations, **params}
+    args = {"plant": plant, "a_k": a_k, "iterations": iterations, "law": law, "alpha": alpha,
+            "eta": eta, "rho": rho, "lambda_": lambda_, "mu": mu, "beta": beta, "phi1": phi1,
+            "eps": eps, "K": K, "diverge_limit": diverge_limit, **more}
+    if "lambda" in more:          # track(**{"lambda": 2}): the C side takes either spelling
+        args.pop("lambda_")
     rc, n_done, message, b_mse, b_mx, b_y, b_yd, b_u, n_rows = core.track(args, bool(trace))
     mse = np.frombuffer(b_mse, dtype=np.float64, count=n_done)
     mx = np.frombuffer(b_mx, dtype=np.float64, count=n_done)
     res = TrackResult("done" if rc == 0 else "diverged", mse, mx, {**args, "real": real}, message)
     if trace:
-        K = int(params.get("K", 500))
+        K = int(args["K"])
         shape = (n_rows, K + 1)
         res.y = np.frombuffer(b_y, dtype=np.float64, count=n_rows * (K + 1)).reshape(shape)
         res.yd = np.frombuffer(b_yd, dtype=np.float64, count=n_rows * (K + 1)).reshape(shape)

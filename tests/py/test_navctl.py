@@ -541,3 +541,25 @@ def test_overrides_can_repair_a_scenario_as_with_set(bindir, tmp_path):
     (tmp_path / "k.json").write_text(json.dumps(d))
     assert_plan_equal(p.plan("gnron", kappa=15), cli_plan(bindir, tmp_path, tmp_path / "k.json",
                                                            "gnron", ["kappa=15"]))
+
+
+def test_signature_defaults_are_the_cores():
+    import inspect
+    sig = inspect.signature(navctl.Tracker.__new__)
+    defaults = {k: p.default for k, p in sig.parameters.items()
+                if p.default is not inspect.Parameter.empty}
+    for real in navctl.REALS:
+        cfg = navctl._BUILDS[real].Tracker().config      # mfac_config_default, through C only
+        want = {k: defaults[k] for k in cfg}
+        if real == "float":                                 # the float build's values
+            want = {k: float(np.float32(v)) if isinstance(v, float) else v for k, v in want.items()}
+            want["real"] = "float"
+        assert want == cfg
+    cfg = navctl._core.Tracker().config
+    tsig = inspect.signature(navctl.track)
+    for k in cfg:
+        if k not in ("u_max",):
+            assert tsig.parameters[k].default == cfg[k], k
+    assert tsig.parameters["diverge_limit"].default == 1e6
+    assert navctl.track(iterations=3, **{"lambda": 1.5}).mse.tobytes() == \
+        navctl.track(iterations=3, lambda_=1.5).mse.tobytes()
