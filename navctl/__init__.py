@@ -119,6 +119,11 @@ class TrackResult:
     yd: Optional[np.ndarray] = None
     u: Optional[np.ndarray] = None
 
+    def __repr__(self) -> str:
+        last = f", final_mse={self.final_mse!r}" if self.mse.shape[0] else ""
+        return (f"TrackResult(status={self.status!r}, iterations_done={self.iterations_done}"
+                f"{last}{', trace' if self.y is not None else ''})")
+
     @property
     def iterations_done(self) -> int:
         return int(self.mse.shape[0])

@@ -890,7 +890,7 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
     pm_result(&j.pm, &r);
     PyObject *by_deg = PyDict_New();
     PyObject *vts = PyList_New((Py_ssize_t)j.nvt);
-    PyObject *path = PyBytes_FromStringAndSize((const char *)j.pts,
+    PyObject *path = PyByteArray_FromStringAndSize((const char *)j.pts,
                                                (Py_ssize_t)(j.n * (size_t)s.dim * sizeof(double)));
     if (by_deg == NULL || vts == NULL || path == NULL) {
         Py_XDECREF(by_deg); Py_XDECREF(vts); Py_XDECREF(path);
