@@ -16,9 +16,9 @@ import pytest
 import navctl
 from sil.plants.tracking import TrackingPlant, yd_next
 
+from tools.bench.pytracker import PyTracker
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools" / "bench"))
-from pytracker import PyTracker  # noqa: E402
 
 SCENARIOS = ["concave", "I", "L", "U", "3D-1", "3D-2", "3D-3"]
 METHODS = ["traditional", "gnron", "conv_vt", "exp_vt"]
