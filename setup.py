@@ -25,11 +25,12 @@ EXT_SOURCES = [
     *CORE_SOURCES,                          # the tracker, the planner, the metrics
     "sil/plants/tracking_plant.c",          # the SPEC 2.3 plant twin (navctl.track)
     "sil/plants/tracking_experiment.c",     # the experiment loop, shared with navctl-track
+    "sil/sim/geometry.c",                   # navctl-plan's world: sensing and clearances
     "firmware/ports/linux/scenario.c",      # scenario files and --set (navctl.Planner)
     "firmware/ports/linux/json.c",
     "firmware/ports/linux/cli.c",
 ]
-INCLUDE_DIRS = ["firmware/core", "firmware/ports/linux", "sil/plants"]
+INCLUDE_DIRS = ["firmware/core", "firmware/ports/linux", "sil/plants", "sil/sim"]
 # ------------------------------------------------------------------------------------------
 
 # The project's flags (Makefile: CSTD). -ffp-contract=off: no fused multiply-add, the bits of

@@ -70,17 +70,17 @@ def _build(real: str):
 
 class Tracker(abc.ABC):
     """Tracker(*, law="conventional", alpha=1.0, eta=1.0, rho=0.2, lambda_=1.0, mu=2.0,
-    beta=0.4, phi1=0.4, eps=0.01, K=500, u_max=None, real="double")
+    beta=0.4, phi1=0.4, eps=0.01, K=500, u_lim=None, real="double")
 
     The firmware's ILC-MFAC tracker (firmware/core/mfac). Every keyword is a SPEC section 1
     parameter with SPEC's default (lambda is spelled lambda_; Tracker(**{"lambda": 2}) works
-    too); u_max is the actuator limit without windup (None: none); real selects the core's
+    too); u_lim is the actuator limit without windup (None: none); real selects the core's
     real type ("double" or "float"). The object is the C type of that build:
 
         step(y, yd_next) -> u        k = 1..K
         end_iteration(y_last)        after K steps
         metrics() -> (mse, max_abs_e) of the last ended iteration
-        reset(), iterations_done, k, K, law, u_max, real, config
+        reset(), iterations_done, k, K, law, u_lim, real, config
         save_state() -> bytes, load_state(bytes)   the firmware's learned-state format
 
     A value SPEC rejects raises ParameterError naming it (mfac_validate's code). The MFAC
@@ -89,12 +89,12 @@ class Tracker(abc.ABC):
 
     def __new__(cls, *, law: str = "conventional", alpha: float = 1.0, eta: float = 1.0,
                 rho: float = 0.2, lambda_: float = 1.0, mu: float = 2.0, beta: float = 0.4,
-                phi1: float = 0.4, eps: float = 0.01, K: int = 500, u_max: Optional[float] = None,
+                phi1: float = 0.4, eps: float = 0.01, K: int = 500, u_lim: Optional[float] = None,
                 real: str = "double", **more):
         # SPEC's defaults, spelled out for help() and editors (tests check that they are the
         # core's mfac_config_default); every value is checked by the core, not here
         args = {"law": law, "alpha": alpha, "eta": eta, "rho": rho, "lambda_": lambda_, "mu": mu,
-                "beta": beta, "phi1": phi1, "eps": eps, "K": K, "u_max": u_max, **more}
+                "beta": beta, "phi1": phi1, "eps": eps, "K": K, "u_lim": u_lim, **more}
         if "lambda" in more:      # Tracker(**{"lambda": 2}): the C side takes either spelling
             args.pop("lambda_")
         return _build(real).Tracker(**args)

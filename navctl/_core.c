@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "apf.h"
+#include "geometry.h"
 #include "mfac.h"
 #include "pathmetrics.h"
 #include "scenario.h"
@@ -122,11 +123,10 @@ static const char *get_str_arg(PyObject *v, const char *name)
  * accepted too, through **kwargs) and the actuator limit. The MFAC family (form, L, m) adds
  * its rows here. */
 typedef struct {
-    mfac_config_t cfg;
-    double u_max; /* actuator limit |u| <= u_max; 0 = none */
+    mfac_config_t cfg; /* the actuator limit is cfg.u_lim (0 = none) */
 } tracker_setup_t;
 
-enum { TK_LAW, TK_REAL, TK_K, TK_UMAX, TK_NONE };
+enum { TK_LAW, TK_REAL, TK_K, TK_ULIM, TK_NONE };
 
 typedef struct {
     const char *name;
@@ -146,7 +146,7 @@ static const tkey_t TRACKER_KEYS[] = {
     {"phi1", TK_REAL, offsetof(mfac_config_t, phi1)},
     {"eps", TK_REAL, offsetof(mfac_config_t, eps)},
     {"K", TK_K, 0},
-    {"u_max", TK_UMAX, 0},
+    {"u_lim", TK_ULIM, offsetof(mfac_config_t, u_lim)},
     {NULL, TK_NONE, 0},
 };
 
@@ -186,10 +186,10 @@ static int tracker_apply(tracker_setup_t *ts, const char *name, PyObject *v)
         ts->cfg.K = (K < 0 || K > (long)UINT32_MAX) ? 0u : (uint32_t)K;
         return 1;
     }
-    case TK_UMAX: {
-        double d = 0.0;
-        if (v != Py_None && !get_real_arg(v, "u_max", &d)) { return -1; }
-        ts->u_max = d;
+    case TK_ULIM: {
+        double d = 0.0; /* None: no limit (0) */
+        if (v != Py_None && !get_real_arg(v, "u_lim", &d)) { return -1; }
+        *(navctl_real_t *)((char *)&ts->cfg + k->off) = (navctl_real_t)d;
         return 1;
     }
     default:
@@ -197,20 +197,13 @@ static int tracker_apply(tracker_setup_t *ts, const char *name, PyObject *v)
     }
 }
 
-/* Checks the setup with the core's own validation; raises ParameterError naming the first
- * invalid parameter. The actuator limit: finite and > 0, or 0 / None for none (the rule of
- * mfac_saturate, checked at configuration time). */
+/* Checks the setup with the core's own validation (mfac_validate, the actuator limit included);
+ * raises ParameterError naming the first invalid parameter. */
 static int tracker_check(const tracker_setup_t *ts)
 {
     navctl_status_t s = mfac_validate(&ts->cfg);
     if (s != NAVCTL_OK) {
         raise_core(s, NAN);
-        return 0;
-    }
-    const navctl_real_t um = (navctl_real_t)ts->u_max;
-    if (ts->u_max != 0.0 && !(isfinite(um) && um > (navctl_real_t)0.0)) {
-        raise_status((int)NAVCTL_E_RANGE, "invalid parameter u_max (must be finite and > 0, or None)",
-                     "u_max", NAN);
         return 0;
     }
     return 1;
@@ -222,14 +215,14 @@ static const char *law_name(mfac_law_t law)
 }
 
 /* The configuration as the keywords that rebuild it (pickle, repr, Tracker(**config)). */
-static PyObject *tracker_config_dict(const mfac_config_t *c, double u_max)
+static PyObject *tracker_config_dict(const mfac_config_t *c)
 {
     return Py_BuildValue("{s:s,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:d,s:I,s:N,s:s}",
                          "law", law_name(c->law), "alpha", (double)c->alpha, "eta", (double)c->eta,
                          "rho", (double)c->rho, "lambda_", (double)c->lambda, "mu", (double)c->mu,
                          "beta", (double)c->beta, "phi1", (double)c->phi1, "eps", (double)c->eps,
-                         "K", (unsigned)c->K, "u_max",
-                         u_max != 0.0 ? PyFloat_FromDouble(u_max) : Py_NewRef(Py_None),
+                         "K", (unsigned)c->K, "u_lim",
+                         c->u_lim != (navctl_real_t)0.0 ? PyFloat_FromDouble((double)c->u_lim) : Py_NewRef(Py_None),
                          "real", REAL_NAME);
 }
 
@@ -237,7 +230,6 @@ static PyObject *tracker_config_dict(const mfac_config_t *c, double u_max)
 
 typedef struct {
     PyObject_HEAD
-    double u_max;
     mfac_t t; /* ~33 kB (double): lives inside the Python object */
 } TrackerObject;
 
@@ -251,7 +243,6 @@ static int tracker_setup_from(TrackerObject *self, PyObject *args, PyObject *kwa
     }
     tracker_setup_t ts;
     mfac_config_default(&ts.cfg);
-    ts.u_max = 0.0;
     if (kwargs != NULL) {
         PyObject *key;
         PyObject *val;
@@ -282,7 +273,6 @@ static int tracker_setup_from(TrackerObject *self, PyObject *args, PyObject *kwa
         raise_core(s, NAN);
         return 0;
     }
-    self->u_max = ts.u_max;
     return 1;
 }
 
@@ -308,7 +298,7 @@ static inline int fast_real(PyObject *v, double *out)
 
 PyDoc_STRVAR(Tracker_step_doc,
 "step(y, yd_next, /) -> u\n\n"
-"One control step k: y = y[k], yd_next = yd[k+1]; returns u[k] (clamped to +-u_max when the\n"
+"One control step k: y = y[k], yd_next = yd[k+1]; returns u[k] (clamped to +-u_lim when the\n"
 "tracker has an actuator limit). Valid for k = 1..K; then end_iteration(). On error the state\n"
 "is unchanged and the exception's .u is the last finite u (the safe output).");
 
@@ -323,9 +313,6 @@ static PyObject *Tracker_step(TrackerObject *self, PyObject *const *args, Py_ssi
     if (!fast_real(args[0], &y) || !fast_real(args[1], &yd)) { return NULL; }
     navctl_real_t u;
     navctl_status_t s = mfac_step(&self->t, (navctl_real_t)y, (navctl_real_t)yd, &u);
-    if (s == NAVCTL_OK && self->u_max != 0.0) {
-        s = mfac_saturate(&self->t, (navctl_real_t)self->u_max, &u);
-    }
     if (s != NAVCTL_OK) { return raise_core(s, (double)u); }
     return PyFloat_FromDouble((double)u);
 }
@@ -402,13 +389,13 @@ static PyObject *Tracker_load_state(TrackerObject *self, PyObject *arg)
 
 static PyObject *Tracker_config(TrackerObject *self, void *Py_UNUSED(closure))
 {
-    return tracker_config_dict(&self->t.cfg, self->u_max);
+    return tracker_config_dict(&self->t.cfg);
 }
 
 static PyObject *Tracker_reduce(TrackerObject *self, PyObject *Py_UNUSED(ignored))
 {
     /* the configuration only (a fresh tracker); the learned memory travels as save_state() */
-    PyObject *cfg = tracker_config_dict(&self->t.cfg, self->u_max);
+    PyObject *cfg = tracker_config_dict(&self->t.cfg);
     if (cfg == NULL) { return NULL; }
     PyObject *r = Py_BuildValue("(O()O)", (PyObject *)Py_TYPE(self), cfg);
     Py_DECREF(cfg);
@@ -458,10 +445,10 @@ static PyObject *Tracker_get_law(TrackerObject *self, void *Py_UNUSED(c))
     return PyUnicode_FromString(law_name(self->t.cfg.law));
 }
 
-static PyObject *Tracker_get_u_max(TrackerObject *self, void *Py_UNUSED(c))
+static PyObject *Tracker_get_u_lim(TrackerObject *self, void *Py_UNUSED(c))
 {
-    if (self->u_max == 0.0) { Py_RETURN_NONE; }
-    return PyFloat_FromDouble(self->u_max);
+    if (self->t.cfg.u_lim == (navctl_real_t)0.0) { Py_RETURN_NONE; }
+    return PyFloat_FromDouble((double)self->t.cfg.u_lim);
 }
 
 static PyObject *Tracker_get_real(TrackerObject *Py_UNUSED(self), void *Py_UNUSED(c))
@@ -486,7 +473,7 @@ static PyGetSetDef Tracker_getset[] = {
     {"k", (getter)Tracker_get_k, NULL, "next step index (1..K; K+1: waiting for end_iteration)", NULL},
     {"K", (getter)Tracker_get_K, NULL, "steps per iteration", NULL},
     {"law", (getter)Tracker_get_law, NULL, "control law", NULL},
-    {"u_max", (getter)Tracker_get_u_max, NULL, "actuator limit (None: none)", NULL},
+    {"u_lim", (getter)Tracker_get_u_lim, NULL, "actuator limit |u| <= u_lim (None: none)", NULL},
     {"real", (getter)Tracker_get_real, NULL, "the core's real type: 'double' or 'float'", NULL},
     {"config", (getter)Tracker_config, NULL, "the keywords that rebuild this tracker", NULL},
     {NULL, NULL, NULL, NULL, NULL},
@@ -494,10 +481,10 @@ static PyGetSetDef Tracker_getset[] = {
 
 PyDoc_STRVAR(Tracker_doc,
 "Tracker(*, law='conventional', alpha=1.0, eta=1.0, rho=0.2, lambda_=1.0, mu=2.0, beta=0.4,\n"
-"        phi1=0.4, eps=0.01, K=500, u_max=None)\n\n"
+"        phi1=0.4, eps=0.01, K=500, u_lim=None)\n\n"
 "The firmware's ILC-MFAC tracker (firmware/core/mfac), " REAL_NAME " build. Keywords are SPEC\n"
 "section 1's parameters with its defaults; a value SPEC rejects raises navctl.ParameterError\n"
-"(a ValueError) naming the parameter. u_max: actuator limit without windup (mfac_saturate).");
+"(a ValueError) naming the parameter. u_lim: actuator limit without windup (cfg.u_lim).");
 
 static PyTypeObject TrackerType = {
     PyVarObject_HEAD_INIT(NULL, 0)
@@ -568,7 +555,6 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
 
     tracker_setup_t ts;
     mfac_config_default(&ts.cfg);
-    ts.u_max = 0.0;
     tracking_experiment_t job;
     job.plant.ak = PLANT_AK_PAPER;
     job.plant.ak_const = 0.0;
@@ -582,9 +568,9 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
     while (PyDict_Next(params, &pos, &key, &val)) {
         const char *name = PyUnicode_Check(key) ? PyUnicode_AsUTF8(key) : NULL;
         if (name == NULL) { return NULL; }
-        if (strcmp(name, "u_max") == 0) {
-            PyErr_SetString(PyExc_TypeError, "track() got an unexpected keyword argument 'u_max' "
-                            "(navctl-track has no actuator limit; use Tracker(u_max=...))");
+        if (strcmp(name, "u_lim") == 0) {
+            PyErr_SetString(PyExc_TypeError, "track() got an unexpected keyword argument 'u_lim' "
+                            "(navctl-track has no actuator limit; use Tracker(u_lim=...))");
             return NULL;
         }
         int r = tracker_apply(&ts, name, val);
@@ -676,35 +662,6 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
 }
 
 /* ------------------------------------------------------------------ planner */
-
-/* Sources within Po of X in SPEC order into buf (capacity n_points + n_cyls): the world of
- * navctl-plan (plan_main.c's sense). */
-static size_t sense(const scenario_t *s, const navctl_real_t *X, navctl_real_t (*buf)[3])
-{
-    size_t n = 0;
-    const size_t d = (size_t)s->dim;
-    const navctl_real_t Po = s->planner.Po;
-    for (size_t i = 0; i < s->n_points; i++) {
-        const navctl_real_t *P = s->points + i * d;
-        if (apf_point_clearance(s->dim, X, P) <= Po) {
-            buf[n][0] = P[0];
-            buf[n][1] = P[1];
-            buf[n][2] = (d == 3) ? P[2] : 0;
-            n++;
-        }
-    }
-    for (size_t i = 0; i < s->n_cyls; i++) {
-        navctl_real_t src[3];
-        apf_cylinder_source(&s->cyls[i], X, src);
-        if (apf_point_clearance(3, X, src) <= Po) {
-            buf[n][0] = src[0];
-            buf[n][1] = src[1];
-            buf[n][2] = src[2];
-            n++;
-        }
-    }
-    return n;
-}
 
 /* Loads a scenario from JSON text, applies the "NAME=VALUE" overrides (a list of str) and
  * the method, and checks it: navctl-plan's order. 1 on success; 0 with ScenarioError set. */
@@ -804,10 +761,10 @@ static int plan_run(plan_job_t *j)
 {
     scenario_t *s = j->s;
     navctl_real_t X[3] = {s->start[0], s->start[1], s->dim == 3 ? s->start[2] : 0};
-    if (!job_push(j, X) || pm_add_point(&j->pm, X, scenario_clearance(s, X)) != NAVCTL_OK) { return -2; }
+    if (!job_push(j, X) || pm_add_point(&j->pm, X, geom_clearance(s, X)) != NAVCTL_OK) { return -2; }
     apf_step_out_t o;
     for (;;) {
-        size_t n = sense(s, X, j->buf);
+        size_t n = geom_sense(s, X, j->buf);
         navctl_status_t st = apf_step(&j->planner, X, (const navctl_real_t (*)[3])j->buf, n, &o);
         if (st != NAVCTL_OK) {
             j->err = st;
@@ -828,10 +785,10 @@ static int plan_run(plan_job_t *j)
         }
         if (o.status != APF_MOVING) { break; }
         for (int i = 0; i < 3; i++) { X[i] = o.next[i]; }
-        if (!job_push(j, X) || pm_add_point(&j->pm, X, scenario_clearance(s, X)) != NAVCTL_OK) { return -2; }
+        if (!job_push(j, X) || pm_add_point(&j->pm, X, geom_clearance(s, X)) != NAVCTL_OK) { return -2; }
     }
     if (o.status == APF_REACHED) {
-        if (!job_push(j, s->goal) || pm_add_point(&j->pm, s->goal, scenario_clearance(s, s->goal)) != NAVCTL_OK) {
+        if (!job_push(j, s->goal) || pm_add_point(&j->pm, s->goal, geom_clearance(s, s->goal)) != NAVCTL_OK) {
             return -2;
         }
     }
@@ -861,7 +818,13 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
     j.buf = malloc((nsrc_cap ? nsrc_cap : 1) * sizeof *j.buf);
     navctl_status_t st = apf_configure(&j.planner, &s.planner);
     if (st == NAVCTL_OK) { st = apf_set_task(&j.planner, s.start, s.goal); }
-    if (st == NAVCTL_OK) { st = pm_init(&j.pm, s.dim, s.planner.turn_deg); }
+    if (st == NAVCTL_OK) {
+        pm_config_t pc;
+        pm_config_default(&pc);
+        pc.dim = s.dim;
+        pc.turn_deg = s.planner.turn_deg;
+        st = pm_configure(&j.pm, &pc);
+    }
     PyObject *result = NULL;
     if (j.buf == NULL) {
         PyErr_NoMemory();
@@ -1059,7 +1022,7 @@ static PyObject *Session_step(SessionObject *self, PyObject *args, PyObject *kwa
     navctl_real_t (*src)[3] = self->buf;
     navctl_real_t (*own)[3] = NULL;
     if (so == Py_None) {
-        n = sense(&self->s, X, self->buf);
+        n = geom_sense(&self->s, X, self->buf);
     } else {
         PyObject *f = PySequence_Fast(so, "sources must be a sequence of points");
         if (f == NULL) { return NULL; }
@@ -1096,7 +1059,7 @@ static PyObject *Session_sense(SessionObject *self, PyObject *xo)
 {
     navctl_real_t X[3] = {0, 0, 0};
     if (!read_vec(xo, "X", (size_t)self->s.dim, X)) { return NULL; }
-    size_t n = sense(&self->s, X, self->buf);
+    size_t n = geom_sense(&self->s, X, self->buf);
     return sources_list(self->buf, n, 3);
 }
 
@@ -1104,7 +1067,7 @@ static PyObject *Session_clearance(SessionObject *self, PyObject *xo)
 {
     navctl_real_t X[3] = {0, 0, 0};
     if (!read_vec(xo, "X", (size_t)self->s.dim, X)) { return NULL; }
-    return PyFloat_FromDouble((double)scenario_clearance(&self->s, X));
+    return PyFloat_FromDouble((double)geom_clearance(&self->s, X));
 }
 
 static PyObject *Session_reset(SessionObject *self, PyObject *Py_UNUSED(ignored))

@@ -180,9 +180,9 @@ def test_float_build_rejects_what_overflows_its_type():
 @pytest.mark.parametrize("kw,param", [({"iterations": 0}, "iterations"),
                                       ({"diverge_limit": -1.0}, "diverge_limit"),
                                       ({"a_k": "sometimes"}, "a_k"), ({"plant": "pendulum"}, "plant"),
-                                      ({"u_max": -1.0}, "u_max"), ({"real": "half"}, "real")])
+                                      ({"u_lim": -1.0}, "u_lim"), ({"real": "half"}, "real")])
 def test_bad_run_parameter(kw, param):
-    fn = navctl.Tracker if param == "u_max" else navctl.track
+    fn = navctl.Tracker if param == "u_lim" else navctl.track
     with pytest.raises(navctl.ParameterError) as exc:
         fn(**kw)
     assert exc.value.param == param and isinstance(exc.value, ValueError)
@@ -195,7 +195,7 @@ def test_wrong_types_and_unknown_keywords():
     with pytest.raises(TypeError):
         navctl.Tracker(alphaa=1.0)
     with pytest.raises(TypeError):
-        navctl.track(u_max=1.0)
+        navctl.track(u_lim=1.0)
 
 
 # ------------------------------------------------------------------------------ Tracker
@@ -279,8 +279,8 @@ def test_save_and_load_state_continue_the_run():
 
 
 def test_actuator_limit():
-    t = navctl.Tracker(u_max=0.3)
-    assert t.u_max == 0.3
+    t = navctl.Tracker(u_lim=0.3)
+    assert t.u_lim == 0.3
     plant = TrackingPlant()
     for _ in range(3):
         y = 0.0
@@ -289,11 +289,11 @@ def test_actuator_limit():
             assert abs(u) <= 0.3
             y = plant.step(k, y, u)
         t.end_iteration(y)
-    assert navctl.Tracker(u_max=None).u_max is None
+    assert navctl.Tracker(u_lim=None).u_lim is None
 
 
 def test_pickle_is_the_configuration():
-    t = navctl.Tracker(law="exponential", alpha=0.7, lambda_=1.5, K=200, u_max=2.0)
+    t = navctl.Tracker(law="exponential", alpha=0.7, lambda_=1.5, K=200, u_lim=2.0)
     run_tracker(t, 1)
     t2 = pickle.loads(pickle.dumps(t))
     assert t2.config == t.config and t2.iterations_done == 0
@@ -558,7 +558,7 @@ def test_signature_defaults_are_the_cores():
     cfg = navctl._core.Tracker().config
     tsig = inspect.signature(navctl.track)
     for k in cfg:
-        if k not in ("u_max",):
+        if k not in ("u_lim",):
             assert tsig.parameters[k].default == cfg[k], k
     assert tsig.parameters["diverge_limit"].default == 1e6
     assert navctl.track(iterations=3, **{"lambda": 1.5}).mse.tobytes() == \
