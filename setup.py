@@ -26,6 +26,7 @@ EXT_SOURCES = [
     "sil/plants/tracking_plant.c",          # the SPEC 2.3 plant twin (navctl.track)
     "sil/plants/tracking_experiment.c",     # the experiment loop, shared with navctl-track
     "sil/sim/geometry.c",                   # navctl-plan's world: sensing and clearances
+    "sil/sim/plan_run.c",                   # the plan loop, shared with navctl-plan
     "firmware/ports/linux/scenario.c",      # scenario files and --set (navctl.Planner)
     "firmware/ports/linux/json.c",
     "firmware/ports/linux/cli.c",

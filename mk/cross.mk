@@ -102,7 +102,7 @@ X_LOOP_SRC := $(LOOP_SRC)
 # (mk/can.mk), shared with the SocketCAN port
 X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
 # the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
-X_PLANT_SRC := sil/plants/tracking_plant.c $(SIM_SRC)
+X_PLANT_SRC := sil/plants/tracking_plant.c sil/sim/geometry.c
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c

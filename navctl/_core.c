@@ -24,6 +24,7 @@
 #include "geometry.h"
 #include "mfac.h"
 #include "pathmetrics.h"
+#include "plan_run.h"
 #include "scenario.h"
 #include "tracking_experiment.h"
 #include "tracking_plant.h"
@@ -724,79 +725,6 @@ static PyObject *json_num(double v)
     Py_RETURN_NONE;
 }
 
-typedef struct {
-    scenario_t *s;
-    double *pts;    /* n * dim */
-    size_t n, cap;
-    long *vt;
-    size_t nvt, vtcap;
-    navctl_real_t (*buf)[3];
-    pm_t pm;
-    apf_t planner;
-    apf_run_status_t status;
-    navctl_status_t err;
-    long err_j;
-    size_t err_nsrc;
-    int oom;
-} plan_job_t;
-
-static bool job_push(plan_job_t *j, const navctl_real_t *x)
-{
-    const size_t d = (size_t)j->s->dim;
-    if (j->n == j->cap) {
-        size_t nc = j->cap ? j->cap * 2 : 1024;
-        double *np = realloc(j->pts, nc * d * sizeof *np);
-        if (np == NULL) { return false; }
-        j->pts = np;
-        j->cap = nc;
-    }
-    for (size_t i = 0; i < d; i++) { j->pts[j->n * d + i] = (double)x[i]; }
-    j->n++;
-    return true;
-}
-
-/* The navctl-plan loop (plan_main.c): 0 finished (status set), -1 planner error, -2 out of
- * memory or a non-finite path point. */
-static int plan_run(plan_job_t *j)
-{
-    scenario_t *s = j->s;
-    navctl_real_t X[3] = {s->start[0], s->start[1], s->dim == 3 ? s->start[2] : 0};
-    if (!job_push(j, X) || pm_add_point(&j->pm, X, geom_clearance(s, X)) != NAVCTL_OK) { return -2; }
-    apf_step_out_t o;
-    for (;;) {
-        size_t n = geom_sense(s, X, j->buf);
-        navctl_status_t st = apf_step(&j->planner, X, (const navctl_real_t (*)[3])j->buf, n, &o);
-        if (st != NAVCTL_OK) {
-            j->err = st;
-            j->err_j = j->planner.j + 1;
-            j->err_nsrc = n;
-            return -1;
-        }
-        if (o.vt_created) {
-            if (j->nvt == j->vtcap) {
-                size_t nc = j->vtcap ? j->vtcap * 2 : 64;
-                long *nv = realloc(j->vt, nc * sizeof *nv);
-                if (nv == NULL) { return -2; }
-                j->vt = nv;
-                j->vtcap = nc;
-            }
-            j->vt[j->nvt++] = o.j;
-            pm_add_vt(&j->pm, o.j);
-        }
-        if (o.status != APF_MOVING) { break; }
-        for (int i = 0; i < 3; i++) { X[i] = o.next[i]; }
-        if (!job_push(j, X) || pm_add_point(&j->pm, X, geom_clearance(s, X)) != NAVCTL_OK) { return -2; }
-    }
-    if (o.status == APF_REACHED) {
-        if (!job_push(j, s->goal) || pm_add_point(&j->pm, s->goal, geom_clearance(s, s->goal)) != NAVCTL_OK) {
-            return -2;
-        }
-    }
-    pm_set_iterations(&j->pm, o.j);
-    j->status = o.status;
-    return 0;
-}
-
 PyDoc_STRVAR(plan_doc,
 "plan(scenario_json: bytes, method: str, sets: list[str]) -> dict\n\n"
 "The whole plan of navctl-plan: the dict holds its JSON keys ('path' as bytes of doubles,\n"
@@ -811,53 +739,45 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
     scenario_t s;
     if (!scenario_from(text, method, sets, &s)) { return NULL; }
 
-    plan_job_t j;
-    memset(&j, 0, sizeof j);
-    j.s = &s;
-    const size_t nsrc_cap = s.n_points + s.n_cyls;
-    j.buf = malloc((nsrc_cap ? nsrc_cap : 1) * sizeof *j.buf);
-    navctl_status_t st = apf_configure(&j.planner, &s.planner);
-    if (st == NAVCTL_OK) { st = apf_set_task(&j.planner, s.start, s.goal); }
-    if (st == NAVCTL_OK) {
-        pm_config_t pc;
-        pm_config_default(&pc);
-        pc.dim = s.dim;
-        pc.turn_deg = s.planner.turn_deg;
-        st = pm_configure(&j.pm, &pc);
-    }
-    PyObject *result = NULL;
-    if (j.buf == NULL) {
-        PyErr_NoMemory();
-        goto out;
-    }
-    if (st != NAVCTL_OK) {
-        raise_core(st, NAN);
-        goto out;
-    }
-    int rc;
+    /* the plan loop of navctl-plan (sil/sim/plan_run.c), without the GIL */
+    plan_result_t pr;
+    bool ok;
     Py_BEGIN_ALLOW_THREADS
-    rc = plan_run(&j);
+    ok = plan_run(&s, &pr);
     Py_END_ALLOW_THREADS
-    if (rc == -2) {
-        PyErr_SetString(PyExc_MemoryError, "navctl.plan: out of memory or non-finite path point");
-        goto out;
-    }
-    if (rc == -1) {
+    PyObject *result = NULL;
+    if (!ok) {
         char msg[300];
-        snprintf(msg, sizeof msg, "planner error at step %ld with %zu sensed sources: %s", j.err_j,
-                 j.err_nsrc, navctl_status_str(j.err));
-        raise_status((int)j.err, msg, navctl_status_param(j.err), NAN);
+        switch (pr.failure) {
+        case PLAN_RUN_E_CONFIG:
+            raise_core(pr.err, NAN);
+            break;
+        case PLAN_RUN_E_PLANNER:
+            snprintf(msg, sizeof msg, "planner error at step %ld with %zu sensed sources: %s", pr.err_j,
+                     pr.err_nsrc, navctl_status_str(pr.err));
+            raise_status((int)pr.err, msg, navctl_status_param(pr.err), NAN);
+            break;
+        case PLAN_RUN_E_POINT:
+            PyErr_SetString(PyExc_MemoryError, "navctl.plan: out of memory or non-finite path point");
+            break;
+        default:
+            PyErr_NoMemory();
+            break;
+        }
         goto out;
     }
-    pm_result_t r;
-    pm_result(&j.pm, &r);
+    const pm_result_t r = pr.metrics;
+    const size_t dim = (size_t)s.dim;
     PyObject *by_deg = PyDict_New();
-    PyObject *vts = PyList_New((Py_ssize_t)j.nvt);
-    PyObject *path = PyByteArray_FromStringAndSize((const char *)j.pts,
-                                               (Py_ssize_t)(j.n * (size_t)s.dim * sizeof(double)));
+    PyObject *vts = PyList_New((Py_ssize_t)pr.nvt);
+    PyObject *path = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(pr.n * dim * sizeof(double)));
     if (by_deg == NULL || vts == NULL || path == NULL) {
         Py_XDECREF(by_deg); Py_XDECREF(vts); Py_XDECREF(path);
         goto out;
+    }
+    double *pp = (double *)PyByteArray_AS_STRING(path);
+    for (size_t k = 0; k < pr.n; k++) {
+        for (size_t i = 0; i < dim; i++) { pp[k * dim + i] = (double)pr.pts[k * 3u + i]; }
     }
     for (int i = 0; i < PM_N_FIXED; i++) {
         char k[16];
@@ -869,22 +789,20 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
         }
         Py_DECREF(v);
     }
-    for (size_t i = 0; i < j.nvt; i++) {
-        PyObject *v = PyLong_FromLong(j.vt[i]);
+    for (size_t i = 0; i < pr.nvt; i++) {
+        PyObject *v = PyLong_FromLong(pr.vt[i]);
         if (v == NULL) { Py_DECREF(by_deg); Py_DECREF(vts); Py_DECREF(path); goto out; }
         PyList_SET_ITEM(vts, (Py_ssize_t)i, v);
     }
     result = Py_BuildValue("{s:s,s:s,s:s,s:l,s:N,s:N,s:N,s:l,s:N,s:N,s:n,s:N,s:N,s:i}",
                            "scenario", s.name, "method", scenario_method_name(s.planner.method),
-                           "status", run_status_name(j.status), "iterations", r.iterations,
+                           "status", run_status_name(pr.status), "iterations", r.iterations,
                            "length", json_num((double)r.length), "min_dist", json_num((double)r.min_clear),
                            "turn_deg", json_num((double)s.planner.turn_deg), "turns", r.turns,
                            "turns_by_deg", by_deg, "Q", json_num((double)r.Q),
-                           "n_vt", (Py_ssize_t)j.nvt, "vt_steps", vts, "path", path, "dim", s.dim);
+                           "n_vt", (Py_ssize_t)pr.nvt, "vt_steps", vts, "path", path, "dim", s.dim);
 out:
-    free(j.buf);
-    free(j.vt);
-    free(j.pts);
+    plan_result_free(&pr);
     scenario_free(&s);
     return result;
 }

@@ -23,8 +23,8 @@
 
 #include "apf.h"
 #include "cli.h"
-#include "geometry.h"
 #include "pathmetrics.h"
+#include "plan_run.h"
 #include "scenario.h"
 
 static const char *PROG = "navctl-plan";
@@ -53,25 +53,6 @@ static int die(const char *fmt, const char *a, const char *b)
     return 2;
 }
 
-typedef struct {
-    navctl_real_t *pts;   /* n * 3 */
-    size_t n, cap;
-} path_t;
-
-static bool path_push(path_t *p, const navctl_real_t *x, int dim)
-{
-    if (p->n == p->cap) {
-        size_t nc = p->cap ? p->cap * 2 : 1024;
-        navctl_real_t *np = realloc(p->pts, nc * 3 * sizeof *np);
-        if (np == NULL) return false;
-        p->pts = np;
-        p->cap = nc;
-    }
-    for (int i = 0; i < 3; i++) p->pts[p->n * 3 + (size_t)i] = (i < dim) ? x[i] : 0;
-    p->n++;
-    return true;
-}
-
 static void put_num(FILE *f, double v)
 {
     if (isfinite(v)) fprintf(f, "%.17g", v);
@@ -91,7 +72,8 @@ static const char *status_name(apf_run_status_t s)
 /* JSON result: scenario, method, status, iterations, length, min_dist, turn_deg, turns,
  * turns_by_deg {"5","10","20","30","45"}, Q, n_vt, vt_steps, path. */
 static bool write_json(FILE *f, const scenario_t *s, apf_method_t m, apf_run_status_t st,
-                       const pm_result_t *r, const long *vt, size_t nvt, const path_t *path)
+                       const pm_result_t *r, const long *vt, size_t nvt, const navctl_real_t *pts,
+                       size_t npts)
 {
     fprintf(f, "{\n  \"scenario\": \"");
     for (const char *c = s->name; *c; c++) {
@@ -118,11 +100,11 @@ static bool write_json(FILE *f, const scenario_t *s, apf_method_t m, apf_run_sta
     fprintf(f, ",\n  \"n_vt\": %zu,\n  \"vt_steps\": [", nvt);
     for (size_t i = 0; i < nvt; i++) fprintf(f, "%s%ld", i ? ", " : "", vt[i]);
     fprintf(f, "],\n  \"path\": [");
-    for (size_t k = 0; k < path->n; k++) {
+    for (size_t k = 0; k < npts; k++) {
         fprintf(f, "%s\n    [", k ? "," : "");
         for (int i = 0; i < s->dim; i++) {
             if (i) fputs(", ", f);
-            put_num(f, path->pts[k * 3 + (size_t)i]);
+            put_num(f, pts[k * 3 + (size_t)i]);
         }
         fputc(']', f);
     }
@@ -216,64 +198,28 @@ int main(int argc, char **argv)
         return die("%s: %s", file, err);
     }
 
+    /* the plan loop is plan_run.c (shared with navctl.Planner.plan) */
     int rc = 2;
-    apf_t planner;
-    pm_t pm;
-    path_t path = {NULL, 0, 0};
-    long *vt = NULL;
-    size_t nvt = 0, vtcap = 0;
-    size_t nsrc_cap = s.n_points + s.n_cyls;
-    navctl_real_t (*buf)[3] = malloc((nsrc_cap ? nsrc_cap : 1) * sizeof *buf);
-    navctl_status_t st = apf_configure(&planner, &s.planner);
-    if (st == NAVCTL_OK) st = apf_set_task(&planner, s.start, s.goal);
-    if (st == NAVCTL_OK) st = pm_init(&pm, s.dim, s.planner.turn_deg);
-    if (st != NAVCTL_OK || buf == NULL) {
-        fprintf(stderr, "%s: %s: %s\n", PROG, file, buf ? navctl_status_str(st) : "out of memory");
-        goto out;
-    }
-
-    navctl_real_t X[3] = {s.start[0], s.start[1], s.dim == 3 ? s.start[2] : 0};
-    if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, geom_clearance(&s, X)) != NAVCTL_OK) {
-        fprintf(stderr, "%s: out of memory\n", PROG);
-        goto out;
-    }
-    apf_step_out_t o;
-    for (;;) {
-        size_t n = geom_sense(&s, X, buf);
-        st = apf_step(&planner, X, (const navctl_real_t (*)[3])buf, n, &o);
-        if (st != NAVCTL_OK) {
+    plan_result_t pr;
+    if (!plan_run(&s, &pr)) {
+        switch (pr.failure) {
+        case PLAN_RUN_E_CONFIG:
+            fprintf(stderr, "%s: %s: %s\n", PROG, file, navctl_status_str(pr.err));
+            break;
+        case PLAN_RUN_E_PLANNER:
             fprintf(stderr, "%s: %s: planner error at step %ld with %zu sensed sources: %s\n", PROG,
-                    file, planner.j + 1, n, navctl_status_str(st));
-            goto out;
-        }
-        if (o.vt_created) {
-            if (nvt == vtcap) {
-                size_t nc = vtcap ? vtcap * 2 : 64;
-                long *nv = realloc(vt, nc * sizeof *nv);
-                if (nv == NULL) { fprintf(stderr, "%s: out of memory\n", PROG); goto out; }
-                vt = nv;
-                vtcap = nc;
-            }
-            vt[nvt++] = o.j;
-            pm_add_vt(&pm, o.j);
-        }
-        if (o.status != APF_MOVING) break;
-        for (int i = 0; i < 3; i++) X[i] = o.next[i];
-        if (!path_push(&path, X, s.dim) || pm_add_point(&pm, X, geom_clearance(&s, X)) != NAVCTL_OK) {
+                    file, pr.err_j, pr.err_nsrc, navctl_status_str(pr.err));
+            break;
+        case PLAN_RUN_E_POINT:
             fprintf(stderr, "%s: out of memory or non-finite path point\n", PROG);
-            goto out;
-        }
-    }
-    if (o.status == APF_REACHED) {
-        if (!path_push(&path, s.goal, s.dim) ||
-            pm_add_point(&pm, s.goal, geom_clearance(&s, s.goal)) != NAVCTL_OK) {
+            break;
+        default:
             fprintf(stderr, "%s: out of memory\n", PROG);
-            goto out;
+            break;
         }
+        goto out;
     }
-    pm_set_iterations(&pm, o.j);
-    pm_result_t res;
-    pm_result(&pm, &res);
+    const pm_result_t res = pr.metrics;
 
     bool to_stdout = json_path != NULL && strcmp(json_path, "-") == 0;
     if (json_path != NULL) {
@@ -282,7 +228,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "%s: --json %s: %s\n", PROG, json_path, strerror(errno));
             goto out;
         }
-        bool ok = write_json(f, &s, method, o.status, &res, vt, nvt, &path);
+        bool ok = write_json(f, &s, method, pr.status, &res, pr.vt, pr.nvt, pr.pts, pr.n);
         if (!to_stdout) ok = (fclose(f) == 0) && ok;
         else ok = (fflush(f) == 0) && ok;
         if (!ok) {
@@ -290,12 +236,10 @@ int main(int argc, char **argv)
             goto out;
         }
     }
-    if (!to_stdout) summary(stdout, &s, method, o.status, &res, vt, nvt);
-    rc = (o.status == APF_REACHED) ? 0 : 1;
+    if (!to_stdout) summary(stdout, &s, method, pr.status, &res, pr.vt, pr.nvt);
+    rc = (pr.status == APF_REACHED) ? 0 : 1;
 out:
-    free(buf);
-    free(vt);
-    free(path.pts);
+    plan_result_free(&pr);
     scenario_free(&s);
     return rc;
 }
