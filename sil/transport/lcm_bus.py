@@ -6,6 +6,7 @@ The generated Python types (lcm-gen, at build time) live in BUILD/gen/lcm/python
 finds them from the folder of the host programs (BUILD/host/bin).
 """
 import importlib
+import importlib.util
 import json
 import os
 import pathlib
@@ -38,14 +39,30 @@ def gen_python_dir(bin_dir: pathlib.Path) -> pathlib.Path:
 
 
 def types(bin_dir: Optional[pathlib.Path] = None):
-    """The generated `navctl` package (tracker_state_t, tracker_command_t, run_control_t,
-    node_status_t). Raises FileNotFoundError if the build has not generated them."""
+    """The generated `navctl` LCM package of that build (tracker_state_t, tracker_command_t,
+    run_control_t, node_status_t, ...), loaded from its folder under a private module name
+    (no search-path entry: the name `navctl` stays the project's package). Raises
+    FileNotFoundError if the build has not generated them."""
     gen = gen_python_dir(bin_dir or default_bin_dir())
-    if not (gen / "navctl" / "__init__.py").is_file():
+    init = gen / "navctl" / "__init__.py"
+    if not init.is_file():
         raise FileNotFoundError(f"generated LCM types missing in {gen} (run make)")
-    if str(gen) not in sys.path:
-        sys.path.insert(0, str(gen))
-    return importlib.import_module("navctl")
+    return _load_types(str(init))
+
+
+_TYPES: Dict[str, object] = {}  # __init__.py path -> the loaded package
+
+
+def _load_types(init: str):
+    if init not in _TYPES:
+        name = f"_navctl_lcm_types_{len(_TYPES)}"
+        spec = importlib.util.spec_from_file_location(
+            name, init, submodule_search_locations=[str(pathlib.Path(init).parent)])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod  # the package's relative imports find it there
+        spec.loader.exec_module(mod)
+        _TYPES[init] = mod
+    return _TYPES[init]
 
 
 def fnv1a64(text: str) -> int:
