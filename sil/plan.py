@@ -267,6 +267,7 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
                         plant_rc, error, wall, "python", log_name="node.candump")
     m["transport"] = "can"
     m["can"] = runner.can_line(run_dir)
+    runner.note_capture(run_dir, m)
     if result:
         m["plant_counts"] = result.get("plant_counts")
     runner.write_metrics(run_dir, m)

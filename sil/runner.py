@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 import subprocess
 import sys
 from typing import Optional
@@ -129,6 +130,46 @@ def can_line(run_dir: pathlib.Path) -> Optional[dict]:
             d.update({p[i]: int(p[i + 1]) for i in range(2, len(p) - 1, 2)})
             return d
     return None
+
+
+def _frames(path: pathlib.Path) -> tuple:
+    """(frames, candump's total drops) of a candump -L log."""
+    frames = dropped = 0
+    with open(path, errors="replace") as f:
+        for line in f:
+            if line.startswith("("):
+                frames += 1
+            elif line.startswith("DROPCOUNT"):
+                m = re.search(r"total drops (\d+)", line)
+                dropped = max(dropped, int(m.group(1))) if m else dropped + 1
+    return frames, dropped
+
+
+def capture_check(run_dir: pathlib.Path) -> Optional[dict]:
+    """Whether the bus capture run_dir/bus.candump of a CAN run is complete, or None without
+    one: complete when candump reported no drop and it holds at least every frame the node's own
+    log holds (every frame on the bus is the node's or reaches the node's socket, but for frames
+    the node's filter keeps out)."""
+    bus, node = run_dir / "bus.candump", run_dir / "node.candump"
+    if not bus.is_file():
+        return None
+    bus_frames, dropped = _frames(bus)
+    node_frames = _frames(node)[0] if node.is_file() else 0
+    return {"bus_frames": bus_frames, "node_frames": node_frames, "dropped": dropped,
+            "complete": dropped == 0 and bus_frames >= node_frames}
+
+
+def note_capture(run_dir: pathlib.Path, m: dict) -> None:
+    """m["capture"] from capture_check; an incomplete capture is said in the summary line (and
+    summary.txt), so that a reader of bus.candump knows it misses frames."""
+    cap = capture_check(run_dir)
+    if cap is None:
+        return
+    m["capture"] = cap
+    if not cap["complete"] and "summary" in m:
+        m["summary"] += (f" capture INCOMPLETE: bus.candump holds {cap['bus_frames']} frames, "
+                         f"the node's log {cap['node_frames']}, candump dropped {cap['dropped']}")
+        (run_dir / "summary.txt").write_text(m["summary"] + "\n")
 
 
 def write_metrics(run_dir: pathlib.Path, m: dict) -> None:

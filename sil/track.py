@@ -381,6 +381,7 @@ def finish_track(exp: dict, run_dir, bin_dir, result: Optional[dict], error: Opt
     if result:
         m["plant_counts"] = result.get("plant_counts")
     m["can"] = runner.can_line(run_dir)
+    runner.note_capture(run_dir, m)
     runner.write_metrics(run_dir, m)
     return m
 

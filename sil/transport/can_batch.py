@@ -18,7 +18,8 @@ Job (a dict, JSON):
 
      "node_timeout_s": 600}
 Each run folder receives node.out/.err (the node's output), node.candump (the node's own
-log), plant.candump, bus.candump (candump -L -r 8388608 IF), plant.err (counts) and exit.json
+log), plant.candump, bus.candump (candump -L -d -r 8388608 IF: the capture of the bus, with
+candump's DROPCOUNT lines if its socket overflowed), plant.err (counts) and exit.json
 ({"node": rc, "plant": rc, "seconds": s, "plant_counts": {...}}).
 
 Host:  results = run_jobs(jobs, build_dir, work_dir, rwdirs=[...])
@@ -99,10 +100,7 @@ def run_job(job: dict, ifname: str, codec) -> dict:
         (run_dir / n).unlink(missing_ok=True)
     subprocess.run(["ip", "link", "set", ifname, "up"], check=False)
     t0 = time.monotonic()
-    bus_log = open(run_dir / "bus.candump", "w")
-    # line-buffered: candump ends by a signal, and a block-buffered tail would be lost
-    cd = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", "8388608", ifname], stdout=bus_log,
-                          stderr=subprocess.DEVNULL)
+    cd, bus_log = _start_candump(run_dir / "bus.candump", ifname)
     if job.get("plant_argv"):
         return _run_external(job, run_dir, ifname, cd, bus_log, t0)
     raw = cb.CanBus(ifname, str(run_dir / "plant.candump"))
@@ -113,7 +111,6 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     node_s = None
     try:
         plant = _plant(job, bus, codec)
-        time.sleep(0.3)  # candump is listening
         with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
             t_node = time.monotonic()
             node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
@@ -165,8 +162,50 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     return res
 
 
-def _stop_candump(cd, bus_log) -> None:
-    time.sleep(0.5)  # candump has read the node's last frames
+RCVLIST = pathlib.Path("/proc/net/can/rcvlist_all")
+
+
+def _receivers(ifname: str) -> int:
+    """How many CAN receive filters are registered on ifname (/proc/net/can/rcvlist_all), or -1
+    where the kernel does not say."""
+    try:
+        text = RCVLIST.read_text(errors="replace")
+    except OSError:
+        return -1
+    return sum(1 for line in text.splitlines() if line.split()[:1] == [ifname])
+
+
+def _start_candump(path: pathlib.Path, ifname: str, timeout_s: float = 30.0):
+    """candump -L on ifname into path, returned once it is listening (its receive filter is
+    registered: frames sent from then on are captured), so the capture misses no first frame.
+    Line-buffered: candump ends by a signal, and a block-buffered tail would be lost. -d: candump
+    writes a DROPCOUNT line when its socket dropped frames (runner.capture_check counts them)."""
+    before = _receivers(ifname)
+    bus_log = open(path, "w")
+    cd = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-d", "-r", "8388608", ifname],
+                          stdout=bus_log, stderr=subprocess.DEVNULL)
+    if before < 0:
+        time.sleep(0.3)  # no receive list to look at: the first release's grace time
+        return cd, bus_log
+    deadline = time.monotonic() + timeout_s
+    while _receivers(ifname) <= before and cd.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return cd, bus_log
+
+
+def _stop_candump(cd, bus_log, quiet_s: float = 1.0, timeout_s: float = 120.0) -> None:
+    """Stops the capture once candump has written every frame it has received: the bus is idle
+    when this is called, so the log stops growing when candump has drained its socket (under
+    emulation it can lag seconds behind the bus; a fixed wait cut its tail)."""
+    deadline = time.monotonic() + timeout_s
+    last, still = -1, time.monotonic()
+    while cd.poll() is None and time.monotonic() < deadline:
+        size = os.fstat(bus_log.fileno()).st_size  # candump writes through the same file
+        if size != last:
+            last, still = size, time.monotonic()
+        elif time.monotonic() - still >= quiet_s:
+            break
+        time.sleep(0.1)
     cd.send_signal(signal.SIGINT)
     try:
         cd.wait(timeout=5)
