@@ -4,20 +4,19 @@
 COV := $(BUILD)/cov
 COV_CFLAGS := $(CSTD) -O0 -g --coverage
 
-$(COV)/obj/%.o: %.c
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $(LINUX_DEFS) $(CPPFLAGS_COMMON) -c $< -o $@
+$(eval $(call TREE_RULES,$(COV),$(CC),$(COV_CFLAGS),$(LINUX_DEFS),,$(CAN_GEN_C)))
 
-$(COV)/test/test_%: $(COV)/obj/tests/unit/test_%.o $(call obj,$(COV),$(PORT_SRC) $(PLANT_SRC) $(LOOP_SRC) $(CORE_SRC))
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $^ -lcmocka -lm -o $@
+$(COV)/test/test_%: $(COV)/obj/tests/unit/test_%.o
+	$(LINK)
+	$(Q)$(CC) $(COV_CFLAGS) $^ -lcmocka -lm -o $@
+$(foreach t,$(UNIT_NAMES),$(eval $(COV)/test/$(t): $(call obj,$(COV),$(call unit_srcs,$(t)))))
 
-$(COV)/bin/navctl-%: $(COV)/obj/firmware/ports/linux/%_main.o $(call obj,$(COV),$(PORT_SRC) $(PLANT_SRC) $(CORE_SRC))
-	@mkdir -p $(@D)
-	$(CC) $(COV_CFLAGS) $^ -lm -o $@
+$(COV)/bin/navctl-%: $(COV)/obj/sil/sim/%_main.o $(call obj,$(COV),$(PORT_SRC) $(SIM_SRC) $(PLANT_SRC) $(CORE_SRC))
+	$(LINK)
+	$(Q)$(CC) $(COV_CFLAGS) $^ -lm -o $@
 
 COV_UNIT := $(patsubst tests/unit/%.c,$(COV)/test/%,$(UNIT_SRC))
-COV_PROGS := $(patsubst firmware/ports/linux/%_main.c,$(COV)/bin/navctl-%,$(PORT_MAINS))
+COV_PROGS := $(patsubst sil/sim/%_main.c,$(COV)/bin/navctl-%,$(SIM_MAINS))
 
 .PHONY: coverage
 coverage: setup
