@@ -91,6 +91,7 @@ navctl_status_t mfac_configure(mfac_t *t, const mfac_config_t *cfg)
     t->cfg.eps = cfg->eps;
     t->cfg.K = cfg->K;
     t->cfg.u_lim = cfg->u_lim;
+    t->limited = cfg->u_lim > NV_R(0.0);
     t->configured = true;
     t->u_last = NV_R(0.0);
     t->n = 1u;
@@ -188,7 +189,7 @@ navctl_status_t mfac_step(mfac_t *t, navctl_real_t y, navctl_real_t yd_next, nav
     t->k = k + 1u;
     t->u_last = uk;
     *u = uk;
-    if (t->cfg.u_lim > NV_R(0.0)) {
+    if (t->limited) {
         mfac_limit(t, t->cfg.u_lim, u);
     }
     return NAVCTL_OK;

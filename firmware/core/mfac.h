@@ -56,6 +56,7 @@ typedef struct {
     navctl_real_t uf_prev[MFAC_K_CAPACITY + 2u]; /* uf of the previous iteration */
     navctl_real_t e_prev[MFAC_K_CAPACITY + 2u];  /* e of the previous iteration */
     bool configured;
+    bool limited;        /* cfg.u_lim > 0: mfac_step applies the actuator limit */
 } mfac_t;
 
 /* Fills cfg with SPEC's defaults (conventional law, eta 1, rho 0.2, lambda 1, mu 2,
