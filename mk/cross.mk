@@ -240,15 +240,18 @@ X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/s
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
 X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 
-# The table reads this file to know the targets, boards and qemu commands.
-$(XB)/targets.json: mk/cross.mk
+# The table reads this file to know the targets, boards, qemu commands and the objects of each
+# image's size figure. Written on every run (the source lists come from wildcards: a file added
+# or removed changes it), replaced only when its content changed.
+.PHONY: FORCE
+$(XB)/targets.json: FORCE
 	@mkdir -p $(@D)
 	@printf '{\n' > $@.tmp
 	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s", "tasks": "%s", "size_objs": "%s"},\n' \
 	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" \
 	    "$(strip $(call x_tasks,$(t)))" "$(strip $(X_SIZE_FW_OBJ_$(t)))" >> $@.tmp;)
 	@printf '  "_": {}\n}\n' >> $@.tmp
-	@mv $@.tmp $@
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
 
 cross: cross-tools
 	@$(MAKE) --no-print-directory -j$(X_JOBS) $(X_SELFTESTS) $(X_BENCHES) $(X_SIZE_OBJS) $(XB)/targets.json
