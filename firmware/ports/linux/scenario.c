@@ -259,32 +259,10 @@ bool scenario_parse(const char *text, size_t len, scenario_t *s, char *err, size
 bool scenario_load(const char *path, scenario_t *s, char *err, size_t errlen)
 {
     if (s != NULL) memset(s, 0, sizeof *s);
-    FILE *f = fopen(path, "rb");
-    if (f == NULL) return fail(err, errlen, "cannot read file: %s", strerror(errno));
     char *buf = NULL;
-    size_t len = 0, cap = 0;
-    for (;;) {
-        if (len == cap) {
-            size_t nc = cap ? cap * 2 : 65536;
-            char *nb = realloc(buf, nc);
-            if (nb == NULL) {
-                free(buf);
-                fclose(f);
-                return fail(err, errlen, "cannot read file: out of memory");
-            }
-            buf = nb;
-            cap = nc;
-        }
-        size_t r = fread(buf + len, 1, cap - len, f);
-        len += r;
-        if (r == 0) break;
-    }
-    bool rerr = ferror(f) != 0;
-    fclose(f);
-    if (rerr) {
-        free(buf);
-        return fail(err, errlen, "cannot read file: read error");
-    }
+    size_t len = 0;
+    /* capped, regular files only: /dev/zero, a FIFO or a huge file is refused, never read */
+    if (!cli_read_file(path, CLI_FILE_MAX_BYTES, &buf, &len, err, errlen)) return false;
     bool ok = scenario_parse(buf, len, s, err, errlen);
     free(buf);
     return ok;

@@ -1,6 +1,8 @@
 /* learned.c - the tracker's learned state in a file (see learned.h). */
 #include "learned.h"
 
+#include "cli.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdint.h>
@@ -71,31 +73,20 @@ static void explain_mismatch(const char *prog, const char *path, const mfac_t *t
 
 navctl_status_t learned_load_file(const char *prog, mfac_t *t, const char *path)
 {
-    const int fd = open(path, O_RDONLY);
-    if (fd < 0) {
-        fprintf(stderr, "%s: --load-state %s: cannot open: %s\n", prog, path, strerror(errno));
+    size_t len = 0u;
+    char why[160];
+    /* a regular file of at most LEARNED_MAX_BYTES: a FIFO or a device is refused, never read */
+    if (!cli_read_file_into(path, g_buf, sizeof g_buf, &len, why, sizeof why)) {
+        if (strstr(why, "larger than") != NULL) {
+            fprintf(stderr, "%s: --load-state %s: refused: not a valid learned state (%s)\n", prog,
+                    path, why);
+            return NAVCTL_E_CORRUPT;
+        }
+        const char *reason = strncmp(why, "cannot read file: ", 18) == 0 ? why + 18 : why;
+        fprintf(stderr, "%s: --load-state %s: cannot open: %s\n", prog, path, reason);
         return NAVCTL_E_BUFFER;
     }
-    size_t len = 0u;
-    bool too_big = false;
-    for (;;) {
-        if (len == sizeof g_buf) {
-            uint8_t extra;
-            const ssize_t r = read(fd, &extra, 1u);
-            too_big = r > 0;
-            break;
-        }
-        const ssize_t r = read(fd, g_buf + len, sizeof g_buf - len);
-        if (r < 0 && errno == EINTR) continue;
-        if (r < 0) {
-            fprintf(stderr, "%s: --load-state %s: cannot read: %s\n", prog, path, strerror(errno));
-            (void)close(fd);
-            return NAVCTL_E_BUFFER;
-        }
-        if (r == 0) break;
-        len += (size_t)r;
-    }
-    (void)close(fd);
+    const bool too_big = false;
     const navctl_status_t s = too_big ? NAVCTL_E_CORRUPT : mfac_load_state(t, g_buf, len);
     switch (s) {
     case NAVCTL_OK:
@@ -144,6 +135,11 @@ bool learned_path_writable(const char *prog, const char *path)
     if (stat(g_dir, &sb) != 0 || !S_ISDIR(sb.st_mode) || access(g_dir, W_OK | X_OK) != 0) {
         fprintf(stderr, "%s: --save-state %s: the folder %s is missing or not writable\n", prog,
                 path, g_dir);
+        return false;
+    }
+    char why[160];
+    if (!cli_output_ok(path, why, sizeof why)) { /* a directory, /proc/x.bin, ... */
+        fprintf(stderr, "%s: --save-state %s: %s\n", prog, path, why);
         return false;
     }
     return true;
