@@ -116,10 +116,11 @@ def test_track_csv_and_trace_same_file_refused(bindir, tmp_path):
 
 
 def test_output_check_leaves_no_file_behind(bindir, tmp_path):
-    """The check of a new output file creates nothing when the run is refused."""
+    """The check of a new output file creates nothing when the run is refused (here for the
+    second output path)."""
     out = tmp_path / "new.csv"
-    p = run(bindir, "navctl-track", "--csv", out, "--alpha", "0")
-    assert p.returncode == 2 and not out.exists()
+    p = run(bindir, "navctl-track", "--csv", out, "--trace", "/proc/x.csv")
+    assert p.returncode == 2 and "--trace" in first_line(p) and not out.exists()
 
 
 @pytest.mark.parametrize("opt", ["--save-state", "--log", "--rt-report"])

@@ -222,6 +222,11 @@ int main(int argc, char **argv)
     }
 
     char err[512];
+    /* the output path is checked before the run (exit 2 naming the option) */
+    if (json_path != NULL && strcmp(json_path, "-") != 0 && !cli_output_ok(json_path, err, sizeof err)) {
+        free(sets);
+        return die("--json %s: %s", json_path, err);
+    }
     scenario_t s;
     if (!scenario_load(file, &s, err, sizeof err)) {
         free(sets);

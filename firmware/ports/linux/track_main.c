@@ -4,6 +4,7 @@
  * only through y, yd and u, as they do over a bus.
  * Exit: 0 done, 2 bad option or configuration, 3 diverged.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -117,16 +118,34 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-track: %s\n", navctl_status_str(s));
         return 2;
     }
+    /* every output path is checked before the run (exit 2 naming the option) */
+    const char *outs[2][2] = { { "--csv", csv_path }, { "--trace", trace_path } };
+    for (int j = 0; j < 2; ++j) {
+        char why[160];
+        if (outs[j][1] != NULL && !cli_output_ok(outs[j][1], why, sizeof why)) {
+            fprintf(stderr, "navctl-track: %s %s: %s\n", outs[j][0], outs[j][1], why);
+            return 2;
+        }
+    }
+    if (csv_path != NULL && trace_path != NULL && cli_same_file(csv_path, trace_path)) {
+        fprintf(stderr, "navctl-track: --csv %s and --trace %s name the same file\n", csv_path,
+                trace_path);
+        return 2;
+    }
     FILE *csv = NULL;
     if (csv_path != NULL) {
         csv = fopen(csv_path, "w");
-        if (csv == NULL) { perror(csv_path); return 2; }
+        if (csv == NULL) { fprintf(stderr, "navctl-track: --csv %s: %s\n", csv_path, strerror(errno)); return 2; }
         fprintf(csv, "iteration,mse,max_abs_e\n");
     }
     FILE *trace = NULL;
     if (trace_path != NULL) {
         trace = fopen(trace_path, "w");
-        if (trace == NULL) { perror(trace_path); if (csv) fclose(csv); return 2; }
+        if (trace == NULL) {
+            fprintf(stderr, "navctl-track: --trace %s: %s\n", trace_path, strerror(errno));
+            if (csv) fclose(csv);
+            return 2;
+        }
         fprintf(trace, "iteration,k,y,yd,u\n");
     }
 
@@ -171,8 +190,8 @@ int main(int argc, char **argv)
         if (!quiet) printf("%9ld  %-24.17g  %-24.17g\n", n, mse, mx);
         if (csv) fprintf(csv, "%ld,%.17g,%.17g\n", n, mse, mx);
     }
-    if (csv && fclose(csv) != 0) { perror(csv_path); return 2; }
-    if (trace && fclose(trace) != 0) { perror(trace_path); return 2; }
+    if (csv && fclose(csv) != 0) { fprintf(stderr, "navctl-track: --csv %s: write error\n", csv_path); return 2; }
+    if (trace && fclose(trace) != 0) { fprintf(stderr, "navctl-track: --trace %s: write error\n", trace_path); return 2; }
     if (diverged) {
         printf("status diverged law %s alpha %.17g iterations_done %u\n", law, (double)cfg.alpha,
                mfac_iterations_done(&g_tracker));

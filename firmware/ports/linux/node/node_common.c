@@ -79,6 +79,11 @@ int node_opt_protocol(int argc, char **argv, int *i, node_cli_t *o)
         o->url = v;
     } else if ((r = cli_opt(argc, argv, i, "--log", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--log");
+        char why[160];
+        if (!cli_output_ok(v, why, sizeof why)) { /* checked before the run: exit 2 */
+            fprintf(stderr, "navctl-node: --log %s: %s\n", v, why);
+            return -1;
+        }
         o->log_path = v;
     } else if ((r = cli_opt(argc, argv, i, "--experiment-id", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--experiment-id");
@@ -279,11 +284,12 @@ bool node_can_open(can_port_t *can, const node_cli_t *o)
     return can_port_open(can, "navctl-node", o->ifname, CAN_ROLE_NODE, o->log_path) == 0;
 }
 
-/* A completed run's code turned into NODE_EXIT_TRANSPORT (its log is incomplete). */
+/* A completed run's code turned into NODE_EXIT_USAGE (its --log output file is incomplete: a
+ * failed output, never reported as a transport error). */
 static int log_incomplete(int code, bool unreached_ok)
 {
     return code == NODE_EXIT_DONE || (unreached_ok && code == NODE_EXIT_UNREACHED)
-        ? NODE_EXIT_TRANSPORT : code;
+        ? NODE_EXIT_USAGE : code;
 }
 
 int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *stopped,

@@ -95,7 +95,7 @@ bool node_can_open(can_port_t *can, const node_cli_t *o);
 
 /* After a run over CAN: "interrupted; <stopped>" when a signal ended it, closes the port (an
  * incomplete log turns a completed run, NODE_EXIT_DONE or with unreached_ok
- * NODE_EXIT_UNREACHED, into NODE_EXIT_TRANSPORT), prints the port's summary line (with
+ * NODE_EXIT_UNREACHED, into NODE_EXIT_USAGE: an output file failed, not the bus), prints the port's summary line (with
  * " stray N" when stray is not NULL) and sets *rx_dropped. Returns the exit code. */
 int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *stopped,
                     bool unreached_ok, const uint32_t *stray, uint32_t *rx_dropped);

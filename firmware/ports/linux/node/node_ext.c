@@ -80,6 +80,11 @@ int node_ext_opt(int argc, char **argv, int *i, node_ext_t *x)
     }
     if ((r = cli_opt(argc, argv, i, "--rt-report", &v)) != 0) {
         if (r < 0) return missing("--rt-report");
+        char why[160];
+        if (!cli_output_ok(v, why, sizeof why)) { /* checked before the run: exit 2 */
+            fprintf(stderr, PROG ": --rt-report %s: %s\n", v, why);
+            return -1;
+        }
         x->rt_report = v;
         return 1;
     }
@@ -136,8 +141,8 @@ int node_ext_finish(node_ext_t *x, const node_t *nd, int code)
     if (x->rt.period_us > 0) {
         rt_print_report(stdout, &x->rt, &x->rt_stats);
         if (x->rt_report != NULL && !rt_write_json(x->rt_report, &x->rt, &x->rt_stats)) {
-            fprintf(stderr, PROG ": cannot write the real-time report %s\n", x->rt_report);
-            if (code == NODE_EXIT_DONE) code = NODE_EXIT_TRANSPORT;
+            fprintf(stderr, PROG ": --rt-report %s: cannot write the real-time report\n", x->rt_report);
+            if (code == NODE_EXIT_DONE) code = NODE_EXIT_USAGE; /* an output, not the transport */
         }
     }
     if (x->save_state != NULL) {
@@ -145,7 +150,7 @@ int node_ext_finish(node_ext_t *x, const node_t *nd, int code)
             fprintf(stderr, PROG ": --save-state %s: not saved: the run did not complete (exit %d)\n",
                     x->save_state, code);
         } else if (learned_save_file(PROG, &nd->tracker, x->save_state) != NAVCTL_OK) {
-            code = NODE_EXIT_TRANSPORT;
+            code = NODE_EXIT_USAGE; /* the output path failed (checked at start): not the transport */
         }
     }
     fflush(stdout);

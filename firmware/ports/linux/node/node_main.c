@@ -50,7 +50,9 @@ static void usage(FILE *f)
         "  --mode track|plan                what the node runs (default track)\n"
         "  --help, --version\n"
         "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\".\n"
-        "exit status: 0 done, 2 bad option or configuration, 3 diverged, 4 plant lost,\n"
+        "exit status: 0 done, 2 bad option, configuration or output file (checked before the run;\n"
+        "             also when --save-state or --rt-report cannot be written at the end),\n"
+        "             3 diverged, 4 plant lost,\n"
         "             5 transport error or interrupted, 6 configuration mismatch\n",
         NAVCTL_TRACK_CONFIG_TAG);
     node_ext_usage(f);
