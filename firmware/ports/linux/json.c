@@ -120,7 +120,29 @@ static int hex4(parser_t *p, uint32_t *out)
     return 1;
 }
 
-/* Parses a string starting at the opening quote; returns a malloc'd buffer (len in *n). */
+/* Length of the well-formed UTF-8 sequence at s[0..avail) (RFC 3629: no overlong forms, no
+ * surrogates, at most U+10FFFF), or 0 if it is not one. */
+static size_t utf8_len(const unsigned char *s, size_t avail)
+{
+    const unsigned char c = s[0];
+    size_t n;
+    uint32_t cp, min;
+    if (c < 0x80) return 1;
+    if (c >= 0xC2 && c <= 0xDF) { n = 2; cp = c & 0x1Fu; min = 0x80; }
+    else if (c >= 0xE0 && c <= 0xEF) { n = 3; cp = c & 0x0Fu; min = 0x800; }
+    else if (c >= 0xF0 && c <= 0xF4) { n = 4; cp = c & 0x07u; min = 0x10000; }
+    else return 0;
+    if (avail < n) return 0;
+    for (size_t i = 1; i < n; i++) {
+        if ((s[i] & 0xC0u) != 0x80u) return 0;
+        cp = (cp << 6) | (s[i] & 0x3Fu);
+    }
+    if (cp < min || cp > 0x10FFFFu || (cp >= 0xD800u && cp <= 0xDFFFu)) return 0;
+    return n;
+}
+
+/* Parses a string starting at the opening quote; returns a malloc'd buffer (len in *n).
+ * Its bytes must be well-formed UTF-8 (RFC 8259 section 8.1). */
 static char *parse_string_raw(parser_t *p, size_t *n)
 {
     sbuf_t b = {NULL, 0, 0};
@@ -140,6 +162,18 @@ static char *parse_string_raw(parser_t *p, size_t *n)
         if (c < 0x20) {
             fail(p, "control character in string");
             goto bad;
+        }
+        if (c >= 0x80) {
+            const size_t k = utf8_len((const unsigned char *)p->s + p->pos, p->len - p->pos);
+            if (k == 0) {
+                fail(p, "invalid UTF-8 in string (byte 0x%02x)", c);
+                goto bad;
+            }
+            for (size_t i = 0; i < k; i++) {
+                if (!sb_put(&b, p->s[p->pos + i])) goto oom;
+            }
+            p->pos += k;
+            continue;
         }
         if (c != '\\') {
             if (!sb_put(&b, (char)c)) goto oom;
@@ -428,7 +462,8 @@ static json_value_t *parse_value(parser_t *p, int depth)
     }
     if (match(p, "null")) return new_value(p, JSON_NULL);
     if (c == '-' || is_digit(c) || c == 'N' || c == 'I') return parse_number(p);
-    fail(p, "unexpected character '%c'", (c >= 0x20 && c < 0x7f) ? c : '?');
+    if (c >= 0x20 && c < 0x7f) fail(p, "unexpected character '%c'", c);
+    else fail(p, "unexpected byte 0x%02x", (unsigned)(unsigned char)c);
     return NULL;
 }
 
@@ -438,6 +473,11 @@ json_value_t *json_parse(const char *text, size_t len, char *err, size_t errlen)
     parser_t p = {text, len, 0, err, errlen, false};
     if (text == NULL) {
         fail(&p, "no input");
+        return NULL;
+    }
+    if (len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0) {
+        fail(&p, "UTF-8 byte-order mark at the start (not allowed in JSON: save the file "
+                 "without it)");
         return NULL;
     }
     json_value_t *v = parse_value(&p, 0);

@@ -2,11 +2,13 @@
  * json.h - a small strict JSON (RFC 8259) parser for the host programs (Linux port).
  * Builds a tree on the heap at set-up; nothing here runs in the control loop.
  * Strict: one value per text, no trailing commas, no comments, no duplicate object keys,
- * no control characters in strings, valid \u escapes (surrogate pairs checked), nesting at
- * most JSON_MAX_DEPTH. One extension, the same as Python's json module: the tokens NaN,
+ * no control characters in strings, valid \u escapes (surrogate pairs checked), strings of
+ * well-formed UTF-8 only, no byte-order mark, nesting at most JSON_MAX_DEPTH. One extension,
+ * the same as Python's json module: the tokens NaN,
  * Infinity and -Infinity are numbers (so that a validator can name the field that holds them).
  * Numbers are converted with strtod (correctly rounded, as Python's float()); overflow gives
- * +-inf, which the validator rejects as non-finite.
+ * +-inf, which the validator rejects as non-finite; underflow gives the subnormal or 0, which
+ * is accepted (the same rule as cli_parse_double for options).
  */
 #ifndef NAVCTL_JSON_H
 #define NAVCTL_JSON_H

@@ -72,7 +72,11 @@ int main(int argc, char **argv)
             if (r < 0) return bad("missing value for", reals[j].name);
             if (r > 0) {
                 double d;
-                if (!cli_parse_double(v, &d)) return bad("not a finite number", argv[i]);
+                if (!cli_parse_double(v, &d)) {
+                    char what[64];
+                    snprintf(what, sizeof what, "invalid %s (not a finite number)", reals[j].name);
+                    return bad(what, v);
+                }
                 *reals[j].dst = (navctl_real_t)d;
                 matched = 1;
                 break;

@@ -139,8 +139,8 @@ static int opt_real(int argc, char **argv, int *i, const char *mode, const node_
         if (r > 0) {
             double d;
             if (!cli_parse_double(v, &d)) {
-                fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: %s\n",
-                        opts[j].name + 2, v);
+                fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: '%s'\n",
+                        opts[j].name, v);
                 return -1;
             }
             *opts[j].dst = (navctl_real_t)d;
