@@ -230,7 +230,7 @@ def in_namespace_with_a_second_interface(argv, env):
     return p
 
 
-@pytest.mark.parametrize("prog", ["navctl-node", "navctl-tracking-plant"])
+@pytest.mark.parametrize("prog", ["navctl-node", "navctl-tracking-plant", "navctl-lcm-pingpong"])
 @pytest.mark.parametrize("form", ["empty", "env", "env-empty", "mpudpm", "explicit"])
 def test_multicast_guard_applies_to_every_url_form(bindir, prog, form):
     env = {k: v for k, v in os.environ.items() if k not in ("LCM_DEFAULT_URL", "NAVCTL_ALLOW_NETWORK")}
@@ -240,7 +240,8 @@ def test_multicast_guard_applies_to_every_url_form(bindir, prog, form):
         env["LCM_DEFAULT_URL"] = "udpm://239.255.76.69:7669?ttl=0"
     if form == "env-empty":
         env["LCM_DEFAULT_URL"] = ""
-    extra = ["--timeout-ms", "100"] if prog == "navctl-node" else ["--K", "100"]
+    extra = {"navctl-node": ["--timeout-ms", "100"], "navctl-tracking-plant": ["--K", "100"],
+             "navctl-lcm-pingpong": ["--role", "echo", "--count", "1"]}[prog]
     p = in_namespace_with_a_second_interface([bindir / prog, "--lcm-url", url, *extra], env)
     assert "refusing LCM" in p.stderr and "x0" in p.stderr, (form, p.returncode, p.stderr)
     assert p.returncode == 5

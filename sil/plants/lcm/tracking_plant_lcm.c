@@ -25,6 +25,7 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
+#include "lcm_url.h"
 #include "navctl_run_control_t.h"
 #include "navctl_tracker_command_t.h"
 #include "navctl_tracker_state_t.h"
@@ -248,32 +249,6 @@ static bool parse_long(const char *s, long lo, long hi, long *out)
     return true;
 }
 
-/* The same private-namespace rule as the node: udpm only when lo is the only interface. */
-static bool network_ok(const char *url)
-{
-    if (strncmp(url, "udpm", 4) != 0) return true;
-    const char *allow = getenv("NAVCTL_ALLOW_NETWORK");
-    if (allow != NULL && strcmp(allow, "1") == 0) return true;
-    FILE *f = fopen("/proc/self/net/dev", "r");
-    if (f == NULL) return false;
-    char line[512];
-    int n = 0;
-    bool ok = true;
-    while (ok && fgets(line, sizeof line, f) != NULL) {
-        char *colon = strchr(line, ':');
-        if (++n <= 2 || colon == NULL) continue;
-        *colon = '\0';
-        const char *name = line + strspn(line, " ");
-        if (strcmp(name, "lo") != 0) {
-            fprintf(stderr, PROG ": refusing LCM udpm: interface %s besides lo in this network "
-                    "namespace (run through `python -m sil ...`, or set NAVCTL_ALLOW_NETWORK=1)\n", name);
-            ok = false;
-        }
-    }
-    fclose(f);
-    return ok;
-}
-
 static uint64_t fnv1a64(const char *s)
 {
     uint64_t h = 0xcbf29ce484222325u;
@@ -308,7 +283,15 @@ int main(int argc, char **argv)
         else if (strcmp(a, "--step-us") == 0) { ok = parse_long(v, 1, 1000000000L, &l); g.step_us = l; }
         else if (strcmp(a, "--timeout-ms") == 0) { ok = parse_long(v, 1, 3600000L, &l); g.timeout_us = (int64_t)l * 1000; }
         else if (strcmp(a, "--start-timeout-ms") == 0) { ok = parse_long(v, 1, 3600000L, &l); g.start_timeout_us = (int64_t)l * 1000; }
-        else if (strcmp(a, "--lcm-url") == 0) g.url = v;
+        else if (strcmp(a, "--lcm-url") == 0) {
+            char provider[16];
+            g.url = navctl_lcm_url_resolve(v); /* as lcm_create resolves it ('' -> env -> default) */
+            if (!navctl_lcm_url_provider(g.url, provider, sizeof provider)) {
+                fprintf(stderr, PROG ": invalid --lcm-url '%s': not PROVIDER://NETWORK with PROVIDER "
+                        "udpm, mpudpm, tcpq, memq or file\n", v);
+                return 2;
+            }
+        }
         else if (strcmp(a, "--log") == 0) g.log_path = v;
         else if (strcmp(a, "--experiment-id") == 0) g.experiment_id = v;
         else if (strcmp(a, "--ready-file") == 0) g.ready_file = v;
@@ -319,7 +302,7 @@ int main(int argc, char **argv)
                             NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
-    if (!network_ok(g.url)) return 5;
+    if (!navctl_lcm_url_network_ok(PROG, g.url)) return 5;
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

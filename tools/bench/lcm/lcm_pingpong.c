@@ -15,6 +15,7 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
+#include "lcm_url.h"
 
 #define PAYLOAD_BYTES 57 /* the size of an encoded tracker message */
 
@@ -69,6 +70,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: navctl-lcm-pingpong --role echo|ping [--count N] [--lcm-url URL]\n");
         return 2;
     }
+    url = navctl_lcm_url_resolve(url); /* as lcm_create does; then the network rule */
+    if (!navctl_lcm_url_network_ok("navctl-lcm-pingpong", url)) return 5;
     g_lcm = lcm_create(url);
     if (g_lcm == NULL) return 5;
     if (strcmp(role, "echo") == 0) {

@@ -14,6 +14,7 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
+#include "lcm_url.h"
 #include "navctl_nav_command_t.h"
 #include "navctl_nav_lap_t.h"
 #include "navctl_nav_state_t.h"
@@ -100,36 +101,8 @@ static bool log_event(const char *channel, const void *data, uint32_t size, int6
 
 bool lcm_port_network_ok(const char *prog, const char *url)
 {
-    if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
-    if (strncmp(url, "udpm", 4) != 0) return true;
-    const char *allow = getenv("NAVCTL_ALLOW_NETWORK");
-    if (allow != NULL && strcmp(allow, "1") == 0) return true;
-    FILE *f = fopen("/proc/self/net/dev", "r");
-    if (f == NULL) {
-        fprintf(stderr, "%s: cannot read /proc/self/net/dev to check the network namespace\n", prog);
-        return false;
-    }
-    char line[512];
-    bool ok = true;
-    int n = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
-        if (++n <= 2) continue; /* two header lines */
-        char *colon = strchr(line, ':');
-        if (colon == NULL) continue;
-        *colon = '\0';
-        char *name = line;
-        while (*name == ' ') ++name;
-        if (strcmp(name, "lo") != 0) {
-            fprintf(stderr, "%s: refusing LCM udpm: this network namespace has interface %s "
-                    "besides lo, and multicast must not leave the machine. Run through "
-                    "`python -m sil ...` (a private namespace), or set NAVCTL_ALLOW_NETWORK=1 on "
-                    "a network meant for it.\n", prog, name);
-            ok = false;
-            break;
-        }
-    }
-    fclose(f);
-    return ok;
+    /* the URL liblcm will use (an empty one: $LCM_DEFAULT_URL, then LCM's default) */
+    return navctl_lcm_url_network_ok(prog, navctl_lcm_url_resolve(url == NULL ? NAVCTL_DEFAULT_LCM_URL : url));
 }
 
 /* Reserves the next slot of r: true and *idx set, else false (full: counted as dropped). */
@@ -346,7 +319,7 @@ static bool port_open(const char *prog, const char *url, const char *log_path, p
 {
     g_port.prog = prog;
     g_port.mode = mode;
-    if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
+    url = navctl_lcm_url_resolve(url == NULL ? NAVCTL_DEFAULT_LCM_URL : url); /* as lcm_create */
     if (!lcm_port_network_ok(prog, url)) return false;
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

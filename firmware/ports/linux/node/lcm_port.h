@@ -56,8 +56,10 @@ lcm_port_stats_t lcm_port_stats(void);
  * written completely. Safe to call when nothing is open. */
 bool lcm_port_close(void);
 
-/* For a udpm URL: true only if this network namespace has no interface except lo (or the
- * environment sets NAVCTL_ALLOW_NETWORK=1). Other providers: always true. Prints why not. */
+/* url (NULL: the default URL; empty: resolved as liblcm does, msgs/navctl/lcm_url.h): for a
+ * networked provider (udpm, mpudpm, tcpq) true only if this network namespace has no interface
+ * except lo (or the environment sets NAVCTL_ALLOW_NETWORK=1); memq and file: always true; an
+ * invalid URL: false. Prints why not. */
 bool lcm_port_network_ok(const char *prog, const char *url);
 
 /* Monotonic time in microseconds. */

@@ -7,6 +7,7 @@
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
+#include "lcm_url.h"
 #include "scenario.h"
 
 void node_cli_init(node_cli_t *o, const char *mode, int64_t *resend_us, int64_t *timeout_us,
@@ -76,6 +77,14 @@ int node_opt_protocol(int argc, char **argv, int *i, node_cli_t *o)
         *o->seq0 = (uint32_t)l;
     } else if ((r = cli_opt(argc, argv, i, "--lcm-url", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--lcm-url");
+        char provider[16];
+        const char *resolved = navctl_lcm_url_resolve(v); /* '' means $LCM_DEFAULT_URL, ... */
+        if (!navctl_lcm_url_provider(resolved, provider, sizeof provider)) {
+            fprintf(stderr, "navctl-node: invalid --lcm-url '%s'%s%s%s: not PROVIDER://NETWORK with "
+                    "PROVIDER udpm, mpudpm, tcpq, memq or file\n", v, resolved != v ? " (resolved to '" : "",
+                    resolved != v ? resolved : "", resolved != v ? "')" : "");
+            return -1;
+        }
         o->url = v;
     } else if ((r = cli_opt(argc, argv, i, "--log", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--log");
