@@ -253,3 +253,33 @@ def test_memq_and_file_urls_are_not_guarded(bindir, tmp_path):
     p = in_namespace_with_a_second_interface([bindir / "navctl-node", "--lcm-url", "",
                                               "--timeout-ms", "100"], env)
     assert "refusing" not in p.stderr and p.returncode == 4, (p.returncode, p.stderr)
+
+
+# ---------------------------------------------------------------- defect 3 (C side): signals
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM", "SIGHUP"])
+def test_node_handles_term_and_hup_as_int(bindir, sig):
+    """A node waiting for its plant (memq: no plant) stops on INT, TERM and HUP alike: the
+    safe command, exit 5 (interrupted), its summary lines; HUP no longer kills it."""
+    import signal
+    import time
+    p = subprocess.Popen([str(bindir / "navctl-node"), "--lcm-url", "memq://", "--timeout-ms",
+                          "20000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.5)
+    p.send_signal(getattr(signal, sig))
+    out, err = p.communicate(timeout=10)
+    assert p.returncode == 5, (p.returncode, err)
+    assert "interrupted" in err and "safe command" in err, err
+    assert out.startswith("status ") or "\nstatus " in out, out
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP"])
+def test_c_plant_handles_term_and_hup(bindir, sig):
+    import signal
+    import time
+    p = subprocess.Popen([str(bindir / "navctl-tracking-plant"), "--lcm-url", "memq://"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.5)
+    p.send_signal(getattr(signal, sig))
+    out, err = p.communicate(timeout=10)
+    assert p.returncode == 5, (p.returncode, err)
+    assert "exit 5" in err, err

@@ -310,6 +310,7 @@ int main(int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL); /* a closed terminal: as SIGINT (stop, exit 5) */
 
     int code = 0;
     if (g.log_path != NULL && (g.log = lcm_eventlog_create(g.log_path, "w")) == NULL) {

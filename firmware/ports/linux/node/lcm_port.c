@@ -327,6 +327,7 @@ static bool port_open(const char *prog, const char *url, const char *log_path, p
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL); /* a closed terminal: as SIGINT (safe command, exit 5) */
     if (log_path != NULL) {
         g_port.log = lcm_eventlog_create(log_path, "w");
         if (g_port.log == NULL) {
