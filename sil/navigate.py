@@ -30,6 +30,7 @@ from typing import Optional
 from sil import ROOT
 from sil import plan as plan_mod
 from sil import runner
+from sil import safeio
 from sil import scenario as scenario_mod
 from sil.plants import mecanum
 from sil.transport import lcm_bus
@@ -357,7 +358,7 @@ def main(argv: list) -> int:
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     try:
-        raw = json.loads(pathlib.Path(args.experiment).read_text())
+        raw = safeio.load_json(args.experiment)  # capped, regular file, strict JSON
         if not isinstance(raw, dict):
             raise NavError("the experiment must be a JSON object")
         if args.laws:
@@ -365,7 +366,10 @@ def main(argv: list) -> int:
         if args.laps:
             raw["laps"] = args.laps
         exp = effective(raw)
-    except (OSError, json.JSONDecodeError, NavError, TypeError) as exc:
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
+    except (NavError, TypeError, ValueError, OverflowError) as exc:  # a value of a wrong type
         sys.stderr.write(f"sil navigate: {args.experiment}: {exc}\n")
         return 2
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
@@ -374,7 +378,12 @@ def main(argv: list) -> int:
         return 2
     if runner.enter_namespace("sil navigate") is not None:
         return 5
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-"))
+    try:  # the output folder, before the run (exit 2)
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
     try:
         m = run_experiment(exp, run_dir, bin_dir)
     except NavError as exc:

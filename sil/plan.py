@@ -22,7 +22,7 @@ import tempfile
 import time
 from typing import Optional
 
-from sil import runner
+from sil import runner, safeio
 from sil import scenario as scenario_mod
 from sil.transport import lcm_bus
 
@@ -295,7 +295,14 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil plan: navctl-node or the generated LCM types not built in {bin_dir} "
                          "(run make)\n")
         return 2
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-"))
+    try:  # every output path, before the run (exit 2)
+        if args.json is not None:
+            safeio.check_output(args.json, "--json")
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil plan: {exc}\n")
+        return 2
     if args.transport == "can":
         from sil import can_sil
         from sil.transport.vm import VmError

@@ -10,10 +10,10 @@ Only the standard library (json, math): clearances give the same bits as the C c
 """
 from __future__ import annotations
 
-import json
 import math
-import pathlib
 from dataclasses import dataclass, field
+
+from sil import safeio
 
 __all__ = ["ScenarioError", "Scenario", "load", "parse", "world_clearance",
            "point_clearance", "cylinder_clearance", "METHODS", "PLANNER_KEYS"]
@@ -76,15 +76,6 @@ def _vec(v, fld: str, n: int) -> list:
     if not isinstance(v, list) or len(v) != n:
         raise ScenarioError(fld, f"must be an array of {n} numbers")
     return [_real(x, f"{fld}[{i}]") for i, x in enumerate(v)]
-
-
-def _reject_duplicates(pairs):
-    out = {}
-    for k, v in pairs:
-        if k in out:
-            raise ScenarioError(None, f"invalid JSON: duplicate key \"{k}\"")
-        out[k] = v
-    return out
 
 
 def _planner_value(key: str, v):
@@ -215,14 +206,13 @@ def world_clearance(scn: Scenario, x) -> float:
     return best
 
 
-def parse(text: str, method: str | None = None, overrides: dict | None = None) -> Scenario:
-    """Parses and validates a scenario text (see load)."""
-    try:
-        root = json.loads(text, object_pairs_hook=_reject_duplicates)
-    except ScenarioError:
-        raise
-    except (ValueError, RecursionError) as e:
-        raise ScenarioError(None, f"invalid JSON: {e}") from None
+def parse(text, method: str | None = None, overrides: dict | None = None) -> Scenario:
+    """Parses and validates a scenario text (str, or bytes of UTF-8; see load)."""
+    try:  # the C loader's rules: duplicates, depth, UTF-8 without a byte-order mark
+        root = safeio.loads_strict(text)
+    except safeio.InputError as e:
+        msg = str(e)
+        raise ScenarioError(None, msg if msg.startswith("invalid JSON") else f"invalid JSON: {msg}") from None
     if not isinstance(root, dict):
         raise ScenarioError("(top level)", "must be an object")
     for k in root:
@@ -295,8 +285,9 @@ def parse(text: str, method: str | None = None, overrides: dict | None = None) -
 def load(path, method: str | None = None, overrides: dict | None = None) -> Scenario:
     """Loads and validates the scenario file at path; raises ScenarioError naming the field.
     overrides: planner keys to replace (as navctl-plan --set), applied before the checks."""
-    try:
-        text = pathlib.Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(None, f"cannot read file: {e}") from None
-    return parse(text, method, overrides)
+    try:  # capped, regular files only (safeio): /dev/zero, a FIFO or a huge file is refused
+        data = safeio.read_bytes(path)
+    except safeio.InputError as e:
+        msg = str(e)
+        raise ScenarioError(None, msg[msg.find("cannot read file"):]) from None
+    return parse(data, method, overrides)

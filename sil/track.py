@@ -18,7 +18,7 @@ import tempfile
 import time
 from typing import Dict, List, Optional
 
-from sil import runner
+from sil import runner, safeio
 from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
@@ -77,11 +77,10 @@ def _check_value(key: str, value):
 
 def load_experiment(path) -> dict:
     """The experiment file's settings (validated keys and types; ranges are the node's job)."""
-    try:
-        with open(path) as f:
-            data = json.load(f)
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ExperimentError(f"cannot read experiment {path}: {exc}") from None
+    try:  # capped, regular files only, strict JSON (sil/safeio.py)
+        data = safeio.load_json(path)
+    except safeio.InputError as exc:
+        raise ExperimentError(f"experiment {exc}") from None
     if not isinstance(data, dict):
         raise ExperimentError(f"{path}: an experiment is a JSON object")
     out = {}
@@ -354,7 +353,16 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {', '.join(missing) or 'generated LCM types'} not built in "
                          f"{bin_dir} (run make)\n")
         return 2
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-"))
+    try:  # every output path, before the run (exit 2)
+        if args.csv is not None:
+            safeio.check_output(args.csv, "--csv")
+        if exp["save_state"] or args.save_state is not None:
+            safeio.check_output(exp["save_state"], "--save-state")
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil track: {exc}\n")
+        return 2
     if args.transport == "can":
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
