@@ -108,13 +108,18 @@ def write_exit(who: str, code: int, counts: dict) -> None:
 
 
 def lcm_open(who: str, args, runner: str):
-    """(msgs, bus) for a plant's args (lcm_url, bin, log), or the exit code 5 when LCM udpm
-    is asked for outside a private network namespace."""
-    from sil.transport import lcm_bus, netns
-    url = args.lcm_url or lcm_bus.DEFAULT_URL
-    if url.startswith("udpm") and [n for n in netns.interfaces() if n != "lo"]:
-        sys.stderr.write(f"{who}: refusing LCM udpm outside a private network namespace "
-                         f"(run through `python -m sil {runner}`)\n")
+    """(msgs, bus) for a plant's args (lcm_url, bin, log), or an exit code: 2 for an invalid
+    --lcm-url, 5 when the URL (resolved as liblcm resolves it: '' is $LCM_DEFAULT_URL, then
+    LCM's default) sends over the network outside a private network namespace."""
+    from sil.transport import lcm_bus
+    url = lcm_bus.resolve_url(lcm_bus.DEFAULT_URL if args.lcm_url is None else args.lcm_url)
+    try:
+        refusal = lcm_bus.network_refusal(url)
+    except ValueError as exc:
+        sys.stderr.write(f"{who}: --lcm-url: {exc}\n")
+        return 2
+    if refusal is not None:
+        sys.stderr.write(f"{who}: {refusal} (run through `python -m sil {runner}`)\n")
         return 5
     import pathlib
     msgs = lcm_bus.types(pathlib.Path(args.bin) if args.bin else None)

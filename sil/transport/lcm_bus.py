@@ -23,6 +23,10 @@ CH_TRACK_STATE = "NAVCTL_TRACK_STATE"  # tracker_state_t, plant -> node
 CH_NODE_STATUS = "NAVCTL_NODE_STATUS"  # node_status_t, node -> anyone
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 TRACK_CONFIG_TAG = "navctl.track/1"
+# URL rules, as msgs/navctl/lcm_url.h: liblcm's default and providers
+LCM_LIB_DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
+LCM_PROVIDERS = ("udpm", "mpudpm", "tcpq", "memq", "file")
+LOCAL_PROVIDERS = ("memq", "file")
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
 
@@ -46,6 +50,42 @@ def types(bin_dir: Optional[pathlib.Path] = None):
     if str(gen) not in sys.path:
         sys.path.insert(0, str(gen))
     return importlib.import_module("navctl")
+
+
+def resolve_url(url: Optional[str]) -> str:
+    """The URL lcm.LCM(url) really uses, resolved exactly as liblcm's lcm_create does: url
+    itself unless None or empty, else $LCM_DEFAULT_URL unless unset or empty, else LCM's
+    default (udpm)."""
+    if url:
+        return url
+    env = os.environ.get("LCM_DEFAULT_URL")
+    return env if env else LCM_LIB_DEFAULT_URL
+
+
+def url_networked(url: str) -> bool:
+    """True if the (resolved) url's provider sends over the network (udpm, mpudpm, tcpq),
+    False for memq and file; ValueError if url is not PROVIDER://... with an LCM provider."""
+    provider, sep, _ = (url or "").partition("://")
+    if not sep or provider not in LCM_PROVIDERS:
+        raise ValueError(f"invalid LCM URL {url!r}: not PROVIDER://NETWORK with PROVIDER "
+                         f"{', '.join(LCM_PROVIDERS)}")
+    return provider not in LOCAL_PROVIDERS
+
+
+def network_refusal(url: Optional[str]) -> Optional[str]:
+    """The network rule for the URL that url resolves to: None when allowed (a local provider,
+    or a private namespace: lo is its only interface, or NAVCTL_ALLOW_NETWORK=1), else the
+    reason. ValueError for an invalid URL."""
+    resolved = resolve_url(url)
+    if not url_networked(resolved) or os.environ.get("NAVCTL_ALLOW_NETWORK") == "1":
+        return None
+    from sil.transport import netns
+    others = [n for n in netns.interfaces() if n != "lo"]
+    if not others:
+        return None
+    provider = resolved.split("://", 1)[0]
+    return (f"refusing LCM {provider} ({resolved}): this network namespace has interface "
+            f"{others[0]} besides lo, and LCM traffic must not leave the machine")
 
 
 def fnv1a64(text: str) -> int:
@@ -85,6 +125,10 @@ class Bus:
 
     def __init__(self, url: str = DEFAULT_URL, log_path: Optional[str] = None):
         import lcm  # imported here: reading logs needs no bus
+        url = resolve_url(url)
+        refusal = network_refusal(url)  # the network rule, on the URL liblcm will use
+        if refusal is not None:
+            raise RuntimeError(refusal)
         self._lcm_mod = lcm
         self.lc = lcm.LCM(url)
         self.log = lcm.EventLog(log_path, "w", overwrite=True) if log_path else None
@@ -124,6 +168,57 @@ def read_log(path, channels=None) -> Iterator[Tuple[str, bytes, int]]:
                 yield ev.channel, ev.data, ev.timestamp
     finally:
         log.close()
+
+
+class LogCorrupt(ValueError):
+    """An LCM event log that is truncated or damaged; .offset is the byte where it breaks."""
+
+    def __init__(self, path, offset: int, why: str):
+        super().__init__(f"{path}: log corrupt at byte {offset}: {why}")
+        self.offset = offset
+
+
+LOG_SYNC = 0xEDA1DA01
+LOG_MAX_BYTES = 1 << 30  # a node's log of a run is far smaller (about 100 bytes per message)
+
+
+def read_log_strict(path, channels=None, known=None) -> Iterator[Tuple[str, bytes, int]]:
+    """As read_log, but every byte of the file is checked first: each event's sync word, its
+    event number (0, 1, 2, ... as liblcm writes them), channel length (1..63) and name (one of
+    `known` when given), data length within the file, no bytes left over. Raises LogCorrupt
+    naming the byte offset. The file is a regular file of at most LOG_MAX_BYTES."""
+    import struct
+    from sil import safeio
+    try:
+        data = safeio.read_bytes(path, LOG_MAX_BYTES)
+    except safeio.InputError as exc:
+        raise LogCorrupt(path, 0, str(exc).split(": ", 1)[-1]) from None
+    events, off, n, total = [], 0, 0, len(data)
+    while off < total:
+        if total - off < 28:
+            raise LogCorrupt(path, off, f"truncated event header ({total - off} of 28 bytes)")
+        sync, num, utime, clen, dlen = struct.unpack_from(">IqqiI", data, off)
+        if sync != LOG_SYNC:
+            raise LogCorrupt(path, off, f"bad sync word 0x{sync:08x}")
+        if num != n:
+            raise LogCorrupt(path, off + 4, f"event number {num}, expected {n}")
+        if not 1 <= clen <= 63:
+            raise LogCorrupt(path, off + 20, f"channel length {clen}")
+        if off + 28 + clen + dlen > total:
+            raise LogCorrupt(path, off + 24, f"event of {28 + clen + dlen} bytes past the end "
+                             f"of the file ({total - off} bytes left)")
+        try:
+            ch = data[off + 28:off + 28 + clen].decode("ascii")
+        except UnicodeDecodeError:
+            raise LogCorrupt(path, off + 28, "channel name not ASCII") from None
+        if known is not None and ch not in known:
+            raise LogCorrupt(path, off + 28, f"unknown channel {ch!r}")
+        start = off + 28 + clen
+        if channels is None or ch in channels:
+            events.append((ch, data[start:start + dlen], utime))
+        off = start + dlen
+        n += 1
+    return iter(events)
 
 
 # ------------------------------------------------------------------ supervisor
