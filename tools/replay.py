@@ -25,11 +25,16 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sil import runner  # noqa: E402
+from sil import runner, safeio  # noqa: E402
 from sil.transport import lcm_bus, netns  # noqa: E402
 
 REQUESTS = (lcm_bus.CH_RUN_NODE, lcm_bus.CH_TRACK_CMD)
 ANSWERS = (lcm_bus.CH_RUN_PLANT, lcm_bus.CH_TRACK_STATE)
+TRACK_CHANNELS = set(REQUESTS + ANSWERS + (lcm_bus.CH_NODE_STATUS,))
+# the other modes' channels (msgs/navctl/channels.h): such a log is not a tracking run's
+OTHER_CHANNELS = {"NAVCTL_PLAN_CMD", "NAVCTL_PLAN_STATE", "NAVCTL_PLAN_RESULT", "NAVCTL_NAV_CMD",
+                  "NAVCTL_NAV_STATE", "NAVCTL_NAV_LAP"}
+TRACK_KEYS = ("law", "K", "iterations", "alpha")  # every tracking run's config.json has them
 
 
 def _types_and_sizes(bin_dir):
@@ -143,9 +148,24 @@ def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
     run_dir = pathlib.Path(run_dir).resolve()
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     log = run_dir / "node.lcmlog"
-    if not (run_dir / "config.json").is_file() or not log.is_file():
+    if not (run_dir / "config.json").exists() or not log.exists():
         raise ValueError(f"{run_dir}: not a run folder (config.json and node.lcmlog needed)")
-    cfg = json.loads((run_dir / "config.json").read_text())
+    try:  # capped, regular file, strict JSON
+        cfg = safeio.load_json(run_dir / "config.json")
+    except safeio.InputError as exc:
+        raise ValueError(str(exc)) from None
+    if not isinstance(cfg, dict):
+        raise ValueError(f"{run_dir}/config.json: not a JSON object")
+    if "method" in cfg or "scenario" in cfg or "laws" in cfg:
+        raise ValueError(f"{run_dir}: not a tracking run (a planner or navigation run folder: "
+                         "replay reproduces `python -m sil track` runs)")
+    missing = [k for k in TRACK_KEYS if k not in cfg]
+    if missing:
+        raise ValueError(f"{run_dir}: not a tracking run (config.json has no {', '.join(missing)})")
+    # every byte of the log checked before anything runs: "log corrupt at byte N"
+    chans = {ch for ch, _, _ in lcm_bus.read_log_strict(log, known=TRACK_CHANNELS | OTHER_CHANNELS)}
+    if chans & OTHER_CHANNELS:
+        raise ValueError(f"{log}: not a tracking run (it holds {', '.join(sorted(chans & OTHER_CHANNELS))})")
     exp_id = cfg.get("experiment_id")
     settings = {k: v for k, v in cfg.items() if k in track.ALL_KEYS}
     settings.update({"save_state": "", "period_us": 0, "rt_priority": 0, "cpu": -1})
@@ -157,8 +177,13 @@ def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
     if not rec:
         raise ValueError(f"{log}: no request of the node recorded")
     seq0 = rec[0][1]
-    out = pathlib.Path(out_dir).resolve() if out_dir else pathlib.Path(tempfile.mkdtemp(prefix="navctl-replay-"))
-    out.mkdir(parents=True, exist_ok=True)
+    if out_dir is not None:
+        try:
+            out = safeio.check_out_dir(out_dir).resolve()
+        except safeio.InputError as exc:
+            raise ValueError(str(exc)) from None
+    else:
+        out = pathlib.Path(tempfile.mkdtemp(prefix="navctl-replay-"))
     for name in ("node.lcmlog", "exit.json", "replay_plant.lcmlog", "plant.ready"):
         (out / name).unlink(missing_ok=True)
     node = track.node_argv(bin_dir, exp, out, exp_id or track.experiment_id(exp),
@@ -172,8 +197,12 @@ def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
         raise RuntimeError(f"the replay did not run (see {out})")
     rc = json.loads((out / "exit.json").read_text()).get("node")
     rec_rc = None
-    if (run_dir / "exit.json").is_file():
-        rec_rc = json.loads((run_dir / "exit.json").read_text()).get("node")
+    if (run_dir / "exit.json").exists():
+        try:
+            rec_exit = safeio.load_json(run_dir / "exit.json")
+        except safeio.InputError as exc:
+            raise ValueError(str(exc)) from None
+        rec_rc = rec_exit.get("node") if isinstance(rec_exit, dict) else None
     new = requests(out / "node.lcmlog", bin_dir) if (out / "node.lcmlog").is_file() else []
     diff = None
     for i in range(max(len(rec), len(new))):
@@ -204,6 +233,12 @@ def main(argv: List[str]) -> int:
         args = ap.parse_args(argv)
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
+    if args.out is not None:  # the output folder first, before anything is read or run
+        try:
+            safeio.check_out_dir(args.out)
+        except safeio.InputError as exc:
+            sys.stderr.write(f"replay: {exc}\n")
+            return 2
     try:
         netns.unshare_prefix()
     except netns.NetnsUnavailable as exc:
