@@ -378,6 +378,7 @@ def main(argv: list) -> int:
         return 2
     if runner.enter_namespace("sil navigate") is not None:
         return 5
+    runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     try:  # the output folder, before the run (exit 2)
         run_dir = (safeio.check_out_dir(args.out) if args.out is not None
                    else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-")))

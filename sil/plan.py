@@ -318,6 +318,7 @@ def main(argv: list) -> int:
         return _report(args, scn, m)
     if runner.enter_namespace("sil plan") is not None:
         return 5
+    runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
                      args.resend_ms, args.timeout_ms, args.sense_radius)
     return _report(args, scn, m)

@@ -5,10 +5,47 @@ from __future__ import annotations
 
 import json
 import pathlib
+import signal
 import subprocess
 import sys
+import threading
 
 from sil.transport import netns
+
+# SIGINT, SIGTERM and SIGHUP (a closed terminal) all stop a run the same way: forwarded to the
+# launchers (which forward them to the node, which sends the safe command, and the plant), no
+# new launch once one has come, the run folder written, exit 5.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+_STOP = {"sig": None, "installed": False}
+_LIVE = set()  # the launcher processes running now
+_LOCK = threading.Lock()
+
+
+def _on_stop_signal(sig, _frame):
+    _STOP["sig"] = _STOP["sig"] or sig
+    with _LOCK:
+        live = list(_LIVE)
+    for p in live:
+        if p.poll() is None:
+            try:
+                p.send_signal(sig)
+            except OSError:
+                pass
+
+
+def handle_stop_signals() -> None:
+    """A runner's main (in the main thread) calls this once: from then on SIGINT, SIGTERM and
+    SIGHUP are forwarded to every running launcher, and no new run is launched."""
+    if _STOP["installed"] or threading.current_thread() is not threading.main_thread():
+        return
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _on_stop_signal)
+    _STOP["installed"] = True
+
+
+def stop_signal():
+    """The name of the stop signal received (SIGTERM, ...), or None."""
+    return signal.Signals(_STOP["sig"]).name if _STOP["sig"] else None
 
 
 def clear(run_dir: pathlib.Path, names) -> None:
@@ -47,21 +84,38 @@ def launch(run_dir: pathlib.Path, proc_list: list) -> tuple:
     (node exit code, plant exit code, error text or None)."""
     spec_path = write_spec(run_dir, proc_list)
     node_rc, plant_rc, error = None, None, None
+    if stop_signal():  # interrupted before this run: nothing is launched
+        return 5, None, f"interrupted by {stop_signal()} before the run started"
     try:
         cmd = launch_cmd(spec_path)
-        p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+        with _LOCK:
+            p = subprocess.Popen(cmd, env=netns.child_env(), stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True)
+            _LIVE.add(p)
         try:
-            out, err = p.communicate()
-        except KeyboardInterrupt:
-            p.terminate()
-            out, err = p.communicate()
+            if stop_signal():  # it came while the launcher was being started
+                p.send_signal(_STOP["sig"])
+            try:
+                out, err = p.communicate()
+            except KeyboardInterrupt:  # (no handler installed: a library caller)
+                p.terminate()
+                out, err = p.communicate()
+        finally:
+            with _LOCK:
+                _LIVE.discard(p)
         if (run_dir / "exit.json").is_file():
             rcs = json.loads((run_dir / "exit.json").read_text())
             node_rc, plant_rc = rcs.get("node"), rcs.get("plant")
+            if rcs.get("interrupted"):
+                error = f"interrupted by {rcs['interrupted']}" + (
+                    " before the node started" if node_rc is None else "")
+            if node_rc is None:
+                node_rc = 5
         else:
             error = (err or out or "").strip() or f"the namespace launcher exited {p.returncode}"
             node_rc = 5
+        if error is None and stop_signal():
+            error = f"interrupted by {stop_signal()}"
     except netns.NetnsUnavailable as exc:
         error = str(exc)
         node_rc = 5

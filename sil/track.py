@@ -378,6 +378,7 @@ def main(argv: list) -> int:
     else:
         if runner.enter_namespace("sil track") is not None:
             return 5
+        runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
         m = run_experiment(exp, run_dir, bin_dir)
     if m.get("error"):
         sys.stderr.write(f"sil track: {m['error']}\n")

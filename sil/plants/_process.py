@@ -127,20 +127,34 @@ def lcm_open(who: str, args, runner: str):
 
 
 def serve_lcm(who: str, proc, bus, args, linger_s=None) -> int:
-    """The LCM plant main loop until STOP, node lost or SIGTERM; closes the bus. args:
-    ready_file, timeout_ms, start_timeout_ms. With linger_s, re-sent requests after STOP are
-    answered while they come (until linger_s of quiet)."""
+    """The LCM plant main loop until STOP, node lost or a stop signal (SIGINT, SIGTERM, SIGHUP:
+    exit 5, the log closed cleanly); closes the bus. args: ready_file, timeout_ms,
+    start_timeout_ms. With linger_s, re-sent requests after STOP are answered while they come
+    (until linger_s of quiet)."""
     import signal
+    stop = {"sig": None}
 
-    def _stop(_sig, _frame):
-        raise KeyboardInterrupt  # close the log cleanly on SIGTERM too
-    signal.signal(signal.SIGTERM, _stop)
+    def _stop(sig, _frame):
+        stop["sig"] = sig
+
+    def stopped() -> bool:  # (a Python call: a pending signal handler has run before it returns)
+        return stop["sig"] is not None
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _stop)
+
+    def handle(ms: int) -> None:
+        try:
+            bus.handle_timeout(ms)
+        except OSError:  # lcm_handle_timeout interrupted by a signal
+            if not stopped():
+                raise
     code = 0
-    if args.ready_file:
-        open(args.ready_file, "w").close()
     last_rx = time.monotonic()
     try:
-        while not proc.stopped:
+        if args.ready_file:
+            open(args.ready_file, "w").close()
+        while not proc.stopped and not stopped():
             limit = (args.timeout_ms if proc.have_last else args.start_timeout_ms) / 1000.0
             idle = time.monotonic() - last_rx
             if idle >= limit:
@@ -148,20 +162,21 @@ def serve_lcm(who: str, proc, bus, args, linger_s=None) -> int:
                 code = 4
                 break
             before = proc.counts["rx"]
-            bus.handle_timeout(max(1, min(1000, int((limit - idle) * 1000) + 1)))
+            handle(max(1, min(1000, int((limit - idle) * 1000) + 1)))
             if proc.counts["rx"] != before:
                 last_rx = time.monotonic()
         if proc.stopped and linger_s is not None:  # answer re-sent STOPs while they come
             quiet = time.monotonic()
-            while time.monotonic() - quiet < linger_s:
+            while time.monotonic() - quiet < linger_s and not stopped():
                 before = proc.counts["rx"]
-                bus.handle_timeout(50)
+                handle(50)
                 if proc.counts["rx"] != before:
                     quiet = time.monotonic()
-    except KeyboardInterrupt:
-        code = 5
     finally:
         bus.close()
+    if stopped():
+        sys.stderr.write(f"{who}: interrupted by {signal.Signals(stop['sig']).name}\n")
+        code = 5
     if code == 0 and proc.mismatch:
         code = 6
     return code
@@ -171,6 +186,12 @@ def serve_can(who: str, bus, new_run, args, runs: int = 1):
     """The CAN plant main loop: serves `runs` node runs in a row (each a fresh new_run(),
     from its own START) until the last STOP, a mismatch, node lost or a transport error;
     closes the bus. args: ready_file, timeout_ms, start_timeout_ms. Returns (code, proc)."""
+    import signal
+
+    def _stop(_sig, _frame):
+        raise KeyboardInterrupt  # SIGTERM and SIGHUP as SIGINT: stop, exit 5
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGHUP, _stop)
     proc = new_run()
     if args.ready_file:
         open(args.ready_file, "w").close()

@@ -225,8 +225,10 @@ def read_log_strict(path, channels=None, known=None) -> Iterator[Tuple[str, byte
 def launch(spec: dict) -> int:
     """Runs spec["procs"] (each {"name", "argv", "stdout", "stderr"}, optional "ready_file":
     wait until it exists before the next) in order, writes DIR/<name>.pid as each starts, waits for the first one named spec["primary"], then gives
-    the others spec["grace_s"] seconds before SIGTERM (SIGKILL after 2 s more). Writes
-    DIR/exit.json {name: exit code}. Returns the primary's exit code."""
+    the others spec["grace_s"] seconds before SIGTERM (SIGKILL after 2 s more). SIGINT, SIGTERM
+    and SIGHUP are forwarded to the processes, and once one has come nothing more is launched.
+    Writes DIR/exit.json {name: exit code} (a process never launched: null; "interrupted": the
+    signal's name). Returns the primary's exit code (5 if it was never launched)."""
     run_dir = pathlib.Path(spec["dir"])
     procs: Dict[str, subprocess.Popen] = {}
     files = []
@@ -237,11 +239,13 @@ def launch(spec: dict) -> int:
         for p in procs.values():
             if p.poll() is None:
                 p.send_signal(sig)
-    signal.signal(signal.SIGTERM, forward)
-    signal.signal(signal.SIGINT, forward)
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):  # HUP: a closed terminal
+        signal.signal(sig, forward)
     rc: Dict[str, Optional[int]] = {}
     try:
         for pr in spec["procs"]:
+            if stopping["sig"] is not None:  # a signal came: launch nothing more
+                break
             out = open(pr["stdout"], "w")
             err = open(pr["stderr"], "w")
             files += [out, err]
@@ -251,10 +255,11 @@ def launch(spec: dict) -> int:
             ready = pr.get("ready_file")
             if ready:  # wait until the process is subscribed (or gone), at most 20 s
                 limit = time.monotonic() + 20.0
-                while not os.path.exists(ready) and p.poll() is None and time.monotonic() < limit:
+                while (not os.path.exists(ready) and p.poll() is None and stopping["sig"] is None
+                       and time.monotonic() < limit):
                     time.sleep(0.005)
-        primary = procs[spec["primary"]]
-        rc[spec["primary"]] = primary.wait()
+        primary = procs.get(spec["primary"])
+        rc[spec["primary"]] = primary.wait() if primary is not None else None
         grace = float(spec.get("grace_s", 2.0))
         if rc[spec["primary"]] != 0:  # the others may wait for a peer that is gone
             grace = min(grace, float(spec.get("error_grace_s", 0.5)))
@@ -278,8 +283,10 @@ def launch(spec: dict) -> int:
             if p.poll() is None:
                 p.kill()
                 p.wait()
+    if stopping["sig"] is not None:
+        rc["interrupted"] = signal.Signals(stopping["sig"]).name
     (run_dir / "exit.json").write_text(json.dumps(rc) + "\n")
-    return rc[spec["primary"]]
+    return rc[spec["primary"]] if rc[spec["primary"]] is not None else 5
 
 
 def inject(url: str, channel: str, payloads: List[bytes], count: int, period_s: float) -> int:
