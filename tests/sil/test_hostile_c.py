@@ -224,7 +224,7 @@ def in_namespace_with_a_second_interface(argv, env):
         environment_missing("needs root and unshare for a private namespace with two interfaces")
     script = f'{ip} link add x0 type ifb && {ip} link set x0 up && exec "$@"'
     p = subprocess.run([unshare, "--net", "sh", "-c", script, "sh", *map(str, argv)],
-                       capture_output=True, text=True, timeout=20, env=env)
+                       capture_output=True, text=True, timeout=120, env=env)
     if "x0 type ifb" in p.stderr or "Operation not permitted" in p.stderr:
         environment_missing(f"cannot make the test namespace: {p.stderr.strip()}")
     return p

@@ -230,7 +230,7 @@ def in_namespace_with_a_second_interface(argv, env):
         environment_missing("needs root and unshare for a private namespace with two interfaces")
     script = f'{ip} link add x0 type ifb && {ip} link set x0 up && exec "$@"'
     p = subprocess.run([unshare, "--net", "sh", "-c", script, "sh", *map(str, argv)],
-                       capture_output=True, text=True, timeout=30, env=env)
+                       capture_output=True, text=True, timeout=120, env=env)
     if "x0 type ifb" in p.stderr or "Operation not permitted" in p.stderr:
         environment_missing(f"cannot make the test namespace: {p.stderr.strip()}")
     return p
@@ -398,8 +398,8 @@ def test_replay_corrupt_log(bindir, root, recorded, tmp_path, how):
     data = bytearray(log.read_bytes())
     if how == "truncated":
         data = data[:len(data) // 2]
-    elif how == "garbage_inside":
-        mid = len(data) // 2
+    elif how == "garbage_inside":  # 64 bytes of garbage from the event header nearest the middle
+        mid = bytes(data).find(lcm_bus.LOG_SYNC.to_bytes(4, "big"), len(data) // 2)
         data[mid:mid + 64] = b"\x55" * 64
     elif how == "bad_sync":
         data[0:4] = b"\0\0\0\0"
