@@ -141,8 +141,13 @@ def main(argv: list) -> int:
         ap.error("--iterations and --jobs must be >= 1")
     alphas = (1.0,) if args.quick else ALPHAS
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = (args.out or (ROOT / "out" / f"reproduce-{stamp}")).resolve()
-    out.mkdir(parents=True, exist_ok=True)
+    from sil import runner, safeio
+    try:  # the output folder, before any run (exit 2)
+        out = safeio.check_out_dir(args.out or (ROOT / "out" / f"reproduce-{stamp}")).resolve()
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil reproduce: {exc}\n")
+        return 2
+    runner.handle_stop_signals()  # INT, TERM, HUP: the runs stop (exit 5), nothing new starts
     track_run, plan_run = runners[transport]
 
     jobs = [("track", law, a) for a in alphas for law in LAWS] + \

@@ -115,17 +115,29 @@ def serve(log: str, bin_dir: str, ready: str, out_log: str, idle_s: float = 20.0
 
     for ch in REQUESTS:
         bus.subscribe(ch, on_request)
-    pathlib.Path(ready).touch()
+    import signal
+    stop = {"sig": None}
+
+    def _stop(sig, _frame):
+        stop["sig"] = sig
+
+    def stopped() -> bool:  # (a Python call: a pending handler has run before it returns)
+        return stop["sig"] is not None
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _stop)
     try:
-        while True:
+        pathlib.Path(ready).touch()
+        while not stopped():
             now = time.monotonic()
             if state["stop_at"] is not None and now - state["stop_at"] > 1.0:
                 break
             if now - state["last"] > idle_s:
                 break
-            bus.handle_timeout(100)
-    except KeyboardInterrupt:
-        pass
+            try:
+                bus.handle_timeout(100)
+            except OSError:  # interrupted by a signal
+                if not stopped():
+                    raise
     finally:
         bus.close()
     sys.stderr.write(f"replay plant: answered {state['answered']} requests, "
@@ -190,11 +202,9 @@ def replay(run_dir, out_dir=None, bin_dir=None) -> dict:
                            lcm_bus.DEFAULT_URL) + ["--seq0", str(seq0)]
     plant = [sys.executable, "-m", "tools.replay", "serve", str(log), str(bin_dir),
              str(out / "plant.ready"), str(out / "replay_plant.lcmlog")]
-    spec = runner.write_spec(out, runner.procs(out, plant, node))
-    subprocess.run(runner.launch_cmd(spec), env=netns.child_env(), capture_output=True, text=True,
-                   timeout=600)
+    _, _, error = runner.launch(out, runner.procs(out, plant, node))  # (signals: runner)
     if not (out / "exit.json").is_file():
-        raise RuntimeError(f"the replay did not run (see {out})")
+        raise RuntimeError(f"the replay did not run (see {out}){': ' + error if error else ''}")
     rc = json.loads((out / "exit.json").read_text()).get("node")
     rec_rc = None
     if (run_dir / "exit.json").exists():
@@ -244,6 +254,7 @@ def main(argv: List[str]) -> int:
     except netns.NetnsUnavailable as exc:
         sys.stderr.write(f"replay: {exc}\n")
         return 5
+    runner.handle_stop_signals()  # INT, TERM, HUP: forwarded to the launcher, exit 5
     try:
         r = replay(args.run_dir, args.out, args.bin)
     except ValueError as exc:
