@@ -51,6 +51,31 @@ def main() -> None:
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
 
+    lcm_seeds()
+
+
+def lcm_seeds() -> None:
+    """fuzz_lcm: the first byte picks the type (fuzz_lcm.c's order); each type's zero message,
+    one byte short, two bytes long, NaN bit patterns, a wrong fingerprint. Needs the build's
+    generated Python codecs (build/gen/lcm/python, made by make)."""
+    import sys
+    gen = ROOT / "build" / "gen" / "lcm" / "python"
+    if not (gen / "navctl").is_dir():
+        print("make_seeds: no generated LCM types (run make): lcm seeds not written")
+        return
+    sys.path.insert(0, str(gen))
+    import navctl
+    names = ["run_control_t", "tracker_command_t", "tracker_state_t", "node_status_t",
+             "planner_command_t", "planner_state_t", "planner_result_t", "nav_command_t",
+             "nav_state_t", "nav_lap_t"]
+    for i, name in enumerate(names):
+        enc = getattr(navctl, name)().encode()
+        k = (len(enc) - 8) // 8
+        nan = enc[:8] + bytes([0x7f, 0xf8, 0, 0, 0, 0, 0, 1]) * k + enc[8 + 8 * k:]
+        for tag, data in (("zero", enc), ("short", enc[:-1]), ("long", enc + b"\0\0"),
+                          ("nanbits", nan), ("badfp", bytes(8) + enc[8:])):
+            write("lcm", f"{i:02d}-{name}-{tag}", bytes([i]) + data)
+
 
 if __name__ == "__main__":
     main()
