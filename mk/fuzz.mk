@@ -14,12 +14,12 @@ FUZZ_LIB_SRC = $(CORE_SRC) $(LOOP_SRC) firmware/ports/linux/json.c firmware/port
 CLANG ?= clang-14
 FUZZ_CFLAGS := -std=c11 -Wall -Wextra -Werror -ffp-contract=off -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=all $(LINUX_DEFS) $(CPPFLAGS_COMMON) -Itests/fuzz \
-               $(CAN_CPPFLAGS) $(LCM_CPPFLAGS) -DMFAC_K_CAPACITY=64u
+               $(CAN_CPPFLAGS) -DMFAC_K_CAPACITY=64u
 FUZZ_APT := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 
 $(FUZZ_DIR)/lf/obj/%.o: %.c | $(FUZZ_LCM_STAMP)
 	@mkdir -p $(@D)
-	$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+	$(CLANG) $(FUZZ_CFLAGS) $(LCM_CPPFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
 $(FUZZ_DIR)/lf/fuzz_%: $(FUZZ_DIR)/lf/obj/tests/fuzz/fuzz_%.o $(call obj,$(FUZZ_DIR)/lf,$(FUZZ_LIB_SRC))
 	$(CLANG) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -lm -o $@
@@ -52,4 +52,31 @@ fuzz: fuzz-apt
 	    -artifact_prefix=$(FUZZ_DIR)/findings/$$t/ $(FUZZ_DIR)/work/$$t tests/fuzz/corpus/$$t \
 	    2>$(FUZZ_DIR)/$$t.log || { tail -40 $(FUZZ_DIR)/$$t.log; exit 1; }; \
 	  grep -E 'stat::number_of_executed_units|stat::new_units_added|cov:' $(FUZZ_DIR)/$$t.log | tail -3; \
+	done
+
+# Long fuzzing (issue 18): every target for FUZZ_RUNS executions (default 10^7; libFuzzer
+# -runs), ASan + UBSan, on a corpus kept under $(FUZZ_DIR)/long/<target> that a later run
+# resumes from (seeded from tests/fuzz/corpus the first time). Findings go to
+# $(FUZZ_DIR)/findings/<target>/; the figures (executions, coverage, features, corpus size,
+# findings) per target to $(FUZZ_DIR)/long/report.txt. FUZZ_TARGETS picks a subset.
+#   make fuzz-long [FUZZ_RUNS=10000000] [FUZZ_TARGETS="json lcm"] [FUZZ_JOBS=1]
+FUZZ_RUNS ?= 10000000
+FUZZ_TARGETS ?= $(FUZZ_NAMES)
+.PHONY: fuzz-long
+fuzz-long: fuzz-apt
+	@$(MAKE) --no-print-directory $(patsubst %,$(FUZZ_DIR)/lf/fuzz_%,$(FUZZ_TARGETS))
+	@mkdir -p $(FUZZ_DIR)/long; : > $(FUZZ_DIR)/long/report.txt
+	@set -e; for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ_DIR)/long/$$t $(FUZZ_DIR)/findings/$$t; \
+	  [ -n "$$(ls -A $(FUZZ_DIR)/long/$$t)" ] || cp tests/fuzz/corpus/$$t/* $(FUZZ_DIR)/long/$$t/; \
+	  echo "== fuzz-long $$t: $(FUZZ_RUNS) executions (corpus $(FUZZ_DIR)/long/$$t)"; \
+	  rc=0; $(FUZZ_DIR)/lf/fuzz_$$t -runs=$(FUZZ_RUNS) -print_final_stats=1 -max_len=8192 \
+	    -artifact_prefix=$(FUZZ_DIR)/findings/$$t/ $(FUZZ_DIR)/long/$$t \
+	    2>$(FUZZ_DIR)/long/$$t.log || rc=$$?; \
+	  execs=$$(grep -o 'stat::number_of_executed_units: *[0-9]*' $(FUZZ_DIR)/long/$$t.log | grep -o '[0-9]*$$'); \
+	  cov=$$(grep -o 'cov: [0-9]* ft: [0-9]*' $(FUZZ_DIR)/long/$$t.log | tail -1); \
+	  n=$$(ls $(FUZZ_DIR)/long/$$t | wc -l); f=$$(ls $(FUZZ_DIR)/findings/$$t | wc -l); \
+	  echo "$$t executions $${execs:-0} $${cov:-cov: ? ft: ?} corpus $$n findings $$f exit $$rc" \
+	    | tee -a $(FUZZ_DIR)/long/report.txt; \
+	  if [ $$rc -ne 0 ]; then tail -40 $(FUZZ_DIR)/long/$$t.log; exit 1; fi; \
 	done
