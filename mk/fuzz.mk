@@ -80,3 +80,16 @@ fuzz-long: fuzz-apt
 	    | tee -a $(FUZZ_DIR)/long/report.txt; \
 	  if [ $$rc -ne 0 ]; then tail -40 $(FUZZ_DIR)/long/$$t.log; exit 1; fi; \
 	done
+
+# The Python loaders (tests/fuzz/fuzz_py_loaders.py, atheris from the venv): FUZZ_SECONDS with
+# make fuzz-py, FUZZ_RUNS with make fuzz-long-py; corpus $(FUZZ_DIR)/long/py_loaders (resumed).
+.PHONY: fuzz-py fuzz-long-py
+FUZZ_PY = mkdir -p $(FUZZ_DIR)/long/py_loaders $(FUZZ_DIR)/findings/py_loaders; \
+	  [ -n "$$(ls -A $(FUZZ_DIR)/long/py_loaders)" ] || cp tests/fuzz/corpus/py_loaders/* $(FUZZ_DIR)/long/py_loaders/; \
+	  $(PY) tests/fuzz/fuzz_py_loaders.py -print_final_stats=1 -max_len=8192 \
+	    -artifact_prefix=$(FUZZ_DIR)/findings/py_loaders/ $(FUZZ_DIR)/long/py_loaders
+fuzz-py: venv
+	$(FUZZ_PY) -max_total_time=$(FUZZ_SECONDS)
+fuzz-long-py: venv
+	$(FUZZ_PY) -runs=$(FUZZ_RUNS)
+fuzz-long: fuzz-long-py

@@ -57,6 +57,13 @@ def effective(raw: dict) -> dict:
     unknown = sorted(set(raw) - EXPERIMENT_KEYS)
     if unknown:
         raise NavError(f"{unknown[0]}: unknown experiment key")
+    for key, typ, what in (("set", dict, "an object"), ("tracker", dict, "an object"),
+                           ("plant", dict, "an object"), ("laws", list, "an array"),
+                           ("name", str, "a string"), ("description", str, "a string"),
+                           ("scenario", str, "a string"), ("method", str, "a string"),
+                           ("profile", str, "a string")):
+        if raw.get(key) is not None and not isinstance(raw[key], typ):  # (found by fuzzing)
+            raise NavError(f"{key}: must be {what}")
     exp = {"name": raw.get("name", "navigate"), "description": raw.get("description", ""),
            "scenario": raw.get("scenario", "U"), "method": raw.get("method", "exp_vt"),
            "set": dict(raw.get("set", {})), "laws": list(raw.get("laws", LAWS)),

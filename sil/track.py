@@ -81,6 +81,12 @@ def load_experiment(path) -> dict:
         data = safeio.load_json(path)
     except safeio.InputError as exc:
         raise ExperimentError(f"experiment {exc}") from None
+    return check_experiment(data, path)
+
+
+def check_experiment(data, path="experiment") -> dict:
+    """The settings of a loaded experiment document (validated keys and types); ExperimentError
+    naming path otherwise."""
     if not isinstance(data, dict):
         raise ExperimentError(f"{path}: an experiment is a JSON object")
     out = {}

@@ -52,6 +52,21 @@ def main() -> None:
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
 
     lcm_seeds()
+    py_seeds()
+
+
+def py_seeds() -> None:
+    """fuzz_py_loaders.py: selector byte (0 scenario, 1 tracking experiment, 2 navigation
+    experiment), then the document: the shipped scenarios and experiments."""
+    for p in sorted((ROOT / "sil" / "scenarios").glob("*.json")):
+        write("py_loaders", f"scenario-{p.stem}", b"\0" + p.read_bytes())
+    for p in sorted((ROOT / "sil" / "experiments").glob("*.json")):
+        sel = b"\2" if "navigate" in p.stem else b"\1"
+        write("py_loaders", f"experiment-{p.stem}", sel + p.read_bytes())
+    write("py_loaders", "experiment-deep", b"\1" + b"[" * 5000 + b"]" * 5000)
+    write("py_loaders", "navigate-types", b'\2{"laps": 1e999, "K": "x", "set": 5}')
+    # the first finding (fixed: navigate.effective checks the types of its objects)
+    write("py_loaders", "navigate-tracker-int", b'\2{"tracker": 5}')
 
 
 def lcm_seeds() -> None:

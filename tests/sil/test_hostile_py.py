@@ -431,3 +431,28 @@ def test_replay_of_a_planner_run_says_so(bindir, root, tmp_path, netns_ok):
 def test_strict_log_reader_reads_a_good_log(bindir, recorded):
     events = list(lcm_bus.read_log_strict(recorded / "node.lcmlog"))
     assert events == [(c, d, t) for c, d, t in lcm_bus.read_log(recorded / "node.lcmlog")]
+
+
+# ---------------------------------------------------------------- fuzzing the Python loaders
+def test_py_loader_fuzz_corpus_replays(root):
+    """The atheris target's seed corpus (tests/fuzz/corpus/py_loaders) through its one_input,
+    without atheris: every input ends in a value or the loader's own error."""
+    sys.path.insert(0, str(root / "tests" / "fuzz"))
+    try:
+        import fuzz_py_loaders
+    finally:
+        sys.path.pop(0)
+    files = sorted((root / "tests" / "fuzz" / "corpus" / "py_loaders").iterdir())
+    assert len(files) >= 10
+    for f in files:
+        fuzz_py_loaders.one_input(f.read_bytes())
+
+
+def test_navigate_wrong_types_exit_2(bindir, root, tmp_path):
+    """The fuzzer's finding: an object-valued key given a number was a traceback."""
+    for doc in ({"tracker": 5}, {"plant": []}, {"laws": 1}, {"set": "x"}):
+        f = tmp_path / "exp.json"
+        f.write_text(json.dumps(doc))
+        p = py(root, bindir, "-m", "sil", "navigate", f, "--out", tmp_path / "run", "--quiet")
+        no_traceback(p)
+        assert p.returncode == 2 and p.stderr.startswith("sil navigate: "), (doc, p.stderr)
