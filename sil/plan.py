@@ -335,7 +335,11 @@ def _report(args, scn, m: dict) -> int:
         if args.json == "-":
             sys.stdout.write(text)
         else:
-            pathlib.Path(args.json).write_text(text)
+            try:
+                pathlib.Path(args.json).write_text(text)
+            except OSError as exc:  # (checked before the run; a full disk, ...): exit 2
+                sys.stderr.write(f"sil plan: --json {args.json}: cannot write: {exc.strerror or exc}\n")
+                return 2
     if not args.quiet and args.json != "-":
         print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over {args.transport.upper()})")
         print(f"  length {m['length']}  min_dist {m['min_dist']}  turns(>{m['turn_deg']:g} deg) "

@@ -397,10 +397,15 @@ def main(argv: list) -> int:
         for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
             print(f"{n:9d}  {a!r:24s}  {b!r:24s}")
     if args.csv:
-        with open(args.csv, "w") as f:
-            f.write("iteration,mse,max_abs_e\n")
-            for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
-                f.write(f"{n},{a:.17g},{b:.17g}\n")
+        try:
+            with open(args.csv, "w") as f:
+                f.write("iteration,mse,max_abs_e\n")
+                for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
+                    f.write(f"{n},{a:.17g},{b:.17g}\n")
+        except OSError as exc:  # (checked before the run; a full disk, ...): exit 2
+            sys.stderr.write(f"sil track: --csv {args.csv}: cannot write: {exc.strerror or exc}\n")
+            print(m["summary"])
+            return 2
     if m["node_mse_agrees"] is False:
         sys.stderr.write("sil track: warning: the MSE recomputed from the log differs from the node's\n")
     print(m["summary"])
