@@ -48,7 +48,7 @@ fuzz: fuzz-apt
 	  mkdir -p $(FUZZ_DIR)/work/$$t $(FUZZ_DIR)/findings/$$t; \
 	  cp -n tests/fuzz/corpus/$$t/* $(FUZZ_DIR)/work/$$t/ 2>/dev/null || true; \
 	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
-	  $(FUZZ_DIR)/lf/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=4096 \
+	  $(FUZZ_DIR)/lf/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=8192 \
 	    -artifact_prefix=$(FUZZ_DIR)/findings/$$t/ $(FUZZ_DIR)/work/$$t tests/fuzz/corpus/$$t \
 	    2>$(FUZZ_DIR)/$$t.log || { tail -40 $(FUZZ_DIR)/$$t.log; exit 1; }; \
 	  grep -E 'stat::number_of_executed_units|stat::new_units_added|cov:' $(FUZZ_DIR)/$$t.log | tail -3; \
