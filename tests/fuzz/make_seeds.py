@@ -51,6 +51,10 @@ def main() -> None:
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
 
+    # UTF-8 (issue 18): a byte-order mark, ill-formed sequences, well-formed multi-byte text
+    write("json", "utf8-bom", b'\xef\xbb\xbf{"a": 1}')
+    write("json", "utf8-invalid", b'["\xff", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"]')
+    write("json", "utf8-valid", '["caf\u00e9", "\u2603", "\U0001f600"]'.encode())
     lcm_seeds()
     py_seeds()
 
