@@ -7,27 +7,21 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "cli.h"
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static int run_file(const char *path)
 {
-    FILE *f = fopen(path, "rb");
-    if (f == NULL) { perror(path); return 1; }
-    uint8_t *buf = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-        if (n == cap) {
-            cap = cap ? cap * 2 : 4096;
-            uint8_t *nb = realloc(buf, cap);
-            if (nb == NULL) { free(buf); fclose(f); return 1; }
-            buf = nb;
-        }
-        size_t r = fread(buf + n, 1, cap - n, f);
-        n += r;
-        if (r == 0) break;
+    char *buf = NULL;
+    size_t n = 0;
+    char err[160];
+    /* the one capped reader of the host programs (cli.h): a regular file of at most 16 MiB */
+    if (!cli_read_file(path, CLI_FILE_MAX_BYTES, &buf, &n, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", path, err);
+        return 1;
     }
-    fclose(f);
-    LLVMFuzzerTestOneInput(buf, n);
+    LLVMFuzzerTestOneInput((const uint8_t *)buf, n);
     free(buf);
     return 0;
 }
