@@ -57,6 +57,9 @@ X_m4f_BOARD := mps2-an386
 X_m4f_ARCH := cortex-m
 X_m4f_REAL := float
 X_m4f_QEMU := qemu-system-arm -M mps2-an386
+# the M4F image is a tracker + planner image: the navigation task is compiled out, so that the
+# core and loop hold the 16 KB flash budget (tools/bench/cross.py, checked by make test)
+X_m4f_TASKS := track plan
 
 X_m7_CC := $(X_ARM_CC)
 X_m7_CFLAGS := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
@@ -91,53 +94,48 @@ X_MATHDEF_nmath := -DNAVCTL_PORTABLE_MATH
 X_PLANTDEF_libm :=
 X_PLANTDEF_nmath := $(if $(wildcard $(XTEST)/plant_math.h),-include $(XTEST)/plant_math.h)
 
-X_INC := -Ifirmware/core -Ifirmware/loop -I$(XPORT) -Isil/plants -I$(XTEST) \
-         -I$(CAN_SRC_DIR) -I$(CAN_GEN_DIR)
-
 # ---------------------------------------------------------------- sources
-X_CORE_SRC := $(wildcard firmware/core/*.c)
-X_LOOP_SRC := $(wildcard firmware/loop/*.c)
-# the CAN frames of msgs/navctl.dbc: the OS-free frame layer of the Linux port and the codec
-# cantools generates (mk/can.mk), shared with the SocketCAN port
-X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(CAN_SRC_DIR)/can_frames.c $(CAN_GEN_C)
-X_PLANT_SRC := sil/plants/tracking_plant.c
+# the Makefile's library lists (the same sources as every other tree)
+X_CORE_SRC := $(CORE_SRC)
+X_LOOP_SRC := $(LOOP_SRC)
+# the bare-metal port and the frame layer (firmware/frames) with the codec cantools generates
+# (mk/can.mk), shared with the SocketCAN port
+X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
+# the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
+X_PLANT_SRC := sil/plants/tracking_plant.c $(SIM_SRC)
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
+# The tasks an image holds (X_<target>_TASKS, default all three): the tracking task and the
+# session always; without nav, the navigation task (its loop module and the core's path
+# resampler, which serves only it) is compiled out of the image and of its size figure.
+X_TASKS_DEFAULT := track plan nav
+X_TASK_nav_SRC := firmware/loop/node_nav.c firmware/core/resample.c
+x_tasks = $(or $(X_$(1)_TASKS),$(X_TASKS_DEFAULT))
+x_fw = $(filter-out $(if $(filter nav,$(call x_tasks,$(1))),,$(X_TASK_nav_SRC)),$(2))
 X_SCEN_C := $(foreach s,$(X_SCEN),$(XB)/gen/scen_$(subst -,_,$(s)).c)
 
 # ---------------------------------------------------------------- set-up
-.PHONY: cross test-cross size bench-cross cross-tools cross-clean
+.PHONY: cross test-cross test-budgets size bench-cross cross-tools cross-clean
 
 cross-tools:
 	@bash tools/setup_apt.sh $(X_PKGS)
 
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
-X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c
-X_HOST_PLAN_SRC := firmware/ports/linux/plan_main.c firmware/ports/linux/cli.c \
-                   firmware/ports/linux/json.c firmware/ports/linux/scenario.c
+X_HOST_TRACK_SRC := sil/sim/track_main.c firmware/ports/linux/cli.c
+X_HOST_PLAN_SRC := sil/sim/plan_main.c $(SIM_SRC) $(PORT_SRC)
 
 define X_HOST_RULES
-$(XB)/host-$(1)-$(2)/obj/firmware/core/%.o: firmware/core/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
-
-$(XB)/host-$(1)-$(2)/obj/sil/%.o: sil/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(X_PLANTDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
-
-$(XB)/host-$(1)-$(2)/obj/firmware/ports/%.o: firmware/ports/%.c
-	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) -O2 -g $$(LINUX_DEFS) $$(X_REALDEF_$(1)) $$(X_MATHDEF_$(2)) $$(CPPFLAGS_COMMON) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/host-$(1)-$(2),$(CC),$(CSTD) -O2 -g $(X_REALDEF_$(1)) $(X_MATHDEF_$(2)),$(LINUX_DEFS),$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
 
 $(XB)/host-$(1)-$(2)/bin/navctl-track: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_TRACK_SRC) $$(X_PLANT_SRC) $$(X_CORE_SRC))
-	@mkdir -p $$(@D)
-	$$(CC) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$^ -lm -o $$@
 
 $(XB)/host-$(1)-$(2)/bin/navctl-plan: $$(call obj,$(XB)/host-$(1)-$(2),$$(X_HOST_PLAN_SRC) $$(X_CORE_SRC))
-	@mkdir -p $$(@D)
-	$$(CC) $$^ -lm -o $$@
+	$$(LINK)
+	$$(Q)$$(CC) $$^ -lm -o $$@
 endef
 $(foreach r,double float,$(foreach m,libm nmath,$(eval $(call X_HOST_RULES,$(r),$(m)))))
 
@@ -145,22 +143,23 @@ $(foreach r,double float,$(foreach m,libm nmath,$(eval $(call X_HOST_RULES,$(r),
 define X_REF_RULES
 $(XB)/ref/$(1)-$(2)-K$(3)/track-%.csv: $(XB)/host-$(1)-$(2)/bin/navctl-track
 	@mkdir -p $$(@D)
-	$$< --law $$* --K $(3) --iterations $(X_ITER) --quiet --csv $$@ >/dev/null
+	$$(Q)$$< --law $$* --K $(3) --iterations $(X_ITER) --quiet --csv $$@ >/dev/null
 
 $(XB)/ref/$(1)-$(2)-K$(3)/plan-concave-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/concave.json
 	@mkdir -p $$(@D)
-	$$< sil/scenarios/concave.json --method $$* --json $$@ >/dev/null
+	$$(Q)$$< sil/scenarios/concave.json --method $$* --json $$@ >/dev/null
 
 $(XB)/ref/$(1)-$(2)-K$(3)/plan-3D-1-%.json: $(XB)/host-$(1)-$(2)/bin/navctl-plan sil/scenarios/3D-1.json
 	@mkdir -p $$(@D)
-	$$< sil/scenarios/3D-1.json --method $$* --json $$@ >/dev/null
+	$$(Q)$$< sil/scenarios/3D-1.json --method $$* --json $$@ >/dev/null
 endef
 $(foreach r,double float,$(foreach m,libm nmath,$(foreach k,300 500,$(eval $(call X_REF_RULES,$(r),$(m),$(k))))))
 
 # Scenario data as C, from the JSON files.
 $(XB)/gen/scen_%.c: $(XTEST)/gen_scenario.py
 	@mkdir -p $(@D)
-	$(PYTHON_X) $(XTEST)/gen_scenario.py sil/scenarios/$(subst _,-,$*).json $@
+	$(say) GEN $@
+	$(Q)$(PYTHON_X) $(XTEST)/gen_scenario.py sil/scenarios/$(subst _,-,$*).json $@
 $(XB)/gen/scen_concave.c: sil/scenarios/concave.json
 $(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
 
@@ -169,42 +168,37 @@ $(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
 define X_TARGET_RULES
 X_D_$(1)_$(2) := $(XB)/$(1)/$(2)
 X_CF_$(1)_$(2) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MATHDEF_$(2)) \
-                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XB)/$(1)/$(2)/gen \
-                  -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' -I$(XB)/$(1)/$(2)/gen -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 X_REF_$(1)_$(2) := $(XB)/ref/$(3)-$(2)-K$(4)
 
-$(XB)/$(1)/$(2)/obj/sil/%.o: sil/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(X_PLANTDEF_$(2)) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/$(2)/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/$(2),$$(X_$(1)_CC),$$(X_CF_$(1)_$(2)),,$$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
 
 $(XB)/$(1)/$(2)/gen/expected.c: $(XTEST)/gen_expected.py \
     $$(foreach l,conventional exponential,$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
     $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
 	@mkdir -p $$(@D)
-	$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
+	$$(say) GEN $$@
+	$(Q)$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
 	    --K $(4) --iterations $(X_ITER) \
 	    $$(foreach l,conventional exponential,--track $$(l)=$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
 	    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),--plan $$(s):$$(m)=$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
 
 $(XB)/$(1)/$(2)/obj/gen/%.o: $(XB)/$(1)/$(2)/gen/%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
 $(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
 	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
-X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
 
 $(XB)/$(1)/$(2)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)) $$(call obj,$(XB)/$(1)/$(2),$$(X_SELF_SRC)) \
     $(XB)/$(1)/$(2)/obj/gen/expected.o $$(foreach s,$(X_SCEN),$(XB)/$(1)/$(2)/obj/gen/scen_$$(subst -,_,$$(s)).o) \
     $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
-	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	$$(LINK)
+	$$(Q)$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
 	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
 	    $$(filter %.o,$$^) -lm -o $$@
 
@@ -223,34 +217,24 @@ X_BMATH := $(lastword $(X_MATHS))
 X_SIZE_CORE_SRC := $(if $(filter nmath,$(X_BMATH)),$(X_CORE_SRC),$(filter-out firmware/core/nmath.c,$(X_CORE_SRC)))
 define X_BENCH_RULES
 X_BCF_$(1) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
-              $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' $(X_INC) -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+              $$(X_$(1)_BENCHCAP) -DTT_TARGET='"$(1)"' -I$(XPORT)/boards/$$(X_$(1)_ARCH)
 
-$(XB)/$(1)/bench/obj/sil/%.o: sil/%.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) $$(X_PLANTDEF_$(X_BMATH)) -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/bench,$$(X_$(1)_CC),$$(X_BCF_$(1)),,$$(X_PLANTDEF_$(X_BMATH)),$(CAN_GEN_C))
 
-$(XB)/$(1)/bench/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(X_BCF_$(1)) -MMD -MP -c $$< -o $$@
-
-$(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(X_CORE_SRC) $$(X_LOOP_SRC) $$(X_PORT_SRC) \
+$(XB)/$(1)/bench/bench.elf: $$(call obj,$(XB)/$(1)/bench,$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c \
     $$(X_PLANT_SRC) $$(X_BENCH_SRC)) $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
-	$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
+	$$(LINK)
+	$$(Q)$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
 	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
 	    $$(filter %.o,$$^) -lm -o $$@
 
-$(XB)/$(1)/size/obj/%.o: %.c
-	@mkdir -p $$(@D)
-	$$(X_$(1)_CC) $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) \
-	    $(X_INC) -fstack-usage -fcallgraph-info=su -MMD -MP -c $$< -o $$@
+$(call TREE_RULES,$(XB)/$(1)/size,$$(X_$(1)_CC),$$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(X_BMATH)) -fstack-usage -fcallgraph-info=su,,,$(CAN_GEN_C))
 
-X_SIZE_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC) $$(X_SIZE_SRC))
+X_SIZE_FW_OBJ_$(1) := $$(call obj,$(XB)/$(1)/size,$$(call x_fw,$(1),$$(X_SIZE_CORE_SRC) $$(X_LOOP_SRC)))
+X_SIZE_OBJ_$(1) := $$(X_SIZE_FW_OBJ_$(1)) $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_SRC))
 endef
 $(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
-
-# the generated codec's header comes first
-$(foreach t,$(X_TARGETS),$(foreach d,$(X_MATHS) bench,$(call obj,$(XB)/$(t)/$(d),$(X_PORT_SRC) $(X_SELF_SRC) $(X_BENCH_SRC)))): | $(CAN_GEN_C)
 
 X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf))
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
@@ -260,8 +244,9 @@ X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 $(XB)/targets.json: mk/cross.mk
 	@mkdir -p $(@D)
 	@printf '{\n' > $@.tmp
-	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s"},\n' \
-	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" >> $@.tmp;)
+	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s", "tasks": "%s", "size_objs": "%s"},\n' \
+	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" \
+	    "$(strip $(call x_tasks,$(t)))" "$(strip $(X_SIZE_FW_OBJ_$(t)))" >> $@.tmp;)
 	@printf '  "_": {}\n}\n' >> $@.tmp
 	@mv $@.tmp $@
 
@@ -276,6 +261,14 @@ size: cross
 
 bench-cross: cross
 	@$(PYTHON_X) tools/bench/cross.py --cross $(XB)
+
+# make test: the flash and stack budgets (and the M4F tracker-step budget) hold; the table is
+# printed and any figure over its budget fails. First the checker is shown to fail on a
+# budget that cannot hold (1 B of flash, 1 B of stack).
+test-budgets: cross
+	@if $(PYTHON_X) tools/bench/cross.py --cross $(XB) --strict --flash-budget 1 --stack-budget 1 >/dev/null; then \
+	  echo "test-budgets: the budget check passed an impossible budget" >&2; exit 1; fi
+	@$(PYTHON_X) tools/bench/cross.py --cross $(XB) --strict
 
 cross-clean:
 	rm -rf $(XB)
