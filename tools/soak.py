@@ -28,8 +28,11 @@ from sil.transport import lcm_bus  # noqa: E402
 
 
 def rss_kb(pid: int):
-    """VmRSS of pid in kB, or None when it is gone."""
+    """VmRSS of pid in kB, or None when it is gone or not (yet) the node (between the
+    launcher's fork and the exec, the pid is a copy of the Python launcher)."""
     try:
+        if not pathlib.Path(f"/proc/{pid}/comm").read_text().startswith("navctl-node"):
+            return None
         for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
                 return int(line.split()[1])
