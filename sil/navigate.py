@@ -339,9 +339,9 @@ def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None) -> tuple:
     writes its plots into out_dir and returns (Markdown lines of the navigation section,
     True when every law completed every lap safely)."""
     out_dir = pathlib.Path(out_dir)
-    exp = effective(json.loads(pathlib.Path(experiment).read_text()))
+    exp = effective(safeio.load_json(experiment))  # (capped, strict: sil/safeio.py)
     m = run_experiment(exp, out_dir / "navigate", bin_dir)
-    raw = json.loads(plan_mod.scenario_path(exp["scenario"]).read_text())
+    raw = safeio.load_json(plan_mod.scenario_path(exp["scenario"]))
     m["plots"] = [plots_nav.trajectories(raw, m["laws"], out_dir / "nav-trajectories.png").name,
                   plots_nav.mse_per_lap(m["laws"], out_dir / "nav-mse.png").name]
     return build_nav_section(m), m["status"] == "done"
