@@ -19,12 +19,8 @@ import tempfile
 import threading
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from sil import runner, track  # noqa: E402
-from sil.transport import lcm_bus  # noqa: E402
+from sil import runner, track
+from sil.transport import lcm_bus
 
 
 def rss_kb(pid: int):
