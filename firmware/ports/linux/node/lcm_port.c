@@ -13,6 +13,7 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
+#include "lcm_url.h"
 #include "lcm_codec.h"
 
 #define TRACK_RING_CAP 64u    /* inputs decoded by one lcm_handle before the loop takes them */
@@ -76,36 +77,8 @@ static bool log_event(lcm_port_t *p, const char *channel, const void *data, uint
 
 bool lcm_port_network_ok(const char *prog, const char *url)
 {
-    if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
-    if (strncmp(url, "udpm", 4) != 0) return true;
-    const char *allow = getenv("NAVCTL_ALLOW_NETWORK");
-    if (allow != NULL && strcmp(allow, "1") == 0) return true;
-    FILE *f = fopen("/proc/self/net/dev", "r");
-    if (f == NULL) {
-        fprintf(stderr, "%s: cannot read /proc/self/net/dev to check the network namespace\n", prog);
-        return false;
-    }
-    char line[512];
-    bool ok = true;
-    int n = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
-        if (++n <= 2) continue; /* two header lines */
-        char *colon = strchr(line, ':');
-        if (colon == NULL) continue;
-        *colon = '\0';
-        char *name = line;
-        while (*name == ' ') ++name;
-        if (strcmp(name, "lo") != 0) {
-            fprintf(stderr, "%s: refusing LCM udpm: this network namespace has interface %s "
-                    "besides lo, and multicast must not leave the machine. Run through "
-                    "`python -m sil ...` (a private namespace), or set NAVCTL_ALLOW_NETWORK=1 on "
-                    "a network meant for it.\n", prog, name);
-            ok = false;
-            break;
-        }
-    }
-    fclose(f);
-    return ok;
+    /* the URL liblcm will use (an empty one: $LCM_DEFAULT_URL, then LCM's default) */
+    return navctl_lcm_url_network_ok(prog, navctl_lcm_url_resolve(url == NULL ? NAVCTL_DEFAULT_LCM_URL : url));
 }
 
 /* Logs a received message (a failed write is reported by the next wait) and decodes it into
@@ -136,7 +109,7 @@ static bool subscribe(lcm_port_t *p)
 lcm_port_t *lcm_port_open(const char *prog, const char *url, const char *log_path,
                           lcm_port_mode_t mode)
 {
-    if (url == NULL) url = NAVCTL_DEFAULT_LCM_URL;
+    url = navctl_lcm_url_resolve(url == NULL ? NAVCTL_DEFAULT_LCM_URL : url); /* as lcm_create */
     if (!lcm_port_network_ok(prog, url)) return NULL;
     lcm_port_t *p = calloc(1u, sizeof *p);
     const uint32_t cap = mode == LCM_PORT_TRACK ? TRACK_RING_CAP : STATE_RING_CAP;
@@ -158,6 +131,7 @@ lcm_port_t *lcm_port_open(const char *prog, const char *url, const char *log_pat
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL); /* a closed terminal: as SIGINT (safe command, exit 5) */
     if (log_path != NULL) {
         p->log = lcm_eventlog_create(log_path, "w");
         if (p->log == NULL) {
