@@ -7,7 +7,7 @@
 # 3. the include direction: core <- loop <- frames <- ports. A file of a layer includes
 #    headers of its own layer or of the layers below it, never above; nothing under firmware/
 #    includes a header of sil/ or tests/ (generated codecs: the CAN codec from the frame
-#    layer up, the LCM types and channels in the Linux node port only).
+#    layer up, the LCM types in the Linux node port only; msgs/ headers in the ports only).
 # FIRMWARE_ROOT (default: firmware) lets tests/check_core_selftest.sh run the checks on a copy.
 set -eu
 root=${FIRMWARE_ROOT:-firmware}
@@ -54,9 +54,14 @@ while IFS= read -r f; do
             fi
             continue
         fi
-        other=$(cd "$top" && find sil tests tools -name "$(basename "$h")" 2>/dev/null | head -1)
+        other=$(cd "$top" && find -L sil tests tools -name "$(basename "$h")" 2>/dev/null | head -1)
         if [ -n "$other" ]; then
             echo "check_core: $f includes $h from $other (firmware never includes sil/, tests/ or tools/)"; fail=1
+            continue
+        fi
+        # msgs/ (the wire formats: LCM channel names and URL rules) serves the ports only
+        if [ -n "$(cd "$top" && find -L msgs -name "$(basename "$h")" 2>/dev/null | head -1)" ]; then
+            if [ "$L" -lt 3 ]; then echo "check_core: $f (${names[$L]}) includes the wire-format header $h"; fail=1; fi
             continue
         fi
         case "$h" in

@@ -2,7 +2,9 @@
 # Shows that tests/check_core.sh can fail: runs its include checks on copies of firmware/ with
 # one back-arrow each (a core header including a loop header, the loop including a frame-layer
 # header, a frame-layer file including a port header, a port including a plant twin of sil/, a
-# comment naming sil/) and expects every copy to be refused, and the unmodified copy accepted.
+# bare-metal port including a test header, an OS header in the core, a comment naming sil/, the
+# loop including a header of msgs/) and expects each copy to be refused for that reason, and
+# the unmodified copy to be accepted.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d)
@@ -10,25 +12,29 @@ trap 'rm -rf "$work"' EXIT
 run() {  # $1 = case name, $2 = file to edit (relative to firmware/), $3 = line to add
     rm -rf "$work/t" && mkdir -p "$work/t"
     cp -r "$here/firmware" "$work/t/firmware"
-    for d in sil tests tools; do ln -s "$here/$d" "$work/t/$d"; done
+    for d in sil tests tools msgs; do ln -s "$here/$d" "$work/t/$d"; done
     if [ -n "$2" ]; then printf '%s\n' "$3" >> "$work/t/firmware/$2"; fi
     FIRMWARE_ROOT="$work/t/firmware" bash "$here/tests/check_core.sh" > "$work/out" 2>&1
 }
 if ! run clean "" ""; then cat "$work/out"; echo "check_core_selftest: the clean copy is refused"; exit 1; fi
 fail=0
-while IFS='|' read -r name file line; do
+# each case: name | file to edit | line appended | the reason check_core must give
+while IFS='|' read -r name file line reason; do
     if run "$name" "$file" "$line"; then
         echo "check_core_selftest: $name: not detected"; fail=1
+    elif ! grep -q -- "$reason" "$work/out"; then
+        echo "check_core_selftest: $name: refused, but not for '$reason':"; cat "$work/out"; fail=1
     else
-        echo "check_core_selftest: $name: refused ($(grep -m1 check_core: "$work/out" | cut -c1-90)...)"
+        echo "check_core_selftest: $name: refused ($reason)"
     fi
 done <<'CASES'
-core includes loop|core/mfac.h|#include "node.h"
-loop includes frames|loop/node.c|#include "can_frames.h"
-frames include a port|frames/can_frames.c|#include "can_port.h"
-port includes a plant twin|ports/linux/cli.c|#include "tracking_plant.h"
-baremetal includes the test world|ports/baremetal/bm_io.c|#include "world.h"
-core includes an OS header|core/apf.c|#include <stdio.h>
-comment names sil/|ports/linux/json.c|/* see sil/plants */
+core includes loop|core/mfac.h|#include "node.h"|back-arrow
+loop includes frames|loop/node.c|#include "can_frames.h"|back-arrow
+frames include a port|frames/can_frames.c|#include "can_port.h"|back-arrow
+port includes a plant twin|ports/linux/cli.c|#include "tracking_plant.h"|from sil/plants
+baremetal includes the test world|ports/baremetal/bm_io.c|#include "world.h"|from tests/target
+core includes an OS header|core/apf.c|#include <stdio.h>|non-allowed headers
+comment names sil/|ports/linux/json.c|/* see sil/plants */|names sil/
+loop includes a wire-format header|loop/node.c|#include "lcm_url.h"|wire-format header
 CASES
 exit $fail
