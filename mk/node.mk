@@ -17,7 +17,7 @@ LCM_GEN_OBJ = $(call obj,$(HOST),$(LCM_GEN_SRC))
 LCM_STAMP := $(LCM_GEN_DIR)/.stamp
 
 # the LCM headers and library (generated code is compiled with -w: its warnings are not ours)
-LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl
+LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl -Ifirmware/ports/linux/node
 LCM_LIBS = $(LCM_SP)/lib/liblcm.a -l:libglib-2.0.so.0 -pthread
 
 NODE_OBJ := $(call obj,$(HOST),$(NODE_SRC))

@@ -29,7 +29,7 @@ CH_TRACK_STATE = "NAVCTL_TRACK_STATE"  # tracker_state_t, plant -> node
 CH_NODE_STATUS = "NAVCTL_NODE_STATUS"  # node_status_t, node -> anyone
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 TRACK_CONFIG_TAG = "navctl.track/1"
-# URL rules, as msgs/navctl/lcm_url.h: liblcm's default and providers
+# URL rules, as firmware/ports/linux/node/lcm_url.h: liblcm's default and providers
 LCM_LIB_DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 LCM_PROVIDERS = ("udpm", "mpudpm", "tcpq", "memq", "file")
 LOCAL_PROVIDERS = ("memq", "file")

@@ -54,7 +54,7 @@ lcm_port_stats_t lcm_port_stats(const lcm_port_t *p);
  * written completely. p may be NULL (true). */
 bool lcm_port_close(lcm_port_t *p);
 
-/* url (NULL: the default URL; empty: resolved as liblcm does, msgs/navctl/lcm_url.h): for a
+/* url (NULL: the default URL; empty: resolved as liblcm does, firmware/ports/linux/node/lcm_url.h): for a
  * networked provider (udpm, mpudpm, tcpq) true only if this network namespace has no interface
  * except lo (or the environment sets NAVCTL_ALLOW_NETWORK=1); memq and file: always true; an
  * invalid URL: false. Prints why not. */

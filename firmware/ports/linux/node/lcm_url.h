@@ -2,7 +2,7 @@
  * lcm_url.h - the LCM URL rules of every navctl LCM program (the node, the C plant): resolve a
  * URL exactly as liblcm's lcm_create does, check its form, and apply the network rule (LCM
  * multicast only inside a private network namespace) to the URL that liblcm will really use.
- * sil/transport/lcm_bus.py applies the same rules in Python. Header only (static functions):
+ * The SIL harness (its LCM bus module) applies the same rules in Python. Header only (static functions):
  * the node and the plant share no object file.
  *
  * Resolution (liblcm 1.5, lcm.c): an empty URL means $LCM_DEFAULT_URL when that is set and not
