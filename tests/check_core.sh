@@ -59,7 +59,7 @@ while IFS= read -r f; do
             echo "check_core: $f includes $h from $other (firmware never includes sil/, tests/ or tools/)"; fail=1
             continue
         fi
-        # msgs/ (the wire formats: LCM channel names and URL rules) serves the ports only
+        # msgs/ (the wire formats: LCM channel names) serves the ports only
         if [ -n "$(cd "$top" && find -L msgs -name "$(basename "$h")" 2>/dev/null | head -1)" ]; then
             if [ "$L" -lt 3 ]; then echo "check_core: $f (${names[$L]}) includes the wire-format header $h"; fail=1; fi
             continue

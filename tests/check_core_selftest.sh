@@ -35,6 +35,6 @@ port includes a plant twin|ports/linux/cli.c|#include "tracking_plant.h"|from si
 baremetal includes the test world|ports/baremetal/bm_io.c|#include "world.h"|from tests/target
 core includes an OS header|core/apf.c|#include <stdio.h>|non-allowed headers
 comment names sil/|ports/linux/json.c|/* see sil/plants */|names sil/
-loop includes a wire-format header|loop/node.c|#include "lcm_url.h"|wire-format header
+loop includes a wire-format header|loop/node.c|#include "channels.h"|wire-format header
 CASES
 exit $fail
