@@ -93,11 +93,11 @@ apt:
 
 # The pinned requirements, then this project itself in editable mode (pyproject.toml), so that
 # `python -m sil ...` and `import sil` work from any directory with the venv active.
-$(VENV)/.stamp: requirements.txt pyproject.toml
+$(VENV)/.stamp: requirements.txt pyproject.toml setup.py
 	@command -v $(PYTHON3) >/dev/null || bash tools/setup_apt.sh python3 python3-venv
 	$(PYTHON3) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet -r requirements.txt
-	$(VENV)/bin/pip install --quiet --no-deps -e .
+	NAVCTL_NO_EXT=1 $(VENV)/bin/pip install --quiet --no-deps -e .
 	@touch $@
 
 venv: $(VENV)/.stamp
@@ -173,7 +173,7 @@ sil: setup all
 	$(PY) -m sil reproduce --transport $(TRANSPORT)
 
 bench: setup all $(BENCH_BINS) cross
-	$(PY) tools/bench/run.py --bin $(HOST)/bin
+	$(PY) -m tools.bench.run --bin $(HOST)/bin
 
 clean:
 	rm -rf $(BUILD)

@@ -102,7 +102,7 @@ X_LOOP_SRC := $(LOOP_SRC)
 # (mk/can.mk), shared with the SocketCAN port
 X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
 # the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
-X_PLANT_SRC := sil/plants/tracking_plant.c $(SIM_SRC)
+X_PLANT_SRC := sil/plants/tracking_plant.c sil/sim/geometry.c
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
@@ -123,7 +123,7 @@ cross-tools:
 
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
-X_HOST_TRACK_SRC := sil/sim/track_main.c firmware/ports/linux/cli.c
+X_HOST_TRACK_SRC := sil/sim/track_main.c firmware/ports/linux/cli.c sil/plants/tracking_experiment.c
 X_HOST_PLAN_SRC := sil/sim/plan_main.c $(SIM_SRC) $(PORT_SRC)
 
 define X_HOST_RULES
@@ -240,15 +240,18 @@ X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/s
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
 X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 
-# The table reads this file to know the targets, boards and qemu commands.
-$(XB)/targets.json: mk/cross.mk
+# The table reads this file to know the targets, boards, qemu commands and the objects of each
+# image's size figure. Written on every run (the source lists come from wildcards: a file added
+# or removed changes it), replaced only when its content changed.
+.PHONY: FORCE
+$(XB)/targets.json: FORCE
 	@mkdir -p $(@D)
 	@printf '{\n' > $@.tmp
 	@$(foreach t,$(X_TARGETS),printf '  "%s": {"board": "%s", "real": "%s", "cc": "%s", "ldflags": "%s", "qemu": "%s", "maths": "%s", "bench_math": "%s", "tasks": "%s", "size_objs": "%s"},\n' \
 	    $(t) $(X_$(t)_BOARD) $(X_$(t)_REAL) $(X_$(t)_CC) "$(X_$(t)_LDFLAGS)" "$(X_$(t)_QEMU) $(X_QEMU_OPTS)" "$(strip $(X_MATHS))" "$(X_BMATH)" \
 	    "$(strip $(call x_tasks,$(t)))" "$(strip $(X_SIZE_FW_OBJ_$(t)))" >> $@.tmp;)
 	@printf '  "_": {}\n}\n' >> $@.tmp
-	@mv $@.tmp $@
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
 
 cross: cross-tools
 	@$(MAKE) --no-print-directory -j$(X_JOBS) $(X_SELFTESTS) $(X_BENCHES) $(X_SIZE_OBJS) $(XB)/targets.json

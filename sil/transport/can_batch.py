@@ -18,7 +18,8 @@ Job (a dict, JSON):
 
      "node_timeout_s": 600}
 Each run folder receives node.out/.err (the node's output), node.candump (the node's own
-log), plant.candump, bus.candump (candump -L -r 8388608 IF), plant.err (counts) and exit.json
+log), plant.candump, bus.candump (candump -L -d -r 8388608 IF: the capture of the bus, with
+candump's DROPCOUNT lines if its socket overflowed), plant.err (counts) and exit.json
 ({"node": rc, "plant": rc, "seconds": s, "plant_counts": {...}}).
 
 Host:  results = run_jobs(jobs, build_dir, work_dir, rwdirs=[...])
@@ -36,9 +37,14 @@ import subprocess
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from sil import scenario as scenario_mod
+from sil.plants.robot import Robot
+from sil.plants.robot_can import RobotCanPlant
+from sil.plants.tracking import TrackingPlant
+from sil.plants.tracking_can import CanPlant
+from sil.transport import can_bus as cb
+from sil.transport.vm import CanVm, VmError
+
 
 
 class FaultBus:
@@ -77,14 +83,9 @@ class FaultBus:
 def _plant(job: dict, bus, codec):
     p = job["plant"]
     if job["kind"] == "track":
-        from sil.plants.tracking import TrackingPlant
-        from sil.plants.tracking_can import CanPlant
         return CanPlant(bus, codec, TrackingPlant(p.get("a_k", "paper"), p.get("plant", "paper")),
                         int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
                         int(p.get("step_us", 1000)))
-    from sil import scenario as scenario_mod
-    from sil.plants.robot import Robot
-    from sil.plants.robot_can import RobotCanPlant
     scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
     radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
     return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
@@ -93,17 +94,13 @@ def _plant(job: dict, bus, codec):
 
 def run_job(job: dict, ifname: str, codec) -> dict:
     """Runs one job in the guest (see the module text); returns its exit.json."""
-    from sil.transport import can_bus as cb
     run_dir = pathlib.Path(job["run_dir"])
     run_dir.mkdir(parents=True, exist_ok=True)
     for n in ("exit.json", "node.candump", "plant.candump", "bus.candump"):
         (run_dir / n).unlink(missing_ok=True)
     subprocess.run(["ip", "link", "set", ifname, "up"], check=False)
     t0 = time.monotonic()
-    bus_log = open(run_dir / "bus.candump", "w")
-    # line-buffered: candump ends by a signal, and a block-buffered tail would be lost
-    cd = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", "8388608", ifname], stdout=bus_log,
-                          stderr=subprocess.DEVNULL)
+    cd, bus_log = _start_candump(run_dir / "bus.candump", ifname)
     if job.get("plant_argv"):
         return _run_external(job, run_dir, ifname, cd, bus_log, t0)
     raw = cb.CanBus(ifname, str(run_dir / "plant.candump"))
@@ -114,7 +111,6 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     node_s = None
     try:
         plant = _plant(job, bus, codec)
-        time.sleep(0.3)  # candump is listening
         with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
             t_node = time.monotonic()
             node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
@@ -166,8 +162,50 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     return res
 
 
-def _stop_candump(cd, bus_log) -> None:
-    time.sleep(0.5)  # candump has read the node's last frames
+RCVLIST = pathlib.Path("/proc/net/can/rcvlist_all")
+
+
+def _receivers(ifname: str) -> int:
+    """How many CAN receive filters are registered on ifname (/proc/net/can/rcvlist_all), or -1
+    where the kernel does not say."""
+    try:
+        text = RCVLIST.read_text(errors="replace")
+    except OSError:
+        return -1
+    return sum(1 for line in text.splitlines() if line.split()[:1] == [ifname])
+
+
+def _start_candump(path: pathlib.Path, ifname: str, timeout_s: float = 30.0):
+    """candump -L on ifname into path, returned once it is listening (its receive filter is
+    registered: frames sent from then on are captured), so the capture misses no first frame.
+    Line-buffered: candump ends by a signal, and a block-buffered tail would be lost. -d: candump
+    writes a DROPCOUNT line when its socket dropped frames (runner.capture_check counts them)."""
+    before = _receivers(ifname)
+    bus_log = open(path, "w")
+    cd = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-d", "-r", "8388608", ifname],
+                          stdout=bus_log, stderr=subprocess.DEVNULL)
+    if before < 0:
+        time.sleep(0.3)  # no receive list to look at: the first release's grace time
+        return cd, bus_log
+    deadline = time.monotonic() + timeout_s
+    while _receivers(ifname) <= before and cd.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return cd, bus_log
+
+
+def _stop_candump(cd, bus_log, quiet_s: float = 1.0, timeout_s: float = 120.0) -> None:
+    """Stops the capture once candump has written every frame it has received: the bus is idle
+    when this is called, so the log stops growing when candump has drained its socket (under
+    emulation it can lag seconds behind the bus; a fixed wait cut its tail)."""
+    deadline = time.monotonic() + timeout_s
+    last, still = -1, time.monotonic()
+    while cd.poll() is None and time.monotonic() < deadline:
+        size = os.fstat(bus_log.fileno()).st_size  # candump writes through the same file
+        if size != last:
+            last, still = size, time.monotonic()
+        elif time.monotonic() - still >= quiet_s:
+            break
+        time.sleep(0.1)
     cd.send_signal(signal.SIGINT)
     try:
         cd.wait(timeout=5)
@@ -215,7 +253,6 @@ def _run_external(job: dict, run_dir: pathlib.Path, ifname: str, cd, bus_log, t0
 
 def guest_main(jobs_path: str) -> int:
     """The guest side: every job of the file in a row."""
-    from sil.transport import can_bus as cb
     spec = json.loads(pathlib.Path(jobs_path).read_text())
     ifname = spec.get("ifname", "vcan0")
     codec = cb.Codec()
@@ -287,7 +324,6 @@ def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
     in one boot of the CAN VM. work_dir (a host folder, writable from the guest) gets
     can_jobs.json and the output. Returns {"boot": result, "results": [exit.json dicts or
     None], "output": text}. Raises sil.transport.vm.VmError when the VM is not prepared."""
-    from sil.transport.vm import CanVm, VmError
     work = pathlib.Path(work_dir).resolve()
     cmd, dirs = prepare_jobs(jobs, work, rwdirs, ifname)
     native = (not use_vm) and host_has_vcan()

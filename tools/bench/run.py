@@ -9,9 +9,8 @@ import subprocess
 import sys
 
 HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent.parent))
 
-from tools.bench import callgrind  # noqa: E402
+from tools.bench import callgrind
 
 
 def bench_tracker(bin_dir: pathlib.Path) -> None:
@@ -39,7 +38,7 @@ def main() -> int:
     ap.add_argument("--bin", type=pathlib.Path, default=pathlib.Path("build/host/bin"))
     args = ap.parse_args()
     bench_tracker(args.bin)
-    for name in ("apf", "nmath", "sil", "can", "rt", "cross"):
+    for name in ("pylib", "apf", "nmath", "sil", "can", "rt", "cross"):
         try:
             mod = importlib.import_module(f"tools.bench.{name}")
         except ModuleNotFoundError:
