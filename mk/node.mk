@@ -51,6 +51,21 @@ $(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
+# cmocka test of the pure LCM codec (no bus): with the unit tests (valgrind) and the sanitizers
+LCM_UNIT_BIN := $(BUILD)/test/test_lcm_codec
+LCM_ASAN_BIN := $(BUILD)/asan/test/test_lcm_codec
+UNIT_BINS += $(LCM_UNIT_BIN)
+ASAN_BINS += $(LCM_ASAN_BIN)
+test-unit: $(LCM_UNIT_BIN)
+test-asan: $(LCM_ASAN_BIN)
+$(LCM_UNIT_BIN): $(HOST)/obj/tests/lcm/test_lcm_codec.o $(HOST)/obj/firmware/ports/linux/node/lcm_codec.o \
+                 $(LCM_GEN_OBJ)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+$(LCM_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/lcm/test_lcm_codec.c firmware/ports/linux/node/lcm_codec.c $(LCM_GEN_SRC))
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+
 # Bare LCM ping-pong (the baseline of the SIL benchmark, tools/bench/sil.py).
 PINGPONG_BIN := $(HOST)/bin/navctl-lcm-pingpong
 all: $(PINGPONG_BIN)

@@ -44,7 +44,7 @@ lib_flags = $(strip \
   $(if $(filter firmware/ports/linux/node/%,$(1)),$(2) $(INC_port) $(LCM_CPPFLAGS),\
   $(if $(filter firmware/%,$(1)),$(2) $(INC_port) $(VERSION_DEF),\
   $(if $(filter $(LCM_GEN_C)/%,$(1)),-w $(LCM_CPPFLAGS),\
-  $(if $(filter sil/plants/lcm/% tools/bench/lcm/%,$(1)),$(2) $(INC_sil) $(VERSION_DEF) $(LCM_CPPFLAGS),\
+  $(if $(filter sil/plants/lcm/% tools/bench/lcm/% tests/lcm/%,$(1)),$(2) $(INC_sil) -Ifirmware/ports/linux/node $(VERSION_DEF) $(LCM_CPPFLAGS),\
   $(2) $(INC_sil) $(VERSION_DEF) $(if $(filter sil/plants/%,$(1)),$(3)))))))))))
 
 define TREE_RULES
