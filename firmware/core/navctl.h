@@ -117,7 +117,21 @@ typedef enum {
     NAVCTL_E_P_GOAL_TOL,
     NAVCTL_E_P_TURN_DEG,
     NAVCTL_E_P_START,       /* start not finite, on a source point or inside a cylinder */
-    NAVCTL_E_P_GOAL         /* goal not finite, on a source point or inside a cylinder */
+    NAVCTL_E_P_GOAL,        /* goal not finite, on a source point or inside a cylinder */
+
+    /* MFAC family parameters (mfacf_config_t, SPEC 6.7); their names and texts come from
+     * mfacf_status_param / mfacf_status_str (mfacf.h), so that an image with the compact
+     * form only carries none of them */
+    NAVCTL_E_P_FORM = 300,
+    NAVCTL_E_P_L,
+    NAVCTL_E_P_LY,
+    NAVCTL_E_P_LU,
+    NAVCTL_E_P_M,
+    NAVCTL_E_P_RHO_VEC,
+    NAVCTL_E_P_PHI_INIT,
+    NAVCTL_E_P_PHI1_MATRIX,  /* Phi1 */
+    NAVCTL_E_P_PHI_MAX,
+    NAVCTL_E_P_Q
 } navctl_status_t;
 
 /* Returns a static, human-readable description of s (never NULL). Built with
