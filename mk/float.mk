@@ -9,7 +9,7 @@
 #   $(BUILD)/pmath        -DNAVCTL_PORTABLE_MATH                      double + nmath
 #   $(BUILD)/float-pmath  -DNAVCTL_REAL_FLOAT -DNAVCTL_PORTABLE_MATH  float + nmath
 # Each tree holds obj/ (obj/firmware/core/ has only firmware/core objects), test/ (test_mfac,
-# test_nmath) and bin/ (navctl-track, navctl-plan, nmath_step: the tracker-step driver that
+# test_nmath, test_mfac_family) and bin/ (navctl-track, navctl-plan, nmath_step: the tracker-step driver that
 # make bench counts with callgrind).
 
 NM_VARIANTS := float pmath float-pmath
@@ -38,6 +38,10 @@ $(BUILD)/$(1)/test/test_mfac: $(BUILD)/$(1)/obj/tests/unit/test_mfac.o $$(NM_PLA
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
 
+$(BUILD)/$(1)/test/test_mfac_family: $(BUILD)/$(1)/obj/tests/unit/test_mfac_family.o $$(NM_PLANT_OBJ_$(1)) $$(NM_CORE_OBJ_$(1))
+	@mkdir -p $$(@D)
+	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
+
 $(BUILD)/$(1)/test/test_nmath: $(BUILD)/$(1)/obj/tests/unit/test_nmath.o $$(NM_CORE_OBJ_$(1))
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$^ -lcmocka -lm -o $$@
@@ -50,7 +54,7 @@ $(BUILD)/$(1)/bin/nmath_step: $(BUILD)/$(1)/obj/tools/bench/nmath_step.o $$(NM_P
 	@mkdir -p $$(@D)
 	$$(CC) $$(HOST_CFLAGS) $$^ -lm -o $$@
 
-NM_BINS_$(1) := $(BUILD)/$(1)/test/test_mfac $(BUILD)/$(1)/test/test_nmath \
+NM_BINS_$(1) := $(BUILD)/$(1)/test/test_mfac $(BUILD)/$(1)/test/test_nmath $(BUILD)/$(1)/test/test_mfac_family \
                 $(BUILD)/$(1)/bin/navctl-track $(BUILD)/$(1)/bin/navctl-plan $(BUILD)/$(1)/bin/nmath_step
 endef
 $(foreach v,$(NM_VARIANTS),$(eval $(call NM_VARIANT_RULES,$(v))))
@@ -62,7 +66,7 @@ $(HOST)/bin/nmath_step: $(HOST)/obj/tools/bench/nmath_step.o $(PLANT_OBJ) $(CORE
 
 NM_ALL_BINS := $(foreach v,$(NM_VARIANTS),$(NM_BINS_$(v))) $(HOST)/bin/nmath_step \
                $(HOST)/bin/bench_nmath $(HOST)/bin/navctl-track $(HOST)/bin/navctl-plan \
-               $(BUILD)/test/test_mfac $(BUILD)/test/test_nmath
+               $(BUILD)/test/test_mfac $(BUILD)/test/test_nmath $(BUILD)/test/test_mfac_family
 
 variants: $(NM_ALL_BINS)
 
@@ -72,8 +76,8 @@ check-core-variants: $(foreach v,$(NM_VARIANTS),$(NM_CORE_OBJ_$(v)))
 
 test-variants: variants venv
 	@$(MAKE) --no-print-directory check-core-variants
-	@set -e; for t in $(BUILD)/test/test_mfac $(BUILD)/test/test_nmath \
-	    $(foreach v,$(NM_VARIANTS),$(BUILD)/$(v)/test/test_mfac $(BUILD)/$(v)/test/test_nmath); do \
+	@set -e; for t in $(BUILD)/test/test_mfac $(BUILD)/test/test_nmath $(BUILD)/test/test_mfac_family \
+	    $(foreach v,$(NM_VARIANTS),$(BUILD)/$(v)/test/test_mfac $(BUILD)/$(v)/test/test_nmath $(BUILD)/$(v)/test/test_mfac_family); do \
 	  echo "== $$t"; $$t; done
 	@echo "== nmath sample sweep: $(NM_SWEEP_N) inputs per function and precision"
 	@$(HOST)/bin/bench_nmath --sweep $(NM_SWEEP_N)

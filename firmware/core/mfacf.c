@@ -154,12 +154,43 @@ static void restart(mfacf_t *t)
     start_iteration(t);
 }
 
+/* Field by field: the struct's padding bytes stay as they were (deterministic images). */
+static void copy_config(mfacf_config_t *d, const mfacf_config_t *s)
+{
+    d->form = s->form;
+    d->law = s->law;
+    d->eta = s->eta;
+    d->rho = s->rho;
+    d->lambda = s->lambda;
+    d->mu = s->mu;
+    d->alpha = s->alpha;
+    d->beta = s->beta;
+    d->phi1 = s->phi1;
+    d->eps = s->eps;
+    d->K = s->K;
+    d->L = s->L;
+    d->Ly = s->Ly;
+    d->Lu = s->Lu;
+    d->m = s->m;
+    d->rho_vec_n = s->rho_vec_n;
+    d->phi_init_n = s->phi_init_n;
+    d->Phi1_n = s->Phi1_n;
+    for (uint32_t i = 0u; i < MFACF_N_MAX; ++i) {
+        d->rho_vec[i] = s->rho_vec[i];
+        d->phi_init[i] = s->phi_init[i];
+    }
+    for (uint32_t i = 0u; i < MFACF_PHI_MAX_ENTRIES; ++i) { d->Phi1[i] = s->Phi1[i]; }
+    d->phi_max_set = s->phi_max_set;
+    d->phi_max = s->phi_max;
+    d->q = s->q;
+}
+
 navctl_status_t mfacf_configure(mfacf_t *t, const mfacf_config_t *cfg)
 {
     if (t == NULL) { return NAVCTL_E_NULL; }
     navctl_status_t s = mfacf_validate(cfg);
     if (s != NAVCTL_OK) { return s; }
-    t->cfg = *cfg;
+    copy_config(&t->cfg, cfg);
     for (uint32_t i = 0u; i < MFACF_N_MAX; ++i) { t->rho_v[i] = NV_R(0.0); }
     for (uint32_t i = 0u; i < MFACF_PHI_MAX_ENTRIES; ++i) { t->phi0[i] = NV_R(0.0); }
     if (cfg->form == MFACF_FORM_MIMO) {
