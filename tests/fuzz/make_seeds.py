@@ -50,6 +50,25 @@ def main() -> None:
     # defaults, then a long run of plausible steps (selector >= 160: small values)
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
+    family_seeds()
+
+
+def family_seeds() -> None:
+    """The MFAC family target (fuzz_family.c): its own generator, so the seeds above stay."""
+    rng = random.Random(20261217)
+    for i in range(24):
+        write("family", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 700))))
+    # each form with its defaults (form byte, mask 0/1 = law, K 20, structure byte, no vectors),
+    # then plausible steps (op even: small y; selector >= 160: small yd) and ends of iteration
+    steps = bytes([2, 170, 0, 16]) * 22 + bytes([191, 170, 0, 8, 170, 0, 8])
+    for name, form, st in (("pfdl-L3", 0, 2), ("ffdl-1-2", 1, 13), ("mimo-2", 2, 2), ("mimo-4", 2, 4)):
+        for law in (0, 1):
+            body = steps if form != 2 else (bytes([2, 170, 0, 16, 170, 0, 12]) * 22 + bytes([191] + [170, 0, 8] * st))
+            write("family", f"{name}-law{law}", bytes([form, law, 18, st, 16, 100]) + body * 3)
+    # invalid form, a parameter of another form, bad vectors
+    write("family", "invalid-form", bytes([252, 0, 18, 0, 0]))
+    write("family", "other-form-param", bytes([1, 0, 18, 241, 0]))
+    write("family", "vectors", bytes([0, 0, 18, 2, 3, 2] + [10] * 8 + [3] + [20] * 8) + steps)
 
 
 if __name__ == "__main__":
