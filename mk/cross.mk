@@ -114,7 +114,7 @@ cross-tools:
 
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
-X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c
+X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c sil/plants/mimo2_plant.c
 X_HOST_PLAN_SRC := firmware/ports/linux/plan_main.c firmware/ports/linux/cli.c \
                    firmware/ports/linux/json.c firmware/ports/linux/scenario.c
 

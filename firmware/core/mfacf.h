@@ -86,8 +86,8 @@ typedef struct {
     uint32_t n;           /* current iteration, 1-based */
     uint32_t k;           /* next step index, 1..K; K+1 = waiting for mfacf_end_iteration */
     navctl_real_t phi[MFACF_PHI_MAX_ENTRIES];     /* phi[k-1] / Phi[k-1] (after any reset) */
-    navctl_real_t du_h[MFACF_N_MAX];  /* SISO: du(k-2), du(k-3), ... (du(k-1) = ub1 - ub2) */
-    navctl_real_t dy_h[MFACF_LY_MAX]; /* SISO: dy(k-1), dy(k-2), ... */
+    navctl_real_t du_h[MFACF_N_MAX];  /* SISO: du(k-2), .., du(k-Lu) (du(k-1) = ub1 - ub2) */
+    navctl_real_t dy_h[MFACF_LY_MAX]; /* SISO: dy(k-1), .., dy(k-Ly) (dy_h[0] also when Ly = 0) */
     navctl_real_t ub1[MFACF_M_MAX];   /* ub[k-1] per channel */
     navctl_real_t ub2[MFACF_M_MAX];   /* ub[k-2] */
     navctl_real_t y1[MFACF_M_MAX];    /* y[k-1] */

@@ -15,10 +15,10 @@ navctl_status_t mfacf_step_siso(mfacf_t *t, navctl_real_t y, navctl_real_t yd_ne
     const uint32_t np = t->np;
     const uint32_t ci = ly; /* 0-based control entry */
 
-    /* increments: D[j] = du(k-1-j), dyk = dy(k) */
+    /* increments: D[j] = du(k-1-j) for j < Lu, dyk = dy(k) */
     navctl_real_t D[MFACF_N_MAX];
     D[0] = t->ub1[0] - t->ub2[0];
-    for (uint32_t j = 1u; j < MFACF_N_MAX; ++j) { D[j] = t->du_h[j - 1u]; }
+    for (uint32_t j = 1u; j < lu; ++j) { D[j] = t->du_h[j - 1u]; }
     const navctl_real_t dyk = y - t->y1[0];
 
     navctl_real_t phi[MFACF_N_MAX];
@@ -81,9 +81,10 @@ navctl_status_t mfacf_step_siso(mfacf_t *t, navctl_real_t y, navctl_real_t yd_ne
     if (k > 1u) { t->e[k] = e_k; }
     t->uf[k] = uf;
     for (uint32_t i = 0u; i < np; ++i) { t->phi[i] = phi[i]; }
-    for (uint32_t j = MFACF_N_MAX - 1u; j > 0u; --j) { t->du_h[j] = t->du_h[j - 1u]; }
+    /* the histories keep what the next step reads: du(k-1)..du(k-Lu+1), dy(k)..dy(k-Ly+1) */
+    for (uint32_t j = lu - 1u; j > 0u; --j) { t->du_h[j] = t->du_h[j - 1u]; }
     t->du_h[0] = D[0];
-    for (uint32_t j = MFACF_LY_MAX - 1u; j > 0u; --j) { t->dy_h[j] = t->dy_h[j - 1u]; }
+    for (uint32_t j = ly; j > 1u; --j) { t->dy_h[j - 1u] = t->dy_h[j - 2u]; }
     t->dy_h[0] = dyk;
     t->ub2[0] = t->ub1[0];
     t->ub1[0] = ub;

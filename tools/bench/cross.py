@@ -25,7 +25,10 @@ import sys
 BUDGET_FLASH_M4F = 16 * 1024
 BUDGET_STACK = 1024
 BUDGET_TRACK_M4F = 1000
-STEP_FUNCS = ("mfac_step", "node_step", "apf_step")
+STEP_FUNCS = ("mfac_step", "node_step", "apf_step", "mfacf_step")
+# The MFAC family (SPEC 6) lives in its own objects: an image with the compact form only links
+# none of them, so the core+loop budget figure leaves them out and the family gets its own table.
+FAMILY_OBJS = ("mfacf.o", "mfacf_siso.o", "mfacf_mimo.o")
 
 
 def _tool(cc: str, name: str) -> str:
@@ -170,7 +173,9 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
     rows, irows = [], []
     for name, t in targets.items():
         d = cross / name / "size" / "obj"
-        objs = sorted((d / "firmware" / "core").glob("*.o")) + sorted((d / "firmware" / "loop").glob("*.o"))
+        all_objs = sorted((d / "firmware" / "core").glob("*.o")) + sorted((d / "firmware" / "loop").glob("*.o"))
+        objs = [o for o in all_objs if o.name not in FAMILY_OBJS]
+        fam = [o for o in all_objs if o.name in FAMILY_OBJS]
         text, data, bss = _sizes(_tool(t["cc"], "size"), [o for o in objs if o.name != "nmath.o"])
         linked = _linked_sizes(t, objs, cross / name / "size")
         st = _state_sizes(_tool(t["cc"], "nm"), d / "tests" / "target" / "sizes.o")
@@ -180,6 +185,14 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
             over += 1
         row = {"name": name, "t": t, "flash": flash, "ram": linked["ram"], "state": st, "ss": ss,
                "math": linked["math_flash"], "objects": text + data}
+        if fam:
+            per = {}
+            for o in fam:
+                ft, fd, _ = _sizes(_tool(t["cc"], "size"), [o])
+                per[o.name] = ft + fd
+            with_fam = _linked_sizes(t, objs + fam, cross / name / "size")
+            row["family"] = {"objects": per, "linked": with_fam["flash"] - flash,
+                             "math": with_fam["math_flash"] - linked["math_flash"]}
         if not size_only:
             b = _run_bench(t, cross / name / "bench" / "bench.elf")
             row["b"] = b
@@ -226,6 +239,28 @@ def table(cross: pathlib.Path, size_only: bool = False) -> int:
           "mfac_step, one node_step (a state in, a command out) and one apf_step with 256 "
           "sources. Static chain: deepest sum of -fstack-usage frames below each step function "
           "(+lib: calls into libm/libc not counted).")
+    if any("family" in r for r in rows):
+        print()
+        print("## MFAC family (SPEC 6): flash per form (-Os, default capacities; not in the core+loop "
+              "figure above)")
+        print()
+        print("| target | common: mfacf.o (B) | pfdl/ffdl step: mfacf_siso.o (B) | mimo step: "
+              "mfacf_mimo.o (B) | pfdl or ffdl (B) | mimo (B) | whole family linked (B) | mfacf_t (B) |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        for r in rows:
+            f = r.get("family")
+            if not f:
+                continue
+            o = f["objects"]
+            c, si, mi = o.get("mfacf.o", 0), o.get("mfacf_siso.o", 0), o.get("mfacf_mimo.o", 0)
+            print(f"| {r['name']} | {c} | {si} | {mi} | {c + si} | {c + mi} | {f['linked']} | "
+                  f"{r['state'].get('mfacf_t', 0)} |")
+        print()
+        print("per form: the common object (configuration, ILC memory and Q-filter, metrics, learned "
+              "state, actuator limit, texts) plus the form's step object, text+data; linked: what every "
+              "public family function adds to the core+loop image with --gc-sections (the compact form's "
+              "mfac_validate and navctl_mse are shared). mfacf_t holds m*(K+2) values of each ILC array "
+              "for m = 4 (MFACF_K_CAPACITY = MFAC_K_CAPACITY).")
     if size_only:
         return over
     print()
