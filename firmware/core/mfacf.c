@@ -5,8 +5,8 @@
  */
 #include "mfacf_impl.h"
 
-static bool is_finite(navctl_real_t x) { return NV_ISFINITE(x) != 0; }
-static bool nonneg(navctl_real_t x) { return is_finite(x) && x >= NV_R(0.0); }
+static bool ff_finite(navctl_real_t x) { return NV_ISFINITE(x) != 0; }
+static bool ff_nonneg(navctl_real_t x) { return ff_finite(x) && x >= NV_R(0.0); }
 
 void mfacf_config_default(mfacf_config_t *cfg, mfacf_form_t form)
 {
@@ -65,14 +65,14 @@ static navctl_status_t validate_vectors(const mfacf_config_t *cfg, uint32_t n, u
     if (cfg->rho_vec_n != 0u) {
         if (cfg->rho_vec_n != n) { return NAVCTL_E_P_RHO_VEC; }
         for (uint32_t i = 0u; i < n; ++i) {
-            if (!nonneg(cfg->rho_vec[i])) { return NAVCTL_E_P_RHO_VEC; }
+            if (!ff_nonneg(cfg->rho_vec[i])) { return NAVCTL_E_P_RHO_VEC; }
         }
         if (!(cfg->rho_vec[ci] > NV_R(0.0))) { return NAVCTL_E_P_RHO_VEC; }
     }
     if (cfg->phi_init_n != 0u) {
         if (cfg->phi_init_n != n) { return NAVCTL_E_P_PHI_INIT; }
         for (uint32_t i = 0u; i < n; ++i) {
-            if (!is_finite(cfg->phi_init[i])) { return NAVCTL_E_P_PHI_INIT; }
+            if (!ff_finite(cfg->phi_init[i])) { return NAVCTL_E_P_PHI_INIT; }
         }
         if (cfg->phi_init[ci] == NV_R(0.0)) { return NAVCTL_E_P_PHI_INIT; }
     }
@@ -90,10 +90,14 @@ navctl_status_t mfacf_validate(const mfacf_config_t *cfg)
     navctl_status_t s = validate_common(cfg);
     if (s != NAVCTL_OK) { return s; }
     const mfacf_form_t f = cfg->form;
-    if (f == MFACF_FORM_PFDL ? (cfg->L < 1u || cfg->L > MFACF_L_MAX) : cfg->L != 1u) { return NAVCTL_E_P_L; }
-    if (f == MFACF_FORM_FFDL ? cfg->Ly > MFACF_LY_MAX : cfg->Ly != 0u) { return NAVCTL_E_P_LY; }
-    if (f == MFACF_FORM_FFDL ? (cfg->Lu < 1u || cfg->Lu > MFACF_LU_MAX) : cfg->Lu != 1u) { return NAVCTL_E_P_LU; }
-    if (f == MFACF_FORM_MIMO ? (cfg->m < 1u || cfg->m > MFACF_M_MAX) : cfg->m != 1u) { return NAVCTL_E_P_M; }
+    /* a structure parameter of another form must keep its default */
+    const bool pf = (f == MFACF_FORM_PFDL);
+    const bool ff = (f == MFACF_FORM_FFDL);
+    const bool mi = (f == MFACF_FORM_MIMO);
+    if ((pf && (cfg->L < 1u || cfg->L > MFACF_L_MAX)) || (!pf && cfg->L != 1u)) { return NAVCTL_E_P_L; }
+    if ((ff && cfg->Ly > MFACF_LY_MAX) || (!ff && cfg->Ly != 0u)) { return NAVCTL_E_P_LY; }
+    if ((ff && (cfg->Lu < 1u || cfg->Lu > MFACF_LU_MAX)) || (!ff && cfg->Lu != 1u)) { return NAVCTL_E_P_LU; }
+    if ((mi && (cfg->m < 1u || cfg->m > MFACF_M_MAX)) || (!mi && cfg->m != 1u)) { return NAVCTL_E_P_M; }
     if (f == MFACF_FORM_PFDL) {
         s = validate_vectors(cfg, cfg->L, 0u);
     } else if (f == MFACF_FORM_FFDL) {
@@ -105,22 +109,22 @@ navctl_status_t mfacf_validate(const mfacf_config_t *cfg)
         if (cfg->Phi1_n != 0u) {
             if (cfg->Phi1_n != m * m) { return NAVCTL_E_P_PHI1_MATRIX; }
             for (uint32_t i = 0u; i < m * m; ++i) {
-                if (!is_finite(cfg->Phi1[i])) { return NAVCTL_E_P_PHI1_MATRIX; }
+                if (!ff_finite(cfg->Phi1[i])) { return NAVCTL_E_P_PHI1_MATRIX; }
             }
             for (uint32_t i = 0u; i < m; ++i) {
                 if (cfg->Phi1[i * m + i] == NV_R(0.0)) { return NAVCTL_E_P_PHI1_MATRIX; }
             }
         }
-        if (cfg->phi_max_set && !(is_finite(cfg->phi_max) && cfg->phi_max > cfg->eps)) {
+        if (cfg->phi_max_set && !(ff_finite(cfg->phi_max) && cfg->phi_max > cfg->eps)) {
             return NAVCTL_E_P_PHI_MAX;
         }
     }
     if (s != NAVCTL_OK) { return s; }
-    if (!(is_finite(cfg->q) && cfg->q >= NV_R(0.0) && cfg->q <= NV_R(0.25))) { return NAVCTL_E_P_Q; }
+    if (!(ff_finite(cfg->q) && cfg->q >= NV_R(0.0) && cfg->q <= NV_R(0.25))) { return NAVCTL_E_P_Q; }
     return NAVCTL_OK;
 }
 
-static void clear_memory(mfacf_t *t)
+static void ff_clear_memory(mfacf_t *t)
 {
     for (uint32_t i = 0u; i < MFACF_MEM; ++i) {
         t->uf[i] = NV_R(0.0);
@@ -130,7 +134,7 @@ static void clear_memory(mfacf_t *t)
     }
 }
 
-static void start_iteration(mfacf_t *t)
+static void ff_start_iteration(mfacf_t *t)
 {
     t->k = 1u;
     for (uint32_t i = 0u; i < MFACF_PHI_MAX_ENTRIES; ++i) { t->phi[i] = t->phi0[i]; }
@@ -145,13 +149,13 @@ static void start_iteration(mfacf_t *t)
     t->resets = 0u;
 }
 
-static void restart(mfacf_t *t)
+static void ff_restart(mfacf_t *t)
 {
     for (uint32_t i = 0u; i < MFACF_M_MAX; ++i) { t->u_last[i] = NV_R(0.0); }
     t->n = 1u;
     t->resets_last = 0u;
-    clear_memory(t);
-    start_iteration(t);
+    ff_clear_memory(t);
+    ff_start_iteration(t);
 }
 
 /* Field by field: the struct's padding bytes stay as they were (deterministic images). */
@@ -214,7 +218,7 @@ navctl_status_t mfacf_configure(mfacf_t *t, const mfacf_config_t *cfg)
         if (cfg->phi_init_n == 0u) { t->phi0[t->ly] = cfg->phi1; }
     }
     t->configured = true;
-    restart(t);
+    ff_restart(t);
     return NAVCTL_OK;
 }
 
@@ -222,7 +226,7 @@ navctl_status_t mfacf_reset(mfacf_t *t)
 {
     if (t == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured) { return NAVCTL_E_STATE; }
-    restart(t);
+    ff_restart(t);
     return NAVCTL_OK;
 }
 
@@ -305,7 +309,7 @@ navctl_status_t mfacf_end_iteration(mfacf_t *t, const navctl_real_t *y_last)
     }
     t->n += 1u;
     t->resets_last = t->resets;
-    start_iteration(t);
+    ff_start_iteration(t);
     return NAVCTL_OK;
 }
 
@@ -314,7 +318,7 @@ navctl_status_t mfacf_last_metrics(const mfacf_t *t, navctl_real_t *mse, navctl_
     if (t == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured || t->n < 2u) { return NAVCTL_E_STATE; }
     const uint32_t mk = t->m * t->cfg.K;
-    return navctl_mse(&t->e_prev[2u * t->m], mk, (navctl_real_t)mk, mse, max_abs_e);
+    return navctl_mse(&t->e_prev[(size_t)2u * t->m], mk, (navctl_real_t)mk, mse, max_abs_e);
 }
 
 navctl_status_t mfacf_last_channel_mse(const mfacf_t *t, uint32_t i, navctl_real_t *mse)
@@ -355,7 +359,7 @@ navctl_status_t mfacf_saturate(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u
 {
     if (t == NULL || u == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured || t->k < 2u) { return NAVCTL_E_STATE; }
-    if (!is_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
+    if (!ff_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
     const uint32_t kk = t->k - 1u; /* the step just taken */
     for (uint32_t i = 0u; i < t->m; ++i) {
         const navctl_real_t uk = t->uf[kk * t->m + i] + t->ub1[i];
@@ -381,44 +385,50 @@ navctl_status_t mfacf_saturate(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u
 #define STATE_NPARAM 10u /* eta rho lambda mu alpha beta phi1 eps q phi_max */
 
 #ifdef NAVCTL_REAL_FLOAT
-typedef uint32_t real_bits_t;
+typedef uint32_t mfacf_bits_t;
 #else
-typedef uint64_t real_bits_t;
+typedef uint64_t mfacf_bits_t;
 #endif
-typedef union { navctl_real_t r; real_bits_t u; } real_pun_t;
+typedef union { navctl_real_t r; mfacf_bits_t u; } mfacf_pun_t;
 
-static void put_u(uint8_t *p, uint64_t v, unsigned nbytes)
+static void ff_put_u(uint8_t *p, uint64_t v, unsigned nbytes)
 {
-    for (unsigned i = 0u; i < nbytes; ++i) { p[i] = (uint8_t)(v >> (8u * i)); }
+    for (unsigned i = 0u; i < nbytes; ++i) {
+        const unsigned sh = 8u * i;
+        p[i] = (uint8_t)(v >> sh);
+    }
 }
 
-static uint64_t get_u(const uint8_t *p, unsigned nbytes)
+static uint64_t ff_get_u(const uint8_t *p, unsigned nbytes)
 {
     uint64_t v = 0u;
-    for (unsigned i = 0u; i < nbytes; ++i) { v |= (uint64_t)p[i] << (8u * i); }
+    for (unsigned i = 0u; i < nbytes; ++i) {
+        const unsigned sh = 8u * i;
+        v |= (uint64_t)p[i] << sh;
+    }
     return v;
 }
 
-static void put_real(uint8_t *p, navctl_real_t x)
+static void ff_put_real(uint8_t *p, navctl_real_t x)
 {
-    real_pun_t b;
+    mfacf_pun_t b;
     b.r = x;
-    put_u(p, (uint64_t)b.u, (unsigned)sizeof(navctl_real_t));
+    ff_put_u(p, (uint64_t)b.u, (unsigned)sizeof(navctl_real_t));
 }
 
-static real_bits_t get_bits(const uint8_t *p)
+static mfacf_bits_t ff_get_bits(const uint8_t *p)
 {
-    return (real_bits_t)get_u(p, (unsigned)sizeof(navctl_real_t));
+    return (mfacf_bits_t)ff_get_u(p, (unsigned)sizeof(navctl_real_t));
 }
 
-static navctl_real_t get_real(const uint8_t *p)
+static navctl_real_t ff_get_real(const uint8_t *p)
 {
-    real_pun_t b;
-    b.u = get_bits(p);
+    mfacf_pun_t b;
+    b.u = ff_get_bits(p);
     return b.r;
 }
 
-static uint32_t crc32_ieee(const uint8_t *p, size_t n)
+static uint32_t ff_crc32(const uint8_t *p, size_t n)
 {
     uint32_t c = 0xFFFFFFFFu;
     for (size_t i = 0u; i < n; ++i) {
@@ -432,16 +442,24 @@ static uint32_t crc32_ieee(const uint8_t *p, size_t n)
 static uint32_t config_reals(const mfacf_t *t, navctl_real_t *out)
 {
     const mfacf_config_t *c = &t->cfg;
+    navctl_real_t pmax = NV_R(0.0);
+    if (c->phi_max_set) { pmax = c->phi_max; }
     const navctl_real_t p[STATE_NPARAM] = { c->eta, c->rho, c->lambda, c->mu, c->alpha, c->beta,
-                                            c->phi1, c->eps, c->q,
-                                            c->phi_max_set ? c->phi_max : NV_R(0.0) };
+                                            c->phi1, c->eps, c->q, pmax };
     uint32_t n = 0u;
-    for (uint32_t i = 0u; i < STATE_NPARAM; ++i) { out[n++] = p[i]; }
-    if (c->form == MFACF_FORM_MIMO) {
-        for (uint32_t i = 0u; i < t->np; ++i) { out[n++] = t->phi0[i]; }
-    } else {
-        for (uint32_t i = 0u; i < t->np; ++i) { out[n++] = t->rho_v[i]; }
-        for (uint32_t i = 0u; i < t->np; ++i) { out[n++] = t->phi0[i]; }
+    for (uint32_t i = 0u; i < STATE_NPARAM; ++i) {
+        out[n] = p[i];
+        n += 1u;
+    }
+    if (c->form != MFACF_FORM_MIMO) {
+        for (uint32_t i = 0u; i < t->np; ++i) {
+            out[n] = t->rho_v[i];
+            n += 1u;
+        }
+    }
+    for (uint32_t i = 0u; i < t->np; ++i) {
+        out[n] = t->phi0[i];
+        n += 1u;
     }
     return n;
 }
@@ -455,15 +473,15 @@ static void header(const mfacf_t *t, uint8_t *h)
     h[1] = (uint8_t)'V';
     h[2] = (uint8_t)'M';
     h[3] = (uint8_t)'X';
-    put_u(&h[4], MFACF_STATE_VERSION, 2u);
+    ff_put_u(&h[4], MFACF_STATE_VERSION, 2u);
     h[6] = (uint8_t)sizeof(navctl_real_t);
     h[7] = (uint8_t)c->law;
     h[8] = (uint8_t)c->form;
     h[9] = (uint8_t)(c->form == MFACF_FORM_PFDL ? c->L : (c->form == MFACF_FORM_FFDL ? c->Ly : c->m));
     h[10] = (uint8_t)(c->form == MFACF_FORM_FFDL ? c->Lu : 0u);
     h[11] = (uint8_t)(c->phi_max_set ? 1u : 0u);
-    put_u(&h[12], c->K, 4u);
-    put_u(&h[16], (uint64_t)t->n - 1u, 4u);
+    ff_put_u(&h[12], c->K, 4u);
+    ff_put_u(&h[16], (uint64_t)t->n - 1u, 4u);
 }
 
 size_t mfacf_state_size(const mfacf_t *t)
@@ -487,18 +505,18 @@ navctl_status_t mfacf_save_state(const mfacf_t *t, uint8_t *buf, size_t cap, siz
     navctl_real_t r[CONFIG_REALS_MAX];
     const uint32_t nr = config_reals(t, r);
     for (uint32_t i = 0u; i < nr; ++i) {
-        put_real(&buf[off], r[i]);
+        ff_put_real(&buf[off], r[i]);
         off += sizeof(navctl_real_t);
     }
     for (uint32_t x = 1u * m; x < (K + 1u) * m; ++x) {
-        put_real(&buf[off], t->uf_prev[x]);
+        ff_put_real(&buf[off], t->uf_prev[x]);
         off += sizeof(navctl_real_t);
     }
     for (uint32_t x = 2u * m; x < (K + 2u) * m; ++x) {
-        put_real(&buf[off], t->e_prev[x]);
+        ff_put_real(&buf[off], t->e_prev[x]);
         off += sizeof(navctl_real_t);
     }
-    put_u(&buf[off], crc32_ieee(buf, off), 4u);
+    ff_put_u(&buf[off], ff_crc32(buf, off), 4u);
     *len = need;
     return NAVCTL_OK;
 }
@@ -508,14 +526,14 @@ navctl_status_t mfacf_load_state(mfacf_t *t, const uint8_t *buf, size_t len)
     if (t == NULL || buf == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured || t->k != 1u) { return NAVCTL_E_STATE; }
     if (len < STATE_HEADER + 4u || buf[0] != (uint8_t)'N' || buf[1] != (uint8_t)'V' ||
-        buf[2] != (uint8_t)'M' || buf[3] != (uint8_t)'X' || get_u(&buf[4], 2u) != MFACF_STATE_VERSION) {
+        buf[2] != (uint8_t)'M' || buf[3] != (uint8_t)'X' || ff_get_u(&buf[4], 2u) != MFACF_STATE_VERSION) {
         return NAVCTL_E_CORRUPT;
     }
-    if (crc32_ieee(buf, len - 4u) != (uint32_t)get_u(&buf[len - 4u], 4u)) { return NAVCTL_E_CORRUPT; }
+    if (ff_crc32(buf, len - 4u) != (uint32_t)ff_get_u(&buf[len - 4u], 4u)) { return NAVCTL_E_CORRUPT; }
     if (buf[6] != (uint8_t)sizeof(navctl_real_t)) { return NAVCTL_E_MISMATCH; }
     uint8_t h[STATE_HEADER];
     header(t, h);
-    const uint64_t done = get_u(&buf[16], 4u);
+    const uint64_t done = ff_get_u(&buf[16], 4u);
     if (done < 1u || done >= 0xFFFFFFFFu) { return NAVCTL_E_CORRUPT; }
     for (unsigned i = 7u; i < 16u; ++i) {
         if (buf[i] != h[i]) { return NAVCTL_E_MISMATCH; } /* law, form, structure, flags, K */
@@ -525,29 +543,29 @@ navctl_status_t mfacf_load_state(mfacf_t *t, const uint8_t *buf, size_t len)
     navctl_real_t r[CONFIG_REALS_MAX];
     const uint32_t nr = config_reals(t, r);
     for (uint32_t i = 0u; i < nr; ++i) {
-        real_pun_t b;
+        mfacf_pun_t b;
         b.r = r[i];
-        if (get_bits(&buf[off]) != b.u) { return NAVCTL_E_MISMATCH; }
+        if (ff_get_bits(&buf[off]) != b.u) { return NAVCTL_E_MISMATCH; }
         off += sizeof(navctl_real_t);
     }
     for (size_t i = off; i < len - 4u; i += sizeof(navctl_real_t)) {
-        if (!is_finite(get_real(&buf[i]))) { return NAVCTL_E_CORRUPT; }
+        if (!ff_finite(ff_get_real(&buf[i]))) { return NAVCTL_E_CORRUPT; }
     }
     /* valid: commit */
     const uint32_t m = t->m;
     const uint32_t K = t->cfg.K;
-    clear_memory(t);
+    ff_clear_memory(t);
     for (uint32_t x = 1u * m; x < (K + 1u) * m; ++x) {
-        t->uf_prev[x] = get_real(&buf[off]);
+        t->uf_prev[x] = ff_get_real(&buf[off]);
         off += sizeof(navctl_real_t);
     }
     for (uint32_t x = 2u * m; x < (K + 2u) * m; ++x) {
-        t->e_prev[x] = get_real(&buf[off]);
+        t->e_prev[x] = ff_get_real(&buf[off]);
         off += sizeof(navctl_real_t);
     }
     t->n = (uint32_t)done + 1u;
     t->resets_last = 0u;
-    start_iteration(t);
+    ff_start_iteration(t);
     return NAVCTL_OK;
 }
 

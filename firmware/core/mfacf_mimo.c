@@ -13,10 +13,12 @@ navctl_status_t mfacf_step_mimo(mfacf_t *t, const navctl_real_t *y, const navctl
     const uint32_t m = t->m;
     const uint32_t mm = t->np;
 
-    navctl_real_t du[MFACF_M_MAX] = { NV_R(0.0) };
+    navctl_real_t du[MFACF_M_MAX];
+    navctl_real_t P[MFACF_PHI_MAX_ENTRIES];
+    for (uint32_t j = 0u; j < MFACF_M_MAX; ++j) { du[j] = NV_R(0.0); }
+    for (uint32_t j = 0u; j < MFACF_PHI_MAX_ENTRIES; ++j) { P[j] = NV_R(0.0); }
     for (uint32_t j = 0u; j < m; ++j) { du[j] = t->ub1[j] - t->ub2[j]; }
 
-    navctl_real_t P[MFACF_PHI_MAX_ENTRIES];
     navctl_real_t e_k[MFACF_M_MAX];
     bool reset = false;
     if (k == 1u) {
@@ -31,7 +33,7 @@ navctl_status_t mfacf_step_mimo(mfacf_t *t, const navctl_real_t *y, const navctl
         navctl_real_t w[MFACF_M_MAX];
         for (uint32_t i = 0u; i < m; ++i) {
             const navctl_real_t dy = y[i] - t->y1[i];
-            r[i] = dy - mfacf_dot(&t->phi[i * m], du, m); /* every r_i before any update */
+            r[i] = dy - mfacf_dot(&t->phi[(size_t)i * m], du, m); /* every r_i before any update */
         }
         for (uint32_t j = 0u; j < m; ++j) { w[j] = (c->eta * du[j]) / De; }
         for (uint32_t i = 0u; i < m; ++i) {

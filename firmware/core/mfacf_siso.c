@@ -17,11 +17,17 @@ navctl_status_t mfacf_step_siso(mfacf_t *t, navctl_real_t y, navctl_real_t yd_ne
 
     /* increments: D[j] = du(k-1-j) for j < Lu, dyk = dy(k) */
     navctl_real_t D[MFACF_N_MAX];
+    navctl_real_t phi[MFACF_N_MAX];
+    navctl_real_t dH[MFACF_N_MAX];
+    for (uint32_t j = 0u; j < MFACF_N_MAX; ++j) { /* defined values for the analysers */
+        D[j] = NV_R(0.0);
+        phi[j] = NV_R(0.0);
+        dH[j] = NV_R(0.0);
+    }
     D[0] = t->ub1[0] - t->ub2[0];
     for (uint32_t j = 1u; j < lu; ++j) { D[j] = t->du_h[j - 1u]; }
     const navctl_real_t dyk = y - t->y1[0];
 
-    navctl_real_t phi[MFACF_N_MAX];
     navctl_real_t e_k = NV_R(0.0);
     bool reset = false;
     if (k == 1u) {
@@ -29,7 +35,6 @@ navctl_status_t mfacf_step_siso(mfacf_t *t, navctl_real_t y, navctl_real_t yd_ne
     } else {
         e_k = t->yd1[0] - y;
         /* dH = (dy(k-1), .., dy(k-Ly), du(k-1), .., du(k-Lu)) */
-        navctl_real_t dH[MFACF_N_MAX];
         for (uint32_t i = 0u; i < ly; ++i) { dH[i] = t->dy_h[i]; }
         for (uint32_t j = 0u; j < lu; ++j) { dH[ly + j] = D[j]; }
         const navctl_real_t r = dyk - mfacf_dot(t->phi, dH, np); /* uses only phi[k-1] */

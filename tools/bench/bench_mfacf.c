@@ -70,7 +70,7 @@ int main(int argc, char **argv)
     navctl_real_t u[MFACF_M_MAX] = { 0 };
     unsigned k = 1;
     for (long st = 0; st < steps; ++st) {
-        double yd[MFACF_M_MAX];
+        double yd[MFACF_M_MAX] = { 0.0 };
         if (ch == 1u) yd[0] = tracking_plant_yd_next(k);
         else if (ch == 2u) mimo2_plant_yd_next(k, yd);
         else for (uint32_t i = 0; i < ch; ++i) yd[i] = 0.4 * sin(0.05 * (double)(k * (i + 1u)));

@@ -245,11 +245,11 @@ static int run_family(const mfacf_config_t *cfg, plant_choice_t pc, tracking_pla
     double mse = NAN;
     for (n = 1; n <= o->iterations && !diverged; ++n) {
         double y[MFACF_M_MAX] = { 0.0 }; /* y[1] = 0 every iteration */
-        double yd_prev[MFACF_M_MAX]; /* yd[k] for the trace (yd[1] = the reference of step 0) */
+        double yd_prev[MFACF_M_MAX] = { 0.0 }; /* yd[k] for the trace (yd[1]: the reference of step 0) */
         plant_yd(pc, 0u, yd_prev);
         mimo2_plant_reset(&mp);
         for (unsigned k = 1; k <= cfg->K; ++k) {
-            double yd[MFACF_M_MAX];
+            double yd[MFACF_M_MAX] = { 0.0 };
             navctl_real_t yr[MFACF_M_MAX], ydr[MFACF_M_MAX], u[MFACF_M_MAX];
             plant_yd(pc, k, yd);
             for (uint32_t i = 0; i < m; ++i) {
