@@ -100,8 +100,8 @@ X_LOOP_SRC := $(wildcard firmware/loop/*.c)
 # the CAN frames of msgs/navctl.dbc: the OS-free frame layer of the Linux port and the codec
 # cantools generates (mk/can.mk), shared with the SocketCAN port
 X_PORT_SRC := $(wildcard $(XPORT)/*.c) $(CAN_SRC_DIR)/can_frames.c $(CAN_GEN_C)
-X_PLANT_SRC := sil/plants/tracking_plant.c
-X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c
+X_PLANT_SRC := sil/plants/tracking_plant.c sil/plants/mimo2_plant.c
+X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c $(XTEST)/family.c
 X_BENCH_SRC := $(XTEST)/bench.c $(XTEST)/stack.c
 X_SIZE_SRC := $(XTEST)/sizes.c
 X_SCEN_C := $(foreach s,$(X_SCEN),$(XB)/gen/scen_$(subst -,_,$(s)).c)
@@ -114,7 +114,7 @@ cross-tools:
 
 # ---------------------------------------------------------------- host references
 # $(XB)/host-<real>-<math>/bin/navctl-{track,plan}: the host build of the same precision/math.
-X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c sil/plants/mimo2_plant.c
+X_HOST_TRACK_SRC := firmware/ports/linux/track_main.c firmware/ports/linux/cli.c
 X_HOST_PLAN_SRC := firmware/ports/linux/plan_main.c firmware/ports/linux/cli.c \
                    firmware/ports/linux/json.c firmware/ports/linux/scenario.c
 

@@ -2,7 +2,8 @@
  * selftest.c - the qemu self-test image: runs, inside the target, the SPEC 2.3 tracker
  * experiment through the node loop (firmware/loop) over a CAN loopback bus with the plant twin
  * on the other side, and the concave and 3D-1 planner scenarios; compares every result with
- * the host build of the same real type and math option (expected.h, generated at build time).
+ * the host build of the same real type and math option (expected.h, generated at build time);
+ * then the MFAC family's reductions and golden values (family.c).
  * Exit status (semihosting): 0 = all equal within the rule of check.h, 1 = a mismatch,
  * 99 = a fault.
  *
@@ -18,6 +19,7 @@
 #include "can_loopback.h"
 #include "check.h"
 #include "expected.h"
+#include "family.h"
 #include "node.h"
 #include "pathmetrics.h"
 #include "plant_peer.h"
@@ -281,6 +283,7 @@ int main(void)
     int fails = 0;
     for (size_t i = 0u; i < tt_n_expect_track; ++i) fails += run_track(&tt_expect_track[i]);
     for (size_t i = 0u; i < tt_n_expect_plan; ++i) fails += run_plan(&tt_expect_plan[i]);
+    fails += tt_family_selftest();
     bm_puts(fails == 0 ? "PASS " : "FAIL ");
     bm_puts(TT_TARGET);
     bm_puts("\n");
