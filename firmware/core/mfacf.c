@@ -5,6 +5,8 @@
  */
 #include "mfacf_impl.h"
 
+static void ff_limit(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u);
+
 static bool ff_finite(navctl_real_t x) { return NV_ISFINITE(x) != 0; }
 static bool ff_nonneg(navctl_real_t x) { return ff_finite(x) && x >= NV_R(0.0); }
 
@@ -24,6 +26,7 @@ void mfacf_config_default(mfacf_config_t *cfg, mfacf_form_t form)
     cfg->phi1 = s1.phi1;
     cfg->eps = s1.eps;
     cfg->K = s1.K;
+    cfg->u_lim = s1.u_lim;
     cfg->L = 1u;
     cfg->Ly = 0u;
     cfg->Lu = 1u;
@@ -45,6 +48,7 @@ void mfacf_config_default(mfacf_config_t *cfg, mfacf_form_t form)
 static navctl_status_t validate_common(const mfacf_config_t *cfg)
 {
     mfac_config_t s1;
+    mfac_config_default(&s1);
     s1.law = cfg->law;
     s1.eta = cfg->eta;
     s1.rho = cfg->rho;
@@ -54,6 +58,7 @@ static navctl_status_t validate_common(const mfacf_config_t *cfg)
     s1.beta = cfg->beta;
     s1.phi1 = cfg->phi1;
     s1.eps = cfg->eps;
+    s1.u_lim = cfg->u_lim;
     s1.K = 2u; /* K against the family's own capacity */
     navctl_status_t s = mfac_validate(&s1);
     if (s == NAVCTL_OK && (cfg->K < 2u || cfg->K > MFACF_K_CAPACITY)) { s = NAVCTL_E_P_K; }
@@ -172,6 +177,7 @@ static void copy_config(mfacf_config_t *d, const mfacf_config_t *s)
     d->phi1 = s->phi1;
     d->eps = s->eps;
     d->K = s->K;
+    d->u_lim = s->u_lim;
     d->L = s->L;
     d->Ly = s->Ly;
     d->Lu = s->Lu;
@@ -255,8 +261,14 @@ navctl_status_t mfacf_step(mfacf_t *t, const navctl_real_t *y, const navctl_real
     navctl_real_t acc = NV_R(0.0);
     for (uint32_t i = 0u; i < m; ++i) { acc = mfacf_fin(mfacf_fin(acc, y[i]), yd_next[i]); }
     if (acc != NV_R(0.0)) { return NAVCTL_E_NONFINITE; }
-    if (t->cfg.form == MFACF_FORM_MIMO) { return mfacf_step_mimo(t, y, yd_next, u); }
-    return mfacf_step_siso(t, y[0], yd_next[0], u);
+    navctl_status_t s;
+    if (t->cfg.form == MFACF_FORM_MIMO) {
+        s = mfacf_step_mimo(t, y, yd_next, u);
+    } else {
+        s = mfacf_step_siso(t, y[0], yd_next[0], u);
+    }
+    if (s == NAVCTL_OK && t->cfg.u_lim > NV_R(0.0)) { ff_limit(t, t->cfg.u_lim, u); }
+    return s;
 }
 
 /* The stored feedforward of channel i at step k (1..K) through the Q-filter (SPEC 6.6). */
@@ -355,11 +367,11 @@ uint32_t mfacf_iterations_done(const mfacf_t *t)
 
 /* ------------------------------------------------------------------ actuator limit */
 
-navctl_status_t mfacf_saturate(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u)
+/* The actuator limit on the step just taken (k - 1 >= 1, u_lim finite and > 0), per channel:
+ * clamps u_i[k] = uf_i[k] + ub_i[k], the stored uf_i[k] and back-calculates ub_i[k]; writes the
+ * applied u. Shared by mfacf_step (cfg.u_lim) and mfacf_saturate. */
+static void ff_limit(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u)
 {
-    if (t == NULL || u == NULL) { return NAVCTL_E_NULL; }
-    if (!t->configured || t->k < 2u) { return NAVCTL_E_STATE; }
-    if (!ff_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
     const uint32_t kk = t->k - 1u; /* the step just taken */
     for (uint32_t i = 0u; i < t->m; ++i) {
         const navctl_real_t uk = t->uf[kk * t->m + i] + t->ub1[i];
@@ -376,6 +388,14 @@ navctl_status_t mfacf_saturate(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u
             u[i] = uk;
         }
     }
+}
+
+navctl_status_t mfacf_saturate(mfacf_t *t, navctl_real_t u_lim, navctl_real_t *u)
+{
+    if (t == NULL || u == NULL) { return NAVCTL_E_NULL; }
+    if (!t->configured || t->k < 2u) { return NAVCTL_E_STATE; }
+    if (!ff_finite(u_lim) || !(u_lim > NV_R(0.0))) { return NAVCTL_E_RANGE; }
+    ff_limit(t, u_lim, u);
     return NAVCTL_OK;
 }
 

@@ -58,6 +58,8 @@ typedef struct {
     navctl_real_t phi1;   /* control entry of the default phi_init / diagonal of the default Phi1, != 0 */
     navctl_real_t eps;    /* reset threshold, >= 0 */
     uint32_t K;           /* steps per iteration, 2 <= K <= MFACF_K_CAPACITY */
+    navctl_real_t u_lim;  /* actuator limit |u_i[k]| <= u_lim on every channel, applied inside
+                           * mfacf_step without windup (as mfacf_saturate); 0 = none (default) */
     uint32_t L;           /* pfdl: 1..8 */
     uint32_t Ly;          /* ffdl: 0..4 */
     uint32_t Lu;          /* ffdl: 1..4 */
@@ -108,7 +110,7 @@ void mfacf_config_default(mfacf_config_t *cfg, mfacf_form_t form);
 
 /* Checks cfg against SPEC 6.7; NAVCTL_OK or the NAVCTL_E_P_* code of the first invalid
  * parameter (order: form, law, eta, rho, lambda, mu, alpha, beta, phi1, eps, K, L, Ly, Lu, m,
- * rho_vec, phi_init, Phi1, phi_max, q). */
+ * rho_vec, phi_init, Phi1, phi_max, q; u_lim with section 1's, after eps). */
 navctl_status_t mfacf_validate(const mfacf_config_t *cfg);
 
 /* Validates cfg and, if valid, (re)initialises t for iteration 1 with empty memory.
@@ -121,7 +123,8 @@ navctl_status_t mfacf_reset(mfacf_t *t);
 /* Channels of t's configuration: m for mimo, 1 otherwise (0 if not configured). */
 uint32_t mfacf_channels(const mfacf_t *t);
 
-/* One control step: y[k] and yd[k+1] (m values each) in, u[k] (m values) out; k = 1..K.
+/* One control step: y[k] and yd[k+1] (m values each) in, u[k] (m values) out; k = 1..K; limited
+ * to cfg.u_lim when it is set, exactly as mfacf_saturate right after the step would.
  * Errors: NAVCTL_E_NULL, NAVCTL_E_STATE (not configured or k > K), NAVCTL_E_NONFINITE (an y or
  * yd), NAVCTL_E_NUMERIC (u, phi or e would be non-finite); then u = last finite u, state
  * unchanged. */
@@ -151,8 +154,8 @@ uint32_t mfacf_phi(const mfacf_t *t, navctl_real_t *out, uint32_t cap);
 /* Iterations completed so far (0 before the first mfacf_end_iteration). */
 uint32_t mfacf_iterations_done(const mfacf_t *t);
 
-/* Actuator limit without windup, called right after mfacf_step (per channel, as
- * mfac_saturate): a u_i outside [-u_lim, u_lim] is clamped, the stored feedforward uf_i[k] is
+/* Actuator limit without windup, called right after mfacf_step (per channel, as mfac_saturate;
+ * the compatibility form of cfg.u_lim): a u_i outside [-u_lim, u_lim] is clamped, the stored feedforward uf_i[k] is
  * clamped to the limits and ub_i[k] = u_clamped - uf_i[k]; u receives the applied values.
  * u_lim > 0 and finite (NAVCTL_E_RANGE); NAVCTL_E_STATE when no step was taken in this
  * iteration; t unchanged on error. */

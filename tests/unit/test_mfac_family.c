@@ -154,7 +154,7 @@ static size_t s1_cases(s1_case_t *out)
     size_t n = 0;
     for (int law = 0; law < 2; ++law) {
         const s1_case_t base = { { (mfac_law_t)law, R(1.0), R(0.2), R(1.0), R(2.0), R(1.0), R(0.4), R(0.4),
-                                   R(0.01), 500u }, PAPER, 12 };
+                                   R(0.01), 500u, R(0.0) }, PAPER, 12 };
         s1_case_t x = base;
         out[n++] = x;
         x = base; x.c.alpha = R(0.3); out[n++] = x;
@@ -167,7 +167,7 @@ static size_t s1_cases(s1_case_t *out)
         x = base; x.c.K = 300u; x.c.rho = R(0.3); x.c.beta = R(0.3); out[n++] = x;
     }
     s1_case_t h = { { MFAC_LAW_CONVENTIONAL, R(1.0), R(0.2), R(1.0), R(2.0), R(1.0), R(0.4), R(0.4),
-                      R(0.01), 500u }, { PLANT_AK_HOU, 0.0, PLANT_MODEL_PAPER }, 10 };
+                      R(0.01), 500u, R(0.0) }, { PLANT_AK_HOU, 0.0, PLANT_MODEL_PAPER }, 10 };
     out[n++] = h;
     return n;
 }
@@ -186,6 +186,7 @@ static mfacf_config_t from_s1(const mfac_config_t *s, mfacf_form_t form)
     c.phi1 = s->phi1;
     c.eps = s->eps;
     c.K = s->K;
+    c.u_lim = s->u_lim;
     return c;
 }
 
@@ -286,6 +287,13 @@ static void test_reduction_with_actuator_limit(void **st)
         assert_int_equal(compare_with_s1(sc, &p, R(0.45)), 0);
         mfacf_config_t x = from_s1(&sc->c, MFACF_FORM_MIMO);
         assert_int_equal(compare_with_s1(sc, &x, R(0.45)), 0);
+        /* the limit as a configuration field (u_lim, applied inside the step) on both sides */
+        s1_case_t lim = *sc;
+        lim.c.u_lim = R(0.45);
+        mfacf_config_t p2 = from_s1(&lim.c, MFACF_FORM_PFDL);
+        assert_int_equal(compare_with_s1(&lim, &p2, R(0.0)), 0);
+        mfacf_config_t x2 = from_s1(&lim.c, MFACF_FORM_MIMO);
+        assert_int_equal(compare_with_s1(&lim, &x2, R(0.0)), 0);
     }
 }
 
@@ -579,6 +587,8 @@ SETTER(s_beta_nan, c->beta = NAN)
 SETTER(s_phi1_0, c->phi1 = R(0.0))
 SETTER(s_eps_neg, c->eps = R(-1e-30))
 SETTER(s_law, c->law = (mfac_law_t)2)
+SETTER(s_ulim_neg, c->u_lim = R(-1.0))
+SETTER(s_ulim_nan, c->u_lim = NAN)
 SETTER(s_K1, c->K = 1u)
 SETTER(s_Kcap, c->K = MFACF_K_CAPACITY + 1u)
 SETTER(s_L0, c->L = 0u)
@@ -627,6 +637,7 @@ static void test_rejections(void **st)
         { "mu", s_mu_inf, P, NAVCTL_E_P_MU }, { "alpha", s_alpha_neg, FF, NAVCTL_E_P_ALPHA },
         { "beta", s_beta_nan, M, NAVCTL_E_P_BETA }, { "phi1", s_phi1_0, P, NAVCTL_E_P_PHI1 },
         { "eps", s_eps_neg, M, NAVCTL_E_P_EPS }, { "law", s_law, FF, NAVCTL_E_P_LAW },
+        { "u_lim < 0", s_ulim_neg, P, NAVCTL_E_P_U_LIM }, { "u_lim NaN", s_ulim_nan, M, NAVCTL_E_P_U_LIM },
         { "K 1", s_K1, P, NAVCTL_E_P_K }, { "K cap", s_Kcap, M, NAVCTL_E_P_K },
         { "L 0", s_L0, P, NAVCTL_E_P_L }, { "L 9", s_L9, P, NAVCTL_E_P_L },
         { "L with ffdl", s_L2, FF, NAVCTL_E_P_L }, { "L with mimo", s_L2, M, NAVCTL_E_P_L },
