@@ -22,7 +22,7 @@ import tempfile
 import time
 from typing import Optional
 
-from sil import runner
+from sil import runner, safeio
 from sil import scenario as scenario_mod
 from sil.logs.pathmetrics import path_metrics
 from sil.logs.readers import read_plan_log
@@ -267,6 +267,7 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
                         plant_rc, error, wall, "python", log_name="node.candump")
     m["transport"] = "can"
     m["can"] = runner.can_line(run_dir)
+    runner.note_capture(run_dir, m)
     if result:
         m["plant_counts"] = result.get("plant_counts")
     runner.write_metrics(run_dir, m)
@@ -355,7 +356,14 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil plan: navctl-node or the generated LCM types not built in {bin_dir} "
                          "(run make)\n")
         return 2
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-"))
+    try:  # every output path, before the run (exit 2)
+        if args.json is not None:
+            safeio.check_output(args.json, "--json")
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-plan-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil plan: {exc}\n")
+        return 2
     if args.transport == "can":
         if args.sense_radius is not None:
             sys.stderr.write("sil plan: --sense-radius is not available with --transport can\n")
@@ -369,6 +377,7 @@ def main(argv: list) -> int:
         return _report(args, scn, m)
     if runner.enter_namespace("sil plan") is not None:
         return 5
+    runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
                      args.resend_ms, args.timeout_ms, args.sense_radius)
     return _report(args, scn, m)
@@ -385,7 +394,11 @@ def _report(args, scn, m: dict) -> int:
         if args.json == "-":
             sys.stdout.write(text)
         else:
-            pathlib.Path(args.json).write_text(text)
+            try:
+                pathlib.Path(args.json).write_text(text)
+            except OSError as exc:  # (checked before the run; a full disk, ...): exit 2
+                sys.stderr.write(f"sil plan: --json {args.json}: cannot write: {exc.strerror or exc}\n")
+                return 2
     if not args.quiet and args.json != "-":
         print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over {args.transport.upper()})")
         print(f"  length {m['length']}  min_dist {m['min_dist']}  turns(>{m['turn_deg']:g} deg) "

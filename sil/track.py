@@ -20,7 +20,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from sil import runner
+from sil import runner, safeio
 from sil.logs import candump
 from sil.logs.metrics import recompute_iterations
 from sil.plants.tracking import parse_ak
@@ -81,11 +81,16 @@ def _check_value(key: str, value):
 
 def load_experiment(path) -> dict:
     """The experiment file's settings (validated keys and types; ranges are the node's job)."""
-    try:
-        with open(path) as f:
-            data = json.load(f)
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ExperimentError(f"cannot read experiment {path}: {exc}") from None
+    try:  # capped, regular files only, strict JSON (sil/safeio.py)
+        data = safeio.load_json(path)
+    except safeio.InputError as exc:
+        raise ExperimentError(f"experiment {exc}") from None
+    return check_experiment(data, path)
+
+
+def check_experiment(data, path="experiment") -> dict:
+    """The settings of a loaded experiment document (validated keys and types); ExperimentError
+    naming path otherwise."""
     if not isinstance(data, dict):
         raise ExperimentError(f"{path}: an experiment is a JSON object")
     out = {}
@@ -381,6 +386,7 @@ def finish_track(exp: dict, run_dir, bin_dir, result: Optional[dict], error: Opt
     if result:
         m["plant_counts"] = result.get("plant_counts")
     m["can"] = runner.can_line(run_dir)
+    runner.note_capture(run_dir, m)
     runner.write_metrics(run_dir, m)
     return m
 
@@ -453,7 +459,16 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {', '.join(missing) or 'generated LCM types'} not built in "
                          f"{bin_dir} (run make)\n")
         return 2
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-"))
+    try:  # every output path, before the run (exit 2)
+        if args.csv is not None:
+            safeio.check_output(args.csv, "--csv")
+        if exp["save_state"] or args.save_state is not None:
+            safeio.check_output(exp["save_state"], "--save-state")
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil track: {exc}\n")
+        return 2
     if args.transport == "can":
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
@@ -467,6 +482,7 @@ def main(argv: list) -> int:
     else:
         if runner.enter_namespace("sil track") is not None:
             return 5
+        runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
         m = run_experiment(exp, run_dir, bin_dir)
     if m.get("error"):
         sys.stderr.write(f"sil track: {m['error']}\n")
@@ -479,10 +495,15 @@ def main(argv: list) -> int:
         for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
             print(f"{n:9d}  {a!r:24s}  {b!r:24s}")
     if args.csv:
-        with open(args.csv, "w") as f:
-            f.write("iteration,mse,max_abs_e\n")
-            for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
-                f.write(f"{n},{a:.17g},{b:.17g}\n")
+        try:
+            with open(args.csv, "w") as f:
+                f.write("iteration,mse,max_abs_e\n")
+                for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
+                    f.write(f"{n},{a:.17g},{b:.17g}\n")
+        except OSError as exc:  # (checked before the run; a full disk, ...): exit 2
+            sys.stderr.write(f"sil track: --csv {args.csv}: cannot write: {exc.strerror or exc}\n")
+            print(m["summary"])
+            return 2
     if m["node_mse_agrees"] is False:
         sys.stderr.write("sil track: warning: the MSE recomputed from the log differs from the node's\n")
     print(m["summary"])

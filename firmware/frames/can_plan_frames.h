@@ -1,5 +1,5 @@
 /*
- * can_plan_frames.h - the planner mode's messages (firmware/loop/node_plan.h) as CAN FD frames
+ * can_plan_frames.h - the planner mode's messages (firmware/loop/transport.h) as CAN FD frames
  * of msgs/navctl.dbc, through the cantools-generated codecs (navctl_can.[ch]); the same 64-byte
  * payload rules as can_frames.h (seq in bytes 0-3, CRC-16/CCITT-FALSE in bytes 62-63).
  * A message that does not fit one frame spans several, each numbered:

@@ -1,10 +1,12 @@
 /*
  * track_main.c - navctl-track: the SPEC 2.3 tracking experiment in one process, with section 1's
- * compact form (--form cfdl, firmware/core/mfac) or a form of the MFAC family of SPEC 6
- * (--form pfdl|ffdl|mimo, firmware/core/mfacf) on the tracker plant or the 2 x 2 mimo2 plant.
- * The controller and the plant twin (sil/plants) meet only through y, yd and u, as they do
- * over a bus. Exit: 0 done, 2 bad option or configuration, 3 diverged.
+ * compact form (--form cfdl, firmware/core/mfac, through sil/plants/tracking_experiment.c) or a
+ * form of the MFAC family of SPEC 6 (--form pfdl|ffdl|mimo, firmware/core/mfacf) on the tracker
+ * plant or the 2 x 2 mimo2 plant. The controller and the plant twin (sil/plants) meet only
+ * through y, yd and u, as they do over a bus.
+ * Exit: 0 done, 2 bad option or configuration, 3 diverged.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +16,7 @@
 #include "mfac.h"
 #include "mfacf.h"
 #include "mimo2_plant.h"
+#include "tracking_experiment.h"
 #include "tracking_plant.h"
 
 static mfac_t g_tracker;  /* ~33 kB: static storage, set up once (the port owns it) */
@@ -63,6 +66,29 @@ static int bad(const char *msg, const char *arg)
     return 2;
 }
 
+/* Output of the experiment (tracking_experiment_run's callbacks). */
+typedef struct {
+    FILE *csv;
+    FILE *trace;
+    int quiet;
+    double mse; /* of the last completed iteration */
+} track_out_t;
+
+static void on_step(void *ctx, long n, unsigned k, double y, double yd, double u)
+{
+    track_out_t *o = ctx;
+    if (isnan(u)) fprintf(o->trace, "%ld,%u,%.17g,%.17g,nan\n", n, k, y, yd);
+    else fprintf(o->trace, "%ld,%u,%.17g,%.17g,%.17g\n", n, k, y, yd, u);
+}
+
+static void on_iteration(void *ctx, long n, double mse, double mx)
+{
+    track_out_t *o = ctx;
+    o->mse = mse;
+    if (!o->quiet) printf("%9ld  %-24.17g  %-24.17g\n", n, mse, mx);
+    if (o->csv) fprintf(o->csv, "%ld,%.17g,%.17g\n", n, mse, mx);
+}
+
 /* The experiment's options besides the controller's parameters. */
 typedef struct {
     long iterations;
@@ -107,86 +133,6 @@ static bool parse_list(const char *s, navctl_real_t *v, uint32_t cap, uint32_t *
     return true;
 }
 
-/* Section 1's experiment with the compact form (firmware/core/mfac), as before the family. */
-static int run_cfdl(const mfac_config_t *pcfg, tracking_plant_t plant, const run_opts_t *o)
-{
-    const mfac_config_t cfg = *pcfg;
-    const long iterations = o->iterations;
-    const double diverge_limit = o->diverge_limit;
-    const char *csv_path = o->csv_path;
-    const char *trace_path = o->trace_path;
-    const int quiet = o->quiet;
-    navctl_status_t s = mfac_configure(&g_tracker, &cfg);
-    if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-track: %s\n", navctl_status_str(s));
-        return 2;
-    }
-    FILE *csv = NULL;
-    if (csv_path != NULL) {
-        csv = fopen(csv_path, "w");
-        if (csv == NULL) { perror(csv_path); return 2; }
-        fprintf(csv, "iteration,mse,max_abs_e\n");
-    }
-    FILE *trace = NULL;
-    if (trace_path != NULL) {
-        trace = fopen(trace_path, "w");
-        if (trace == NULL) { perror(trace_path); if (csv) fclose(csv); return 2; }
-        fprintf(trace, "iteration,k,y,yd,u\n");
-    }
-
-    const char *law = cfg.law == MFAC_LAW_CONVENTIONAL ? "conventional" : "exponential";
-    if (!quiet) printf("# law %s alpha %.17g K %u\n%9s  %-24s  %-24s\n", law, (double)cfg.alpha,
-                       cfg.K, "iteration", "mse", "max_abs_e");
-    int diverged = 0;
-    long n;
-    double mse = NAN, mx = NAN;
-    for (n = 1; n <= iterations && !diverged; ++n) {
-        double y = 0.0; /* y[1] = 0 every iteration */
-        for (unsigned k = 1; k <= cfg.K; ++k) {
-            navctl_real_t u;
-            s = mfac_step(&g_tracker, (navctl_real_t)y, (navctl_real_t)tracking_plant_yd_next(k), &u);
-            if (s != NAVCTL_OK) {
-                fprintf(stderr, "navctl-track: iteration %ld step %u: tracker error: %s\n", n, k,
-                        navctl_status_str(s));
-                diverged = 1;
-                break;
-            }
-            if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,%.17g\n", n, k, y, tracking_plant_yd_next(k - 1u), (double)u);
-            y = tracking_plant_step(&plant, k, y, (double)u);
-            if (!isfinite(y) || fabs(y) > diverge_limit) {
-                fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
-                        "the limit %g; safe command u = 0 applied\n", n, k + 1, fabs(y), diverge_limit);
-                diverged = 1;
-                break;
-            }
-        }
-        if (diverged) break;
-        if (trace) fprintf(trace, "%ld,%u,%.17g,%.17g,nan\n", n, cfg.K + 1u, y, tracking_plant_yd_next(cfg.K));
-        s = mfac_end_iteration(&g_tracker, (navctl_real_t)y);
-        navctl_real_t m, a;
-        if (s == NAVCTL_OK) s = mfac_last_metrics(&g_tracker, &m, &a);
-        if (s != NAVCTL_OK) {
-            fprintf(stderr, "navctl-track: iteration %ld: %s\n", n, navctl_status_str(s));
-            diverged = 1;
-            break;
-        }
-        mse = (double)m;
-        mx = (double)a;
-        if (!quiet) printf("%9ld  %-24.17g  %-24.17g\n", n, mse, mx);
-        if (csv) fprintf(csv, "%ld,%.17g,%.17g\n", n, mse, mx);
-    }
-    if (csv && fclose(csv) != 0) { perror(csv_path); return 2; }
-    if (trace && fclose(trace) != 0) { perror(trace_path); return 2; }
-    if (diverged) {
-        printf("status diverged law %s alpha %.17g iterations_done %u\n", law, (double)cfg.alpha,
-               mfac_iterations_done(&g_tracker));
-        return 3;
-    }
-    printf("status done law %s alpha %.17g iterations %ld final_mse %.17g\n", law,
-           (double)cfg.alpha, iterations, mse);
-    return 0;
-}
-
 /* The reference and one plant step of the chosen plant, m = 1 or 2 channels. */
 static void plant_yd(plant_choice_t pc, unsigned k, double *yd)
 {
@@ -207,7 +153,7 @@ static int run_family(const mfacf_config_t *cfg, plant_choice_t pc, tracking_pla
     FILE *csv = NULL;
     if (o->csv_path != NULL) {
         csv = fopen(o->csv_path, "w");
-        if (csv == NULL) { perror(o->csv_path); return 2; }
+        if (csv == NULL) { fprintf(stderr, "navctl-track: --csv %s: %s\n", o->csv_path, strerror(errno)); return 2; }
         fprintf(csv, "iteration,mse,max_abs_e");
         if (m >= 2u) { for (uint32_t i = 1; i <= m; ++i) fprintf(csv, ",mse_%u", i); }
         fprintf(csv, "\n");
@@ -215,7 +161,11 @@ static int run_family(const mfacf_config_t *cfg, plant_choice_t pc, tracking_pla
     FILE *trace = NULL;
     if (o->trace_path != NULL) {
         trace = fopen(o->trace_path, "w");
-        if (trace == NULL) { perror(o->trace_path); if (csv) fclose(csv); return 2; }
+        if (trace == NULL) {
+            fprintf(stderr, "navctl-track: --trace %s: %s\n", o->trace_path, strerror(errno));
+            if (csv) fclose(csv);
+            return 2;
+        }
         if (m == 1u) {
             fprintf(trace, "iteration,k,y,yd,u\n");
         } else {
@@ -320,8 +270,8 @@ static int run_family(const mfacf_config_t *cfg, plant_choice_t pc, tracking_pla
             fprintf(csv, "\n");
         }
     }
-    if (csv && fclose(csv) != 0) { perror(o->csv_path); return 2; }
-    if (trace && fclose(trace) != 0) { perror(o->trace_path); return 2; }
+    if (csv && fclose(csv) != 0) { fprintf(stderr, "navctl-track: --csv %s: write error\n", o->csv_path); return 2; }
+    if (trace && fclose(trace) != 0) { fprintf(stderr, "navctl-track: --trace %s: write error\n", o->trace_path); return 2; }
     if (diverged) {
         if (diverged == 1) {
             printf("status diverged form %s law %s alpha %.17g iterations_done %u\n", form_name((int)cfg->form),
@@ -348,7 +298,11 @@ int main(int argc, char **argv)
     mfac_config_t cfg;
     mfac_config_default(&cfg);
     tracking_plant_t plant = { PLANT_AK_PAPER, 0.0, PLANT_MODEL_PAPER };
-    run_opts_t o = { 100, 1e6, NULL, NULL, 0 };
+    long iterations = 100;
+    double diverge_limit = 1e6;
+    const char *csv_path = NULL;
+    const char *trace_path = NULL;
+    int quiet = 0;
     int form = FORM_CFDL;
     plant_choice_t pc = PLANT_DEFAULT;
     const char *plant_arg = NULL;
@@ -360,12 +314,6 @@ int main(int argc, char **argv)
     uint32_t rho_vec_n = 0, phi_init_n = 0, Phi1_n = 0;
     double phi_max = 0.0, q = 0.0;
     bool phi_max_g = false, q_g = false;
-
-    struct { const char *name; navctl_real_t *dst; } reals[] = {
-        { "--alpha", &cfg.alpha }, { "--eta", &cfg.eta }, { "--rho", &cfg.rho },
-        { "--lambda", &cfg.lambda }, { "--mu", &cfg.mu }, { "--beta", &cfg.beta },
-        { "--phi1", &cfg.phi1 }, { "--eps", &cfg.eps },
-    };
     struct { const char *name; long *dst; bool *given; } ints[] = {
         { "--L", &L, &L_g }, { "--Ly", &Ly, &Ly_g }, { "--Lu", &Lu, &Lu_g }, { "--m", &m, &m_g },
     };
@@ -373,19 +321,29 @@ int main(int argc, char **argv)
         { "--rho-vec", "rho_vec", rho_vec, &rho_vec_n }, { "--phi-init", "phi_init", phi_init, &phi_init_n },
         { "--Phi1", "Phi1", Phi1, &Phi1_n },
     };
+
+    struct { const char *name; navctl_real_t *dst; } reals[] = {
+        { "--alpha", &cfg.alpha }, { "--eta", &cfg.eta }, { "--rho", &cfg.rho },
+        { "--lambda", &cfg.lambda }, { "--mu", &cfg.mu }, { "--beta", &cfg.beta },
+        { "--phi1", &cfg.phi1 }, { "--eps", &cfg.eps },
+    };
     for (int i = 1; i < argc; ++i) {
         const char *v = NULL;
         int r;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) { usage(stdout); return 0; }
         if (strcmp(argv[i], "--version") == 0) { cli_print_version("navctl-track"); return 0; }
-        if (strcmp(argv[i], "--quiet") == 0) { o.quiet = 1; continue; }
+        if (strcmp(argv[i], "--quiet") == 0) { quiet = 1; continue; }
         int matched = 0;
         for (size_t j = 0; j < sizeof reals / sizeof reals[0]; ++j) {
             r = cli_opt(argc, argv, &i, reals[j].name, &v);
             if (r < 0) return bad("missing value for", reals[j].name);
             if (r > 0) {
                 double d;
-                if (!cli_parse_double(v, &d)) return bad("not a finite number", argv[i]);
+                if (!cli_parse_double(v, &d)) {
+                    char what[64];
+                    snprintf(what, sizeof what, "invalid %s (not a finite number)", reals[j].name);
+                    return bad(what, v);
+                }
                 *reals[j].dst = (navctl_real_t)d;
                 matched = 1;
                 break;
@@ -446,7 +404,7 @@ int main(int argc, char **argv)
             cfg.K = (uint32_t)K;
         } else if ((r = cli_opt(argc, argv, &i, "--iterations", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--iterations");
-            if (!cli_parse_long(v, 1, 1000000L, &o.iterations)) return bad("invalid --iterations (1..1000000)", v);
+            if (!cli_parse_long(v, 1, 1000000L, &iterations)) return bad("invalid --iterations (1..1000000)", v);
         } else if ((r = cli_opt(argc, argv, &i, "--a-k", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--a-k");
             if (!tracking_plant_parse_ak(&plant, v)) return bad("invalid --a-k (paper|hou|zero|const:V)", v);
@@ -460,14 +418,14 @@ int main(int argc, char **argv)
             plant_arg = v;
         } else if ((r = cli_opt(argc, argv, &i, "--diverge-limit", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--diverge-limit");
-            if (!cli_parse_double(v, &o.diverge_limit) || !(o.diverge_limit > 0.0))
+            if (!cli_parse_double(v, &diverge_limit) || !(diverge_limit > 0.0))
                 return bad("invalid --diverge-limit (finite, > 0)", v);
         } else if ((r = cli_opt(argc, argv, &i, "--csv", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--csv");
-            o.csv_path = v;
+            csv_path = v;
         } else if ((r = cli_opt(argc, argv, &i, "--trace", &v)) != 0) {
             if (r < 0) return bad("missing value for", "--trace");
-            o.trace_path = v;
+            trace_path = v;
         } else {
             return bad("unknown option", argv[i]);
         }
@@ -483,64 +441,146 @@ int main(int argc, char **argv)
     if (Phi1_n && form != MFACF_FORM_MIMO) return not_used("Phi1", form);
     if (phi_max_g && form != MFACF_FORM_MIMO) return not_used("phi_max", form);
 
-    if (form == FORM_CFDL && !q_g) {
-        if (pc == PLANT_MIMO2 || pc == PLANT_MIMO2_BOOK)
-            return bad("invalid --plant: mimo2 is a 2 x 2 plant (--form mimo --m 2)", plant_arg);
-        return run_cfdl(&cfg, plant, &o);
+    const bool family = (form != FORM_CFDL || q_g);
+    if (!family && (pc == PLANT_MIMO2 || pc == PLANT_MIMO2_BOOK))
+        return bad("invalid --plant: mimo2 is a 2 x 2 plant (--form mimo --m 2)", plant_arg);
+    if (family) {
+        /* the family: cfdl with --q runs pfdl L = 1 (section 1 bit for bit, SPEC 6.8) */
+        mfacf_config_t fc;
+        mfacf_config_default(&fc, form == FORM_CFDL ? MFACF_FORM_PFDL : (mfacf_form_t)form);
+        fc.law = cfg.law;
+        fc.eta = cfg.eta;
+        fc.rho = cfg.rho;
+        fc.lambda = cfg.lambda;
+        fc.mu = cfg.mu;
+        fc.alpha = cfg.alpha;
+        fc.beta = cfg.beta;
+        fc.phi1 = cfg.phi1;
+        fc.eps = cfg.eps;
+        fc.K = cfg.K;
+        fc.L = (uint32_t)L;
+        fc.Ly = (uint32_t)Ly;
+        fc.Lu = (uint32_t)Lu;
+        fc.m = (uint32_t)m;
+        fc.rho_vec_n = rho_vec_n;
+        fc.phi_init_n = phi_init_n;
+        fc.Phi1_n = Phi1_n;
+        for (uint32_t i = 0; i < MFACF_PHI_MAX_ENTRIES; ++i) {
+            if (i < MFACF_N_MAX) {
+                fc.rho_vec[i] = rho_vec[i < rho_vec_n ? i : 0];
+                fc.phi_init[i] = phi_init[i < phi_init_n ? i : 0];
+            }
+            fc.Phi1[i] = Phi1[i < Phi1_n ? i : 0];
+        }
+        /* more values than the form's vector holds: the count check of mfacf_validate names it */
+        if (rho_vec_n > MFACF_N_MAX) fc.rho_vec_n = MFACF_N_MAX + 1u;
+        if (phi_init_n > MFACF_N_MAX) fc.phi_init_n = MFACF_N_MAX + 1u;
+        fc.phi_max_set = phi_max_g;
+        fc.phi_max = (navctl_real_t)phi_max;
+        fc.q = (navctl_real_t)q;
+        navctl_status_t s = mfacf_validate(&fc);
+        if (s != NAVCTL_OK) {
+            fprintf(stderr, "navctl-track: %s\n", mfacf_status_str(s));
+            return 2;
+        }
+        /* the plant: the tracker for SISO and m = 1, mimo2 for m = 2 (SPEC 6.7) */
+        const uint32_t ch = (fc.form == MFACF_FORM_MIMO) ? fc.m : 1u;
+        if (pc == PLANT_DEFAULT) {
+            if (ch == 1u) pc = PLANT_TRACKER;
+            else if (ch == 2u) pc = PLANT_MIMO2;
+            else {
+                fprintf(stderr, "navctl-track: invalid parameter plant: no benchmark plant for m = %u "
+                        "(tracker: m = 1, mimo2: m = 2; SPEC 6.7)\n", ch);
+                return 2;
+            }
+        }
+        if (pc == PLANT_TRACKER && ch != 1u) return bad("invalid parameter plant: the tracker plant is SISO (m = 1)", plant_arg);
+        if ((pc == PLANT_MIMO2 || pc == PLANT_MIMO2_BOOK) && ch != 2u)
+            return bad("invalid parameter plant: mimo2 needs --form mimo --m 2", plant_arg);
+        if (ak_given && pc != PLANT_TRACKER) return bad("--a-k applies to the tracker plant only", NULL);
+        /* every output path is checked before the run (exit 2 naming the option) */
+        const char *fouts[2][2] = { { "--csv", csv_path }, { "--trace", trace_path } };
+        for (int j = 0; j < 2; ++j) {
+            char why[160];
+            if (fouts[j][1] != NULL && !cli_output_ok(fouts[j][1], why, sizeof why)) {
+                fprintf(stderr, "navctl-track: %s %s: %s\n", fouts[j][0], fouts[j][1], why);
+                return 2;
+            }
+        }
+        if (csv_path != NULL && trace_path != NULL && cli_same_file(csv_path, trace_path)) {
+            fprintf(stderr, "navctl-track: --csv %s and --trace %s name the same file\n", csv_path,
+                    trace_path);
+            return 2;
+        }
+        const run_opts_t o = { iterations, diverge_limit, csv_path, trace_path, quiet };
+        return run_family(&fc, pc, plant, &o);
     }
 
-    /* the family: cfdl with --q runs pfdl L = 1 (section 1 bit for bit, SPEC 6.8) */
-    mfacf_config_t fc;
-    mfacf_config_default(&fc, form == FORM_CFDL ? MFACF_FORM_PFDL : (mfacf_form_t)form);
-    fc.law = cfg.law;
-    fc.eta = cfg.eta;
-    fc.rho = cfg.rho;
-    fc.lambda = cfg.lambda;
-    fc.mu = cfg.mu;
-    fc.alpha = cfg.alpha;
-    fc.beta = cfg.beta;
-    fc.phi1 = cfg.phi1;
-    fc.eps = cfg.eps;
-    fc.K = cfg.K;
-    fc.L = (uint32_t)L;
-    fc.Ly = (uint32_t)Ly;
-    fc.Lu = (uint32_t)Lu;
-    fc.m = (uint32_t)m;
-    fc.rho_vec_n = rho_vec_n;
-    fc.phi_init_n = phi_init_n;
-    fc.Phi1_n = Phi1_n;
-    for (uint32_t i = 0; i < MFACF_PHI_MAX_ENTRIES; ++i) {
-        if (i < MFACF_N_MAX) {
-            fc.rho_vec[i] = rho_vec[i < rho_vec_n ? i : 0];
-            fc.phi_init[i] = phi_init[i < phi_init_n ? i : 0];
-        }
-        fc.Phi1[i] = Phi1[i < Phi1_n ? i : 0];
-    }
-    /* more values than the form's vector holds: the count check of mfacf_validate names it */
-    if (rho_vec_n > MFACF_N_MAX) fc.rho_vec_n = MFACF_N_MAX + 1u;
-    if (phi_init_n > MFACF_N_MAX) fc.phi_init_n = MFACF_N_MAX + 1u;
-    fc.phi_max_set = phi_max_g;
-    fc.phi_max = (navctl_real_t)phi_max;
-    fc.q = (navctl_real_t)q;
-    navctl_status_t s = mfacf_validate(&fc);
+    navctl_status_t s = mfac_configure(&g_tracker, &cfg);
     if (s != NAVCTL_OK) {
-        fprintf(stderr, "navctl-track: %s\n", mfacf_status_str(s));
+        fprintf(stderr, "navctl-track: %s\n", navctl_status_str(s));
         return 2;
     }
-    /* the plant: the tracker for SISO and m = 1, mimo2 for m = 2 (SPEC 6.7) */
-    const uint32_t ch = (fc.form == MFACF_FORM_MIMO) ? fc.m : 1u;
-    if (pc == PLANT_DEFAULT) {
-        if (ch == 1u) pc = PLANT_TRACKER;
-        else if (ch == 2u) pc = PLANT_MIMO2;
-        else {
-            fprintf(stderr, "navctl-track: invalid parameter plant: no benchmark plant for m = %u "
-                    "(tracker: m = 1, mimo2: m = 2; SPEC 6.7)\n", ch);
+    /* every output path is checked before the run (exit 2 naming the option) */
+    const char *outs[2][2] = { { "--csv", csv_path }, { "--trace", trace_path } };
+    for (int j = 0; j < 2; ++j) {
+        char why[160];
+        if (outs[j][1] != NULL && !cli_output_ok(outs[j][1], why, sizeof why)) {
+            fprintf(stderr, "navctl-track: %s %s: %s\n", outs[j][0], outs[j][1], why);
             return 2;
         }
     }
-    if (pc == PLANT_TRACKER && ch != 1u) return bad("invalid parameter plant: the tracker plant is SISO (m = 1)", plant_arg);
-    if ((pc == PLANT_MIMO2 || pc == PLANT_MIMO2_BOOK) && ch != 2u)
-        return bad("invalid parameter plant: mimo2 needs --form mimo --m 2", plant_arg);
-    if (ak_given && pc != PLANT_TRACKER) return bad("--a-k applies to the tracker plant only", NULL);
-    return run_family(&fc, pc, plant, &o);
+    if (csv_path != NULL && trace_path != NULL && cli_same_file(csv_path, trace_path)) {
+        fprintf(stderr, "navctl-track: --csv %s and --trace %s name the same file\n", csv_path,
+                trace_path);
+        return 2;
+    }
+    FILE *csv = NULL;
+    if (csv_path != NULL) {
+        csv = fopen(csv_path, "w");
+        if (csv == NULL) { fprintf(stderr, "navctl-track: --csv %s: %s\n", csv_path, strerror(errno)); return 2; }
+        fprintf(csv, "iteration,mse,max_abs_e\n");
+    }
+    FILE *trace = NULL;
+    if (trace_path != NULL) {
+        trace = fopen(trace_path, "w");
+        if (trace == NULL) {
+            fprintf(stderr, "navctl-track: --trace %s: %s\n", trace_path, strerror(errno));
+            if (csv) fclose(csv);
+            return 2;
+        }
+        fprintf(trace, "iteration,k,y,yd,u\n");
+    }
+
+    const char *law = cfg.law == MFAC_LAW_CONVENTIONAL ? "conventional" : "exponential";
+    if (!quiet) printf("# law %s alpha %.17g K %u\n%9s  %-24s  %-24s\n", law, (double)cfg.alpha,
+                       cfg.K, "iteration", "mse", "max_abs_e");
+    /* the experiment loop is sil/plants/tracking_experiment.c (shared with navctl.track) */
+    track_out_t o = { csv, trace, quiet, NAN };
+    const tracking_experiment_t x = { iterations, diverge_limit, plant };
+    const tracking_sink_t sink = { trace ? on_step : NULL, on_iteration, &o };
+    const tracking_controller_t ctl = tracking_controller_mfac(&g_tracker);
+    tracking_outcome_t r;
+    tracking_experiment_run(&ctl, &x, &sink, &r);
+    const int diverged = r.diverged;
+    const double mse = o.mse;
+    if (r.tracker_error && r.fail_k <= cfg.K) {
+        fprintf(stderr, "navctl-track: iteration %ld step %u: tracker error: %s\n", r.fail_n, r.fail_k,
+                navctl_status_str(r.err));
+    } else if (r.tracker_error) {
+        fprintf(stderr, "navctl-track: iteration %ld: %s\n", r.fail_n, navctl_status_str(r.err));
+    } else if (diverged) {
+        fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
+                "the limit %g; safe command u = 0 applied\n", r.fail_n, r.fail_k, r.fail_y, diverge_limit);
+    }
+    if (csv && fclose(csv) != 0) { fprintf(stderr, "navctl-track: --csv %s: write error\n", csv_path); return 2; }
+    if (trace && fclose(trace) != 0) { fprintf(stderr, "navctl-track: --trace %s: write error\n", trace_path); return 2; }
+    if (diverged) {
+        printf("status diverged law %s alpha %.17g iterations_done %u\n", law, (double)cfg.alpha,
+               mfac_iterations_done(&g_tracker));
+        return 3;
+    }
+    printf("status done law %s alpha %.17g iterations %ld final_mse %.17g\n", law,
+           (double)cfg.alpha, iterations, mse);
+    return 0;
 }
