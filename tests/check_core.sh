@@ -61,7 +61,7 @@ while IFS= read -r f; do
         fi
         case "$h" in
             navctl_can.h) if [ "$L" -lt 2 ]; then echo "check_core: $f (${names[$L]}) includes the CAN codec $h"; fail=1; fi;;
-            channels.h|lcm_url.h|navctl_*_t.h|lcm/*) case "$f" in "$root"/ports/linux/node/*) ;; *)
+            channels.h|navctl_*_t.h|lcm/*) case "$f" in "$root"/ports/linux/node/*) ;; *)
                 echo "check_core: $f includes the LCM header $h outside the node port"; fail=1;; esac;;
             *) echo "check_core: $f includes $h, found nowhere"; fail=1;;
         esac
