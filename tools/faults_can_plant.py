@@ -13,14 +13,12 @@ to sil.plants.tracking_can, whose CanPlant is replaced by a subclass that routes
 through the faults and, after STOP, keeps answering re-sent requests for 1 s of quiet.
 """
 import argparse
-import math
-import pathlib
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 from sil.plants import tracking_can
+from sil.plants.server import Server
 from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
 
@@ -37,12 +35,13 @@ def _parser():
     return ap
 
 
-def make_plant_class(faults: AnswerFaults, nan_at):
-    """tracking_can.CanPlant with its answers through faults (the Lockstep hook), the NaN state
-    at nan_at and, after STOP, re-sent requests answered for faults.linger_s of quiet."""
+def make_plant_class(faults: AnswerFaults):
+    """tracking_can.CanPlant with its answers through faults (the server's hook; NaN states
+    from faults.nan_at) and, after STOP, re-sent requests answered for faults.linger_s of
+    quiet."""
     base = tracking_can.CanPlant
 
-    class FaultyCanPlant(base):
+    class LingeringServer(Server):
         def __init__(self, *a, **kw):
             self._stopped_at = None
             self._last_frame = time.monotonic()
@@ -64,28 +63,22 @@ def make_plant_class(faults: AnswerFaults, nan_at):
             self._last_frame = time.monotonic()
             super().on_frame(frame_id, data)
 
-        def _state(self, seq):
-            s = super()._state(seq)
-            if nan_at is not None and (self.n, self.k) == nan_at:
-                s["y"] = math.nan
-                faults.note("nan", seq)
-            return s
-
-    return FaultyCanPlant
+    def plant(*a, **kw):
+        return base(*a, server=LingeringServer, **kw)
+    return plant
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ours, rest = _parser().parse_known_args(argv)
     try:
-        nan_at = parse_nan_at(ours.nan_at)
         faults = AnswerFaults(ours.drop_prob, ours.drop_seed, ours.corrupt_every,
                               parse_corrupt_bytes(ours.corrupt_bytes), ours.reorder_every,
-                              ours.fault_log, ours.duplicate_every)
+                              ours.fault_log, ours.duplicate_every, parse_nan_at(ours.nan_at))
     except ValueError as exc:
         sys.stderr.write(f"faults_can_plant: {exc}\n")
         return 2
-    tracking_can.CanPlant = make_plant_class(faults, nan_at)
+    tracking_can.CanPlant = make_plant_class(faults)
     try:
         code = tracking_can.main(rest)
     finally:

@@ -43,13 +43,16 @@ import sys
 
 from sil import scenario as scenario_mod
 from sil.plants import robot as robot_mod
-from sil.plants._process import LcmLockstep, lcm_open, serve_lcm, write_exit
+from sil.plants._process import lcm_open, serve_lcm, write_exit
+from sil.plants.server import LcmCodec, Server, finite
 from sil.transport import lcm_bus as lb
 
 CH_NAV_CMD = "NAVCTL_NAV_CMD"        # nav_command_t, node -> plant
 CH_NAV_STATE = "NAVCTL_NAV_STATE"    # nav_state_t, plant -> node
 CH_NAV_LAP = "NAVCTL_NAV_LAP"        # nav_lap_t, node -> anyone
 NAV_CONFIG_TAG = "navctl.nav/1"
+STATUS_REACHED = 1                   # planner_command_t.STATUS_REACHED
+STATUS_OK = 0                        # nav_command_t.STATUS_OK
 
 DEFAULTS = {"T": 0.2, "n_sub": 20, "m0": 20.0, "dm": 10.0, "payload_lap": 11, "kp": 4.0,
             "kd": 3.0, "d0": 0.05, "a_max": 1.5, "G": 40.0, "c_xy": 0.08, "c_yx": -0.05,
@@ -153,108 +156,87 @@ class Mecanum:
         self.v = [0.0, 0.0]
 
 
-# ------------------------------------------------------------------ the plant process
-class NavPlantProcess(LcmLockstep):
-    """The protocol side of the mecanum plant (transport: sil.transport.lcm_bus.Bus)."""
+# ------------------------------------------------------------------ the physics served
+class MecanumPhysics:
+    """The mecanum plant as the lockstep server's physics (sil/plants/server.py): phase 1
+    answers sensing queries (PlanCmd), phase 2 the laps (NavCmd); the clock advances by T on
+    every phase-2 state, never in phase 1."""
 
     who = "mecanum plant"
+    profile = "mecanum"
+    requests = ("PlanCmd", "NavCmd")
+    advice = ""
     end_needs_start = False
 
-    def __init__(self, bus, msgs, scn, params: dict, radius: float, K: int, laps: int,
-                 experiment_id: str):
-        self.lb, self.bus, self.m, self.scn = lb, bus, msgs, scn
+    def __init__(self, scn, params: dict, radius: float, K: int, laps: int, experiment_id: str):
+        self.scn = scn
         self.probe = robot_mod.Robot(scn, radius)      # phase 1: the sensing query position
         self.robot = Mecanum(params, scn.start)        # phase 2: the base
         self.step_us = int(round(params["T"] * 1e6))
         self.text = nav_config_text(scn.start, scn.goal, K, laps, experiment_id)
         self.hash = lb.fnv1a64(self.text)
         self.phase = "plan"
-        self._init_lockstep()  # reply: (channel, bytes); the clock advances on every state
         self.j = 0
-        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
-                           queries=0, steps=0, laps=0, collisions=0, safe_commands=0)
-        self._run_size = len(msgs.run_control_t().encode())
-        self._pcmd_size = len(msgs.planner_command_t().encode())
-        self._ncmd_size = len(msgs.nav_command_t().encode())
-        bus.subscribe(lb.CH_RUN_NODE, self.on_run)
-        bus.subscribe(robot_mod.CH_PLAN_CMD, self.on_plan_cmd)
-        bus.subscribe(CH_NAV_CMD, self.on_nav_cmd)
+        self.counts = dict(queries=0, steps=0, laps=0, collisions=0, safe_commands=0)
 
-    def _plan_state(self, seq: int):
-        return robot_mod.planner_state(self.m, seq, self.t_us, self.j, self.probe)
+    def ack_info(self):
+        return 0, 0
 
-    def _nav_state(self, seq: int, lap: int, k: int):
-        s = self.m.nav_state_t()
-        s.seq = self.lb.to_i32(seq)
-        s.t_us = self.t_us
-        s.lap = lap
-        s.k = k
-        s.position = list(self.robot.x)
+    def _nav_state(self, seq: int, t_us: int, lap: int, k: int):
         c = scenario_mod.world_clearance(self.scn, [self.robot.x[0], self.robot.x[1], 0.0])
-        s.clearance = c
-        s.collision = 1 if c < 0 else 0
-        if s.collision:
+        if c < 0:
             self.counts["collisions"] += 1
-        return s
+        return "NavState", dict(seq=seq, t_us=t_us, lap=lap, k=k, position=list(self.robot.x),
+                                clearance=c)
 
-    def _begin(self, iteration: int):
+    def reset(self, seq: int, iteration: int, clock):
         if self.phase == "plan":
             self.probe.reset()
             self.j = 0
-        else:
-            self.robot.reset(iteration)
-            self.counts["laps"] += 1
-            self.t_us += self.step_us
-            self._lap = iteration
+            return robot_mod.planner_state(seq, clock.t_us, self.j, self.probe)
+        self.robot.reset(iteration)
+        self.counts["laps"] += 1
+        clock.tick()
+        return self._nav_state(seq, clock.t_us, iteration, 1)
 
-    def _commit_state(self, seq: int):
-        if self.phase == "plan":
-            self._commit(seq, robot_mod.CH_PLAN_STATE, self._plan_state(seq))
-        else:
-            self._commit(seq, CH_NAV_STATE, self._nav_state(seq, self._lap, 1))
+    def answer(self, name: str, f: dict, clock):
+        return (self._plan if name == "PlanCmd" else self._nav)(f, clock)
 
-    def on_plan_cmd(self, channel, data):
-        C = self.m.planner_command_t
-        c = self._request(data, C, self._pcmd_size)
-        if c is None:
-            return
-        seq = c.seq & 0xFFFFFFFF
-        if not self.started or self.phase != "plan" or c.dim != 2 or c.j < 0:
-            self.counts["unexpected"] += 1
-            return
-        if c.status == C.STATUS_MOVING:
-            if not all(math.isfinite(v) for v in c.next[:2]):
-                self.counts["unexpected"] += 1
-                return
-            self.probe.move_to(c.next)   # a sensing query: the robot itself does not move
+    def _plan(self, f: dict, clock):
+        if self.phase != "plan" or f["dim"] != 2 or f["j"] < 0:
+            return None
+        if f["status"] == robot_mod.STATUS_MOVING:
+            if not finite(f["next"][:2]):
+                return None
+            self.probe.move_to(f["next"])   # a sensing query: the robot itself does not move
             self.counts["queries"] += 1
-        self.j = c.j
-        self._commit(seq, robot_mod.CH_PLAN_STATE, self._plan_state(seq))
-        if c.status == C.STATUS_REACHED:
+        self.j = f["j"]
+        if f["status"] == STATUS_REACHED:
             self.phase = "track"
+        return robot_mod.planner_state(f["seq"], clock.t_us, self.j, self.probe)
 
-    def on_nav_cmd(self, channel, data):
-        C = self.m.nav_command_t
-        c = self._request(data, C, self._ncmd_size)
-        if c is None:
-            return
-        seq = c.seq & 0xFFFFFFFF
-        if not self.started or self.phase != "track" or c.k < 1:
-            self.counts["unexpected"] += 1
-            return
-        if c.status == C.STATUS_OK:
-            if not all(math.isfinite(v) for v in c.setpoint):
-                self.counts["unexpected"] += 1
-                return
-            self.robot.step(c.setpoint)
+    def _nav(self, f: dict, clock):
+        if self.phase != "track" or f["k"] < 1:
+            return None
+        if f["status"] == STATUS_OK:
+            if not finite(f["setpoint"]):
+                return None
+            self.robot.step(f["setpoint"])
             self.counts["steps"] += 1
-            k = c.k + 1
+            k = f["k"] + 1
         else:
             self.robot.brake()
             self.counts["safe_commands"] += 1
-            k = c.k
-        self.t_us += self.step_us
-        self._commit(seq, CH_NAV_STATE, self._nav_state(seq, c.lap, k))
+            k = f["k"]
+        clock.tick()
+        return self._nav_state(f["seq"], clock.t_us, f["lap"], k)
+
+
+def NavPlantProcess(bus, msgs, scn, params: dict, radius: float, K: int, laps: int,
+                    experiment_id: str) -> Server:
+    """The mecanum plant served over LCM (the clock advances on every phase-2 state)."""
+    return Server(MecanumPhysics(scn, params, radius, K, laps, experiment_id),
+                  LcmCodec(bus, msgs), bus, first_sample=False)
 
 
 def _set_pair(text: str):

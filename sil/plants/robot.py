@@ -22,7 +22,8 @@ import struct
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import LcmLockstep, lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants._process import lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants.server import SOURCE_CAPACITY, LcmCodec, Server, finite
 from sil.transport import lcm_bus as lb
 
 # Channel names: the same as msgs/navctl/channels.h
@@ -30,7 +31,7 @@ CH_PLAN_CMD = "NAVCTL_PLAN_CMD"        # planner_command_t, node -> plant
 CH_PLAN_STATE = "NAVCTL_PLAN_STATE"    # planner_state_t, plant -> node
 CH_PLAN_RESULT = "NAVCTL_PLAN_RESULT"  # planner_result_t, node -> anyone
 PLAN_CONFIG_TAG = "navctl.plan/1"
-SOURCE_CAPACITY = 256                  # APF_SOURCE_CAPACITY
+STATUS_MOVING = 0                      # planner_command_t.STATUS_MOVING
 CYL_INSIDE_MIN = 1e-9                  # GEOM_CYL_INSIDE_MIN (sil/sim/geometry.h)
 
 
@@ -117,84 +118,65 @@ class Robot:
         return sense(self.scn, self.x, self.radius)
 
 
-def planner_state(msgs, seq: int, t_us: int, j: int, robot: Robot, counts=None):
-    """The planner_state_t of robot where it is (sensed sources beyond SOURCE_CAPACITY are
-    counted in n_sources but not carried); counts: over_capacity and collisions go there."""
-    s = msgs.planner_state_t()
-    s.seq = lb.to_i32(seq)
-    s.t_us = t_us
-    s.j = j
-    s.dim = robot.dim
-    s.position = list(robot.x)
-    s.clearance = robot.clearance()
-    s.goal_clearance = robot.goal_clearance
-    s.collision = 1 if s.clearance < 0 else 0
+def planner_state(seq: int, t_us: int, j: int, robot: Robot, counts=None):
+    """The PlanState of robot where it is (a server state: sil/plants/server.py; sensed
+    sources beyond SOURCE_CAPACITY are counted in n_sources but not carried); counts:
+    over_capacity and collisions go there."""
     src = robot.sources()
-    s.n_sources = len(src)
-    if len(src) > SOURCE_CAPACITY:
-        if counts is not None:
+    clearance = robot.clearance()
+    if counts is not None:
+        if len(src) > SOURCE_CAPACITY:
             counts["over_capacity"] += 1
-        src = src[:SOURCE_CAPACITY]
-    s.sources = src + [[0.0, 0.0, 0.0] for _ in range(SOURCE_CAPACITY - len(src))]
-    if s.collision and counts is not None:
-        counts["collisions"] += 1
-    return s
+        if clearance < 0:
+            counts["collisions"] += 1
+    return "PlanState", dict(seq=seq, t_us=t_us, j=j, dim=robot.dim, position=list(robot.x),
+                             clearance=clearance, goal_clearance=robot.goal_clearance,
+                             sources=src)
 
 
-# ------------------------------------------------------------------ the plant process
-class RobotProcess(LcmLockstep):
-    """The protocol side of the robot plant (transport: sil.transport.lcm_bus.Bus)."""
+# ------------------------------------------------------------------ the physics served
+class RobotPhysics:
+    """The robot plant as the lockstep server's physics (sil/plants/server.py), served over LCM
+    or CAN (sil.plants.robot_can)."""
 
     who = "robot plant"
+    profile = "robot"
+    requests = ("PlanCmd",)
     advice = (". Node and plant must be started with the same dim, start, goal and experiment "
               "id. Stopping.")
 
-    def __init__(self, bus, msgs, robot: Robot, experiment_id: str, step_us: int):
-        self.lb, self.bus, self.m, self.robot = lb, bus, msgs, robot
+    def __init__(self, robot: Robot, experiment_id: str = "", step_us: int = 1000):
+        self.robot, self.step_us = robot, step_us
         self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
         self.hash = lb.fnv1a64(self.text)
-        self.step_us = step_us
-        self._init_lockstep()  # reply: (channel, bytes)
         self.j = 0
-        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
-                           moves=0, collisions=0, over_capacity=0)
-        self._run_size = len(msgs.run_control_t().encode())
-        self._cmd_size = len(msgs.planner_command_t().encode())
-        bus.subscribe(lb.CH_RUN_NODE, self.on_run)
-        bus.subscribe(CH_PLAN_CMD, self.on_cmd)
+        self.counts = dict(moves=0, collisions=0, over_capacity=0)
 
-    def _ack(self, seq: int, code: int):
-        return super()._ack(seq, code, 1, self.robot.dim)
+    def ack_info(self):
+        return 1, self.robot.dim
 
-    def _state(self, seq: int):
-        return planner_state(self.m, seq, self.t_us, self.j, self.robot, self.counts)
-
-    def _begin(self, iteration: int):
+    def reset(self, seq: int, iteration: int, clock):
         self.robot.reset()
         self.j = 0
-        self._advance_clock()
+        clock.tick()
+        return planner_state(seq, clock.t_us, self.j, self.robot, self.counts)
 
-    def _commit_state(self, seq: int):
-        self._commit(seq, CH_PLAN_STATE, self._state(seq))
-
-    def on_cmd(self, channel, data):
-        C = self.m.planner_command_t
-        c = self._request(data, C, self._cmd_size)
-        if c is None:
-            return
-        seq = c.seq & 0xFFFFFFFF
-        if not self.started or c.dim != self.robot.dim or c.j < 0:
-            self.counts["unexpected"] += 1
-            return
-        if c.status == C.STATUS_MOVING:
-            if not all(math.isfinite(v) for v in c.next[:self.robot.dim]):
-                self.counts["unexpected"] += 1
-                return
-            self.robot.move_to(c.next)
+    def answer(self, name: str, f: dict, clock):
+        if f["dim"] != self.robot.dim or f["j"] < 0:
+            return None
+        if f["status"] == STATUS_MOVING:
+            if not finite(f["next"][:self.robot.dim]):
+                return None
+            self.robot.move_to(f["next"])
             self.counts["moves"] += 1
-        self.j = c.j  # any other status: hold the position
-        self._advance_clock()
-        self._commit_state(seq)
+        self.j = f["j"]  # any other status: hold the position
+        clock.tick()
+        return planner_state(f["seq"], clock.t_us, self.j, self.robot, self.counts)
+
+
+def RobotProcess(bus, msgs, robot: Robot, experiment_id: str, step_us: int) -> Server:
+    """The robot plant served over LCM."""
+    return Server(RobotPhysics(robot, experiment_id, step_us), LcmCodec(bus, msgs), bus)
 
 
 def _set_pair(text: str):

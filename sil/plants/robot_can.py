@@ -19,129 +19,16 @@ import math
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import Lockstep, serve_can, write_exit
-from sil.plants.robot import SOURCE_CAPACITY, Robot, plan_config_text
-from sil.plants.tracking_can import fnv1a64
+from sil.plants._process import serve_can, write_exit
+from sil.plants.robot import Robot, RobotPhysics
+from sil.plants.can_codec import CanCodec
+from sil.plants.server import Server
 from sil.transport import can_bus as cb
 
-ID_PLAN_CMD, ID_PLAN_STATE, ID_PLAN_SOURCES, ID_PLAN_VT = 0x102, 0x103, 0x104, 0x105
-ID_PLAN_RESULT, ID_PLAN_RESULT_COUNTS, ID_PLAN_VT_STEPS = 0x121, 0x122, 0x123
-STATUS_MOVING = 0
-NODE_IDS = (cb.ID_RUN_NODE, ID_PLAN_CMD, ID_PLAN_VT, cb.ID_NODE_STATUS, ID_PLAN_RESULT,
-            ID_PLAN_RESULT_COUNTS, ID_PLAN_VT_STEPS)
-
-
-def state_frames(codec: cb.Codec, seq: int, t_us: int, j: int, dim: int, position, clearance,
-                 goal_clearance, sources) -> list:
-    """[(id, payload), ...] of one state: PlanState, then the numbered PlanSources."""
-    n = len(sources)
-    out = [codec.encode("PlanState", dict(
-        seq=seq, j=j, t_us=t_us, x=position[0], y=position[1], z=position[2],
-        clearance=clearance, goal_clearance=goal_clearance, n_sources=n, dim=dim,
-        collision=1 if clearance < 0 else 0))]
-    carried = sources[:SOURCE_CAPACITY]
-    for k in range(0, len(carried), 2):
-        pair = carried[k:k + 2]
-        f = dict(seq=seq, index=k // 2, count=len(pair), s0_x=pair[0][0], s0_y=pair[0][1],
-                 s0_z=pair[0][2])
-        if len(pair) == 2:
-            f.update(s1_x=pair[1][0], s1_y=pair[1][1], s1_z=pair[1][2])
-        out.append(codec.encode("PlanSources", f))
-    return out
-
-
-class RobotCanPlant(Lockstep):
-    """The protocol side of the robot plant over a CanBus-like object (send(id, data))."""
-
-    who = "robot plant (CAN)"
-    advice = (". Node and plant must be started with the same dim, start, goal and experiment "
-              "id. Stopping.")
-
-    def __init__(self, bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
-                 step_us: int = 1000):
-        self.bus, self.codec, self.robot = bus, codec, robot
-        self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
-        self.hash = fnv1a64(self.text)
-        self.step_us = step_us
-        self._init_lockstep([])  # reply: [(id, payload), ...]
-        self.j = 0
-        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0,
-                           crc_errors=0, unknown_id=0, info=0, moves=0, collisions=0,
-                           over_capacity=0)
-
-    def _send_reply(self):
-        for fr in self.reply:
-            self.bus.send(*fr)
-            self.counts["tx"] += 1
-
-    def _commit(self, seq: int, frames: list):
-        self._store(seq, frames)
-
-    def _begin(self, iteration: int):
-        self.robot.reset()
-        self.j = 0
-        self._advance_clock()
-
-    def _commit_state(self, seq: int):
-        self._commit(seq, self._state(seq))
-
-    def _commit_ack(self, seq: int, code: int):
-        self._commit(seq, self._ack(seq, code))
-
-    def _ack(self, seq: int, code: int):
-        return [self.codec.encode("RunPlant", dict(
-            seq=seq, t_us=self.t_us, kind=cb.ACK, config_hash=self.hash, iteration=1,
-            K=self.robot.dim, code=code))]
-
-    def _state(self, seq: int):
-        r = self.robot
-        clear = r.clearance()
-        src = r.sources()
-        if len(src) > SOURCE_CAPACITY:
-            self.counts["over_capacity"] += 1
-        if clear < 0:
-            self.counts["collisions"] += 1
-        return state_frames(self.codec, seq, self.t_us, self.j, r.dim, r.x, clear,
-                            r.goal_clearance, src)
-
-    def on_frame(self, frame_id: int, data: bytes) -> None:
-        """Handles one received frame."""
-        if frame_id not in NODE_IDS:
-            self.counts["unknown_id"] += 1
-            return
-        self.counts["rx"] += 1
-        try:
-            name, s = self.codec.decode(frame_id, data)
-        except cb.FrameError as exc:
-            self.counts["crc_errors" if exc.reason == "crc" else "malformed"] += 1
-            return
-        if name not in ("RunNode", "PlanCmd"):
-            self.counts["info"] += 1  # PlanVt, status, result: nothing to answer
-            return
-        seq = s["seq"]
-        if name == "PlanCmd":
-            if s["status"] > 6:
-                self.counts["malformed"] += 1
-                return
-            if not self._new_request(seq):
-                return
-            if not self.started or s["dim"] != self.robot.dim:
-                self.counts["unexpected"] += 1
-                return
-            if s["status"] == STATUS_MOVING:
-                nxt = [s["next_x"], s["next_y"], s["next_z"]]
-                if not all(math.isfinite(v) for v in nxt[:self.robot.dim]):
-                    self.counts["unexpected"] += 1
-                    return
-                self.robot.move_to(nxt)
-                self.counts["moves"] += 1
-            self.j = s["j"]  # any other status: hold the position
-            self._advance_clock()
-            self._commit_state(seq)
-            return
-        if not self._new_request(seq):
-            return
-        self._run_control(s["kind"], seq, s["iteration"], s["config_hash"], cb)
+def RobotCanPlant(bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
+                  step_us: int = 1000) -> Server:
+    """The robot plant served over CAN FD (a CanBus-like bus: send(id, data))."""
+    return Server(RobotPhysics(robot, experiment_id, step_us), CanCodec(bus, codec), bus)
 
 
 def _set_pair(text: str):

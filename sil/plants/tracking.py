@@ -13,7 +13,8 @@ import math
 import re
 import sys
 
-from sil.plants._process import LcmLockstep, lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants._process import lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants.server import LcmCodec, Server
 from sil.transport import lcm_bus as lb
 from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
 
@@ -91,63 +92,54 @@ def parse_ak(s: str):
     raise ValueError(f"invalid a(k) {s!r} (paper|hou|zero|const:V)")
 
 
-# ------------------------------------------------------------------ the plant process
-class PlantProcess(LcmLockstep):
-    """The protocol side of the plant (transport: sil.transport.lcm_bus.Bus)."""
+# ------------------------------------------------------------------ the physics served
+class TrackingPhysics:
+    """The tracking plant as the lockstep server's physics (sil/plants/server.py): iteration n,
+    step k, output y; served over LCM or CAN (sil.plants.tracking_can)."""
 
     who = "tracking plant"
+    profile = "tracking"
+    requests = ("TrackCmd",)
     advice = (". Node and plant must be started with the same K, iterations and experiment id. "
               "Stopping.")
-    nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
 
-    def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
-                 experiment_id: str, step_us: int):
-        self.lb, self.bus, self.m, self.plant = lb, bus, msgs, plant
-        self.K = K
+    def __init__(self, plant: TrackingPlant, K: int, iterations: int, experiment_id: str = "",
+                 step_us: int = 1000):
+        self.plant, self.K, self.step_us = plant, K, step_us
         self.text = lb.track_config_text(K, iterations, experiment_id)
         self.hash = lb.fnv1a64(self.text)
-        self.step_us = step_us
         self.yd = [0.0] + [yd_next(k) for k in range(1, K + 3)]  # yd[k+1] for k = 1..K+2
-        self._init_lockstep()  # reply: (channel, bytes)
         self.n = self.k = 0
         self.y = 0.0
-        self.counts = dict(rx=0, tx=0, duplicates=0, stale=0, unexpected=0, malformed=0)
-        self._run_size = len(msgs.run_control_t().encode())
-        self._cmd_size = len(msgs.tracker_command_t().encode())
-        bus.subscribe(lb.CH_RUN_NODE, self.on_run)
-        bus.subscribe(lb.CH_TRACK_CMD, self.on_cmd)
+        self.counts = {}
 
-    def _ack(self, seq: int, code: int):
-        return super()._ack(seq, code, self.n, self.K)
+    def ack_info(self):
+        return self.n, self.K
 
-    def _begin(self, iteration: int):
+    def state(self, seq: int, clock):
+        yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
+        return "TrackState", dict(seq=seq, t_us=clock.t_us, iteration=self.n, k=self.k, y=self.y,
+                                  yd=yd)
+
+    def reset(self, seq: int, iteration: int, clock):
         self.n, self.k, self.y = iteration, 1, 0.0  # y[1] = 0 every iteration
-        self._advance_clock()
+        clock.tick()
+        return self.state(seq, clock)
 
-    def _commit_state(self, seq: int):
-        s = self.m.tracker_state_t()
-        s.seq = self.lb.to_i32(seq)
-        s.t_us = self.t_us
-        s.iteration = self.n
-        s.k = self.k
-        s.y = self.y
-        s.yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
-        self._commit(seq, lb.CH_TRACK_STATE, s)
-
-    def on_cmd(self, channel, data):
-        c = self._request(data, self.m.tracker_command_t, self._cmd_size)
-        if c is None:
-            return
-        seq = c.seq & 0xFFFFFFFF
-        if not self.started or c.iteration != self.n or c.k != self.k or c.k < 1:
-            self.counts["unexpected"] += 1
-            return
-        self.y = self.plant.step(self.k, self.y, c.u)
+    def answer(self, name: str, f: dict, clock):
+        if f["iteration"] != self.n or f["k"] != self.k or f["k"] < 1:
+            return None
+        self.y = self.plant.step(self.k, self.y, f["u"])
         self.k += 1
-        if self.nan_at == (self.n, self.k):
-            self.y = math.nan
-        self._advance_clock()
-        self._commit_state(seq)
+        clock.tick()
+        return self.state(f["seq"], clock)
+
+
+def PlantProcess(bus, msgs, plant: TrackingPlant, K: int, iterations: int, experiment_id: str,
+                 step_us: int) -> Server:
+    """The tracking plant served over LCM."""
+    return Server(TrackingPhysics(plant, K, iterations, experiment_id, step_us),
+                  LcmCodec(bus, msgs), bus)
 
 
 def main(argv=None) -> int:
@@ -178,13 +170,13 @@ def main(argv=None) -> int:
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
-        nan_at = parse_nan_at(args.nan_at)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
         faults = AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
                               parse_corrupt_bytes(args.corrupt_bytes), args.reorder_every,
-                              args.fault_log)
-        if not faults.active():
+                              args.fault_log, nan_at=parse_nan_at(args.nan_at), nan_mode="plant")
+        answers = faults.active()  # answer faults (with --nan-at alone: no linger, no counts)
+        if not answers and faults.nan_at is None:
             faults.close()
             faults = None
     except SystemExit as exc:
@@ -197,15 +189,14 @@ def main(argv=None) -> int:
         return opened
     msgs, bus = opened
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
-    proc.nan_at = nan_at
     proc.faults = faults
     try:
         code = serve_lcm("tracking plant", proc, bus, args,
-                         linger_s=faults.linger_s if faults is not None else None)
+                         linger_s=faults.linger_s if answers else None)
     finally:
         if faults is not None:
             faults.close()
-    write_exit("tracking plant", code, dict(proc.counts, **(faults.counts if faults is not None else {})))
+    write_exit("tracking plant", code, dict(proc.counts, **(faults.counts if answers else {})))
     return code
 
 

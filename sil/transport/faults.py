@@ -4,6 +4,7 @@ the plants' fault options (sil/plants/tracking.py --drop-prob ...), the fault ma
 (tools/faults.py, tools/faults_can_plant.py) and the tests share it. A plant holds only the
 hook (Lockstep.faults, None in production). NaN states and silence (SIGSTOP, a dead plant) are
 the fault matrix's (tools/fault_matrix/run.py)."""
+import math
 import random
 import time
 
@@ -30,7 +31,7 @@ class AnswerFaults:
 
     def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
                  corrupt_bytes=(), reorder_every: int = 0, fault_log=None,
-                 duplicate_every: int = 0):
+                 duplicate_every: int = 0, nan_at=None, nan_mode: str = "state"):
         if not 0.0 <= drop_prob <= 1.0:
             raise ValueError(f"invalid --drop-prob {drop_prob!r} (0..1)")
         if corrupt_every < 0 or reorder_every < 0:
@@ -38,6 +39,7 @@ class AnswerFaults:
         if duplicate_every < 0:
             raise ValueError("--duplicate-every is >= 0")
         self.duplicate_every = duplicate_every
+        self.nan_at, self.nan_mode = nan_at, nan_mode
         self.history = []  # earlier answers (first transmissions), for the stale copies
         self.drop_prob, self.drop_seed = drop_prob, drop_seed
         self.corrupt_every, self.corrupt_bytes = corrupt_every, list(corrupt_bytes)
@@ -52,6 +54,21 @@ class AnswerFaults:
     def active(self) -> bool:
         return (self.drop_prob > 0.0 or self.corrupt_every > 0 or self.reorder_every > 0
                 or self.duplicate_every > 0)
+
+    def state(self, physics, state, stepped: bool):
+        """The state a plant is about to send (name, fields), with y = NaN at nan_at = (n, k):
+        nan_mode "state" (any state of n, k; noted in the fault log) or "plant" (the physics'
+        output itself after the step to k, so the next steps start from NaN)."""
+        name, f = state
+        if self.nan_at is None or name != "TrackState" or (f["iteration"], f["k"]) != self.nan_at:
+            return state
+        if self.nan_mode == "plant":
+            if stepped:
+                physics.y = f["y"] = math.nan
+        else:
+            f["y"] = math.nan
+            self.note("nan", f["seq"])
+        return state
 
     def note(self, fault: str, seq: int, attempt: int = 0) -> None:
         """Writes one fault to the fault log."""
