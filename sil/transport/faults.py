@@ -2,8 +2,8 @@
 (drop, corrupt, reorder, duplicate + stale), transport-blind (an LCM publish or a CAN send);
 the plants' fault options (sil/plants/tracking.py --drop-prob ...), the fault matrix
 (tools/faults.py, tools/faults_can_plant.py) and the tests share it. A plant holds only the
-hook (Lockstep.faults, None in production). NaN states and silence (SIGSTOP, a dead plant) are
-the fault matrix's (tools/fault_matrix/run.py)."""
+hook (sil.plants.server.Server.faults, None in production). Silence and delay (SIGSTOP, a
+dead plant) are the fault matrix's (tools/fault_matrix/run.py)."""
 import math
 import random
 import time
@@ -21,13 +21,16 @@ class AnswerFaults:
       N-th answer goes out with those bytes flipped (its re-sent copy is intact).
     - reorder_every N: the first transmission of every N-th answer is held back and delivered
       right after the next answer (an answer arriving after a later one, a stale copy).
-    - duplicate_every N: every N-th answer goes out twice and then the answer three before it
-      (a duplicate and a stale sequence number).
+    - duplicate_every N: every N-th answer goes out twice and then the answer stale_back (3)
+      before it (a duplicate and a stale sequence number); `echo` does only this, for answers
+      another process sent.
+    - nan_at (N, K): the tracking state of iteration N, step K carries y = NaN (`state`).
     Each fault is written to fault_log (JSON lines: t_us wall clock, fault, seq, attempt).
     After STOP the plant keeps answering re-sent requests for linger_s of quiet (a dropped
     STOP acknowledgement would otherwise leave the node waiting)."""
 
     linger_s = 1.0
+    stale_back = 3  # the stale copy: the answer this many before
 
     def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
                  corrupt_bytes=(), reorder_every: int = 0, fault_log=None,
@@ -86,14 +89,27 @@ class AnswerFaults:
         first = seq != self.seq
         self._send(publish, reply, seq)
         if first and self.duplicate_every:
-            self.history.append(reply)
-            del self.history[:-8]
-            if self.answers % self.duplicate_every == 0:
-                publish(*reply)
-                self.note("duplicate", seq)
-                if len(self.history) > 3:
-                    publish(*self.history[-4])
-                    self.note("stale", seq)
+            self._duplicate(publish, reply, seq)
+
+    def echo(self, publish, reply, seq: int = 0):
+        """The duplicate and stale copies alone, for an answer another process sent (the
+        bus-side injector tests/sil/fault_inject.py): (duplicated, stale) sent."""
+        self.answers += 1
+        return self._duplicate(publish, reply, seq)
+
+    def _duplicate(self, publish, reply, seq: int):
+        """Every duplicate_every-th answer again, then the answer stale_back before it."""
+        self.history.append(reply)
+        del self.history[:-(self.stale_back + 5)]
+        if self.answers % self.duplicate_every != 0:
+            return False, False
+        publish(*reply)
+        self.note("duplicate", seq)
+        if len(self.history) <= self.stale_back:
+            return True, False
+        publish(*self.history[-1 - self.stale_back])
+        self.note("stale", seq)
+        return True, True
 
     def _send(self, publish, reply, seq: int) -> None:
         if seq != self.seq:

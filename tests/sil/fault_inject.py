@@ -12,9 +12,8 @@ import signal
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent.parent
-
 from sil.transport import lcm_bus, netns
+from sil.transport.faults import AnswerFaults
 
 
 def echo(ready: str, every: int, back: int) -> int:
@@ -22,7 +21,9 @@ def echo(ready: str, every: int, back: int) -> int:
         sys.stderr.write("fault_inject: refusing outside a private network namespace\n")
         return 5
     bus = lcm_bus.Bus(lcm_bus.DEFAULT_URL, None)
-    seen, history = set(), []
+    seen = set()
+    faults = AnswerFaults(duplicate_every=every)  # the shared fault wrapper, its copies only
+    faults.stale_back = back
     counts = {"answers": 0, "duplicates": 0, "stale": 0}
     last = [time.monotonic()]
 
@@ -31,15 +32,11 @@ def echo(ready: str, every: int, back: int) -> int:
         if key in seen:  # our own re-publication (or a plant re-send): leave it
             return
         seen.add(key)
-        history.append(key)
         last[0] = time.monotonic()
         counts["answers"] += 1
-        if counts["answers"] % every == 0:
-            bus.publish(ch, data)
-            counts["duplicates"] += 1
-            if len(history) > back:
-                bus.publish(*history[-1 - back])
-                counts["stale"] += 1
+        duplicated, stale = faults.echo(bus.publish, key)
+        counts["duplicates"] += duplicated
+        counts["stale"] += stale
 
     for ch in (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_RUN_PLANT):
         bus.subscribe(ch, on_answer)
