@@ -179,11 +179,21 @@ def RobotProcess(bus, msgs, robot: Robot, experiment_id: str, step_us: int) -> S
     return Server(RobotPhysics(robot, experiment_id, step_us), LcmCodec(bus, msgs), bus)
 
 
-def _set_pair(text: str):
+def set_pair(text: str):
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--set wants NAME=VALUE, not {text!r}")
     k, v = text.split("=", 1)
     return k, v
+
+
+def world(args):
+    """(scenario, sensing radius) of a robot plant's args (scenario, set, sense_radius,
+    step_us); ValueError or ScenarioError if invalid."""
+    scn = scenario_mod.load(args.scenario, None, dict(args.set))
+    radius = scn.planner["Po"] if args.sense_radius is None else args.sense_radius
+    if not (math.isfinite(radius) and radius > 0) or args.step_us < 1:
+        raise ValueError("--sense-radius must be > 0 and finite, --step-us >= 1")
+    return scn, radius
 
 
 def main(argv=None) -> int:
@@ -192,16 +202,13 @@ def main(argv=None) -> int:
                                  "as an LCM process answering navctl-node --mode plan (run it inside "
                                  "a private network namespace).")
     ap.add_argument("scenario", help="scenario JSON file (the world: start, goal, obstacles)")
-    ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE",
+    ap.add_argument("--set", action="append", default=[], type=set_pair, metavar="NAME=VALUE",
                     help="planner key override (as navctl-plan; Po is the default sensing radius)")
     ap.add_argument("--sense-radius", type=float, default=None, help="sensing radius (default Po)")
     lcm_plant_options(ap)
     try:
         args = ap.parse_args(argv)
-        scn = scenario_mod.load(args.scenario, None, dict(args.set))
-        radius = scn.planner["Po"] if args.sense_radius is None else args.sense_radius
-        if not (math.isfinite(radius) and radius > 0) or args.step_us < 1:
-            raise ValueError("--sense-radius must be > 0 and finite, --step-us >= 1")
+        scn, radius = world(args)
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except (ValueError, scenario_mod.ScenarioError) as exc:

@@ -15,12 +15,11 @@ configuration hash). Exit: 0 stopped by the node, 2 bad option or scenario, 4 no
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 from sil import scenario as scenario_mod
 from sil.plants._process import serve_can, write_exit
-from sil.plants.robot import Robot, RobotPhysics
+from sil.plants.robot import Robot, RobotPhysics, set_pair, world
 from sil.plants.can_codec import CanCodec
 from sil.plants.server import Server
 from sil.transport import can_bus as cb
@@ -31,19 +30,13 @@ def RobotCanPlant(bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
     return Server(RobotPhysics(robot, experiment_id, step_us), CanCodec(bus, codec), bus)
 
 
-def _set_pair(text: str):
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"--set wants NAME=VALUE, not {text!r}")
-    return tuple(text.split("=", 1))
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sil.plants.robot_can",
                                  description="The robot plant (SPEC 2 world) as a CAN FD process "
                                  "answering navctl-node --mode plan --transport can.")
     ap.add_argument("scenario", help="scenario JSON file (the world)")
     ap.add_argument("--ifname", default="vcan0")
-    ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE")
+    ap.add_argument("--set", action="append", default=[], type=set_pair, metavar="NAME=VALUE")
     ap.add_argument("--sense-radius", type=float, default=None)
     ap.add_argument("--experiment-id", default="")
     ap.add_argument("--step-us", type=int, default=1000)
@@ -53,10 +46,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ready-file", default=None)
     try:
         args = ap.parse_args(argv)
-        scn = scenario_mod.load(args.scenario, None, dict(args.set))
-        radius = scn.planner["Po"] if args.sense_radius is None else args.sense_radius
-        if not (math.isfinite(radius) and radius > 0) or args.step_us < 1:
-            raise ValueError("--sense-radius must be > 0 and finite, --step-us >= 1")
+        scn, radius = world(args)
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except (ValueError, scenario_mod.ScenarioError) as exc:
