@@ -1,4 +1,4 @@
-"""python -m sil COMMAND ... : the SIL runner. Commands: track, plan, reproduce."""
+"""python -m sil COMMAND ... : the SIL runner. Commands: track, plan, navigate, sweep, reproduce."""
 import importlib
 import sys
 
@@ -8,6 +8,7 @@ COMMANDS = {
     "track": ("sil.track", "run the tracking experiment through the SIL (node + plant processes)"),
     "plan": ("sil.plan", "run a planner scenario through the SIL"),
     "navigate": ("sil.navigate", "plan on the map, then drive the plan with ILC-MFAC over laps"),
+    "sweep": ("sil.sweep.cli", "a campaign: a parameter grid / random draw x seeds (SWEEP.json)"),
     "reproduce": ("sil.reproduce", "the whole reproduction of the paper (make sil)"),
 }
 
