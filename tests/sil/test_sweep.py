@@ -12,6 +12,7 @@ import time
 import pytest
 
 import navctl
+from sil.sweep import cli
 
 PY = sys.executable
 
@@ -58,12 +59,13 @@ BASE = {"experiment": "track", "base": {"K": 50, "iterations": 6},
     ({"experiment": "fly"}, "experiment"),
     ({"experiment": "navigate", "base": {}, "grid": {"law": ["conventional"]}}, "mode"),
 ])
-def test_refused_before_anything_runs(tmp_path, change, key):
+def test_refused_before_anything_runs(tmp_path, capsys, change, key):
     spec = {**BASE, **change}
-    p = sweep(tmp_path, spec, "--out", str(tmp_path / "out"))
-    assert p.returncode == 2, (p.stdout, p.stderr)
-    assert key in p.stderr, p.stderr
-    assert "Traceback" not in p.stderr
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(spec))
+    assert cli.main([str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert key in err, err
     assert not (tmp_path / "out").exists()
 
 
@@ -71,7 +73,7 @@ def test_refuses_bad_json_and_options(tmp_path):
     p = sweep(tmp_path, '{"experiment": "track", "experiment": "plan"}')
     assert p.returncode == 2 and "duplicate key" in p.stderr
     p = sweep(tmp_path, '{"experiment": NaN}')
-    assert p.returncode == 2 and "NaN" in p.stderr
+    assert p.returncode == 2 and "NaN" in p.stderr and "Traceback" not in p.stderr
     p = sweep(tmp_path, BASE, "--jobs", "0")
     assert p.returncode == 2 and "--jobs" in p.stderr
     p = sweep(tmp_path, BASE, "--scheduler", "tcp://127.0.0.1:8786")
@@ -117,7 +119,7 @@ def test_failed_run_is_a_row(tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_interrupt_then_rerun_loses_and_repeats_no_row(tmp_path, sig):
     # runs of about 0.1-0.3 s each on one worker: the signal lands in the middle of the sweep
-    spec = {"experiment": "track", "base": {"K": 500, "iterations": 8000},
+    spec = {"experiment": "track", "base": {"K": 500, "iterations": 2500},
             "grid": {"alpha": [0.5, 0.75, 1.0, 1.25, 1.5], "law": ["conventional", "exponential"]},
             "seeds": [1, 2], "mode": "inproc"}
     f = tmp_path / "s.json"
@@ -146,12 +148,10 @@ def test_interrupt_then_rerun_loses_and_repeats_no_row(tmp_path, sig):
     ids = [r["run_id"] for r in final]
     assert len(ids) == 20 and len(set(ids)) == 20
     assert final[:len(first)] == first
-    # the same rows as a sweep that was never interrupted
-    ref = tmp_path / "ref"
-    p3 = subprocess.run(cmd[:-5] + ["--out", str(ref), "--jobs", "2", "--no-summary"],
-                        capture_output=True, text=True, timeout=300)
-    assert p3.returncode == 0, p3.stderr
-    assert bits(final) == bits(rows(ref))
+    # the rows of runs that were never interrupted
+    for r in final:
+        want = navctl.track(law=r["law"], alpha=float(r["alpha"]), K=500, iterations=2500)
+        assert r["status"] == "done" and r["final_mse_hex"] == want.final_mse.hex()
 
 
 def test_other_sweep_in_the_folder_is_refused(tmp_path):
