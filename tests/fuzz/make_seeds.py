@@ -51,6 +51,50 @@ def main() -> None:
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
 
+    # UTF-8 (issue 18): a byte-order mark, ill-formed sequences, well-formed multi-byte text
+    write("json", "utf8-bom", b'\xef\xbb\xbf{"a": 1}')
+    write("json", "utf8-invalid", b'["\xff", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"]')
+    write("json", "utf8-valid", '["caf\u00e9", "\u2603", "\U0001f600"]'.encode())
+    lcm_seeds()
+    py_seeds()
+
+
+def py_seeds() -> None:
+    """fuzz_py_loaders.py: selector byte (0 scenario, 1 tracking experiment, 2 navigation
+    experiment), then the document: the shipped scenarios and experiments."""
+    for p in sorted((ROOT / "sil" / "scenarios").glob("*.json")):
+        write("py_loaders", f"scenario-{p.stem}", b"\0" + p.read_bytes())
+    for p in sorted((ROOT / "sil" / "experiments").glob("*.json")):
+        sel = b"\2" if "navigate" in p.stem else b"\1"
+        write("py_loaders", f"experiment-{p.stem}", sel + p.read_bytes())
+    write("py_loaders", "experiment-deep", b"\1" + b"[" * 5000 + b"]" * 5000)
+    write("py_loaders", "navigate-types", b'\2{"laps": 1e999, "K": "x", "set": 5}')
+    # the first finding (fixed: navigate.effective checks the types of its objects)
+    write("py_loaders", "navigate-tracker-int", b'\2{"tracker": 5}')
+
+
+def lcm_seeds() -> None:
+    """fuzz_lcm: the first byte picks the type (fuzz_lcm.c's order); each type's zero message,
+    one byte short, two bytes long, NaN bit patterns, a wrong fingerprint. Needs the build's
+    generated Python codecs (build/gen/lcm/python, made by make)."""
+    import sys
+    gen = ROOT / "build" / "gen" / "lcm" / "python"
+    if not (gen / "navctl").is_dir():
+        print("make_seeds: no generated LCM types (run make): lcm seeds not written")
+        return
+    sys.path.insert(0, str(gen))
+    import navctl
+    names = ["run_control_t", "tracker_command_t", "tracker_state_t", "node_status_t",
+             "planner_command_t", "planner_state_t", "planner_result_t", "nav_command_t",
+             "nav_state_t", "nav_lap_t"]
+    for i, name in enumerate(names):
+        enc = getattr(navctl, name)().encode()
+        k = (len(enc) - 8) // 8
+        nan = enc[:8] + bytes([0x7f, 0xf8, 0, 0, 0, 0, 0, 1]) * k + enc[8 + 8 * k:]
+        for tag, data in (("zero", enc), ("short", enc[:-1]), ("long", enc + b"\0\0"),
+                          ("nanbits", nan), ("badfp", bytes(8) + enc[8:])):
+            write("lcm", f"{i:02d}-{name}-{tag}", bytes([i]) + data)
+
 
 if __name__ == "__main__":
     main()

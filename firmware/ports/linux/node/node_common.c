@@ -7,6 +7,7 @@
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
+#include "lcm_url.h"
 #include "scenario.h"
 
 void node_cli_init(node_cli_t *o, const char *mode, int64_t *resend_us, int64_t *timeout_us,
@@ -76,9 +77,22 @@ int node_opt_protocol(int argc, char **argv, int *i, node_cli_t *o)
         *o->seq0 = (uint32_t)l;
     } else if ((r = cli_opt(argc, argv, i, "--lcm-url", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--lcm-url");
+        char provider[16];
+        const char *resolved = navctl_lcm_url_resolve(v); /* '' means $LCM_DEFAULT_URL, ... */
+        if (!navctl_lcm_url_provider(resolved, provider, sizeof provider)) {
+            fprintf(stderr, "navctl-node: invalid --lcm-url '%s'%s%s%s: not PROVIDER://NETWORK with "
+                    "PROVIDER udpm, mpudpm, tcpq, memq or file\n", v, resolved != v ? " (resolved to '" : "",
+                    resolved != v ? resolved : "", resolved != v ? "')" : "");
+            return -1;
+        }
         o->url = v;
     } else if ((r = cli_opt(argc, argv, i, "--log", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--log");
+        char why[160];
+        if (!cli_output_ok(v, why, sizeof why)) { /* checked before the run: exit 2 */
+            fprintf(stderr, "navctl-node: --log %s: %s\n", v, why);
+            return -1;
+        }
         o->log_path = v;
     } else if ((r = cli_opt(argc, argv, i, "--experiment-id", &v)) != 0) {
         if (r < 0) return fail(o, "missing value for", "--experiment-id");
@@ -134,8 +148,8 @@ static int opt_real(int argc, char **argv, int *i, const char *mode, const node_
         if (r > 0) {
             double d;
             if (!cli_parse_double(v, &d)) {
-                fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: %s\n",
-                        opts[j].name + 2, v);
+                fprintf(stderr, "navctl-node: invalid parameter %s: not a finite number: '%s'\n",
+                        opts[j].name, v);
                 return -1;
             }
             *opts[j].dst = (navctl_real_t)d;
@@ -279,11 +293,12 @@ bool node_can_open(can_port_t *can, const node_cli_t *o)
     return can_port_open(can, "navctl-node", o->ifname, CAN_ROLE_NODE, o->log_path) == 0;
 }
 
-/* A completed run's code turned into NODE_EXIT_TRANSPORT (its log is incomplete). */
+/* A completed run's code turned into NODE_EXIT_USAGE (its --log output file is incomplete: a
+ * failed output, never reported as a transport error). */
 static int log_incomplete(int code, bool unreached_ok)
 {
     return code == NODE_EXIT_DONE || (unreached_ok && code == NODE_EXIT_UNREACHED)
-        ? NODE_EXIT_TRANSPORT : code;
+        ? NODE_EXIT_USAGE : code;
 }
 
 int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *stopped,
