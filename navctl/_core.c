@@ -562,6 +562,8 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
     job.plant.model = PLANT_MODEL_PAPER;
     job.iterations = 100;
     job.diverge_limit = 1e6;
+    const tracking_realism_t realism_off = TRACKING_REALISM_OFF;
+    job.realism = realism_off;
 
     PyObject *key;
     PyObject *val;
@@ -604,6 +606,30 @@ static PyObject *core_track(PyObject *Py_UNUSED(mod), PyObject *args)
             if (!tracking_plant_parse_model(&job.plant, s)) {
                 return raise_status((int)NAVCTL_E_RANGE, "invalid plant (paper|script)", "plant", NAN);
             }
+        } else if (strcmp(name, "seed") == 0) {
+            if (PyBool_Check(val) || !PyLong_Check(val)) {
+                PyErr_Format(PyExc_TypeError, "seed must be an integer, not %.100s", Py_TYPE(val)->tp_name);
+                return NULL;
+            }
+            const unsigned long long sd = PyLong_AsUnsignedLongLong(val);
+            if (sd == (unsigned long long)-1 && PyErr_Occurred()) {
+                PyErr_Clear();
+                return raise_status((int)NAVCTL_E_RANGE, "invalid seed (0..2^64-1)", "seed", NAN);
+            }
+            job.realism.seed = (uint64_t)sd;
+        } else if (strcmp(name, "noise_sigma") == 0 || strcmp(name, "disturbance_sigma") == 0 ||
+                   strcmp(name, "y0_sigma") == 0 || strcmp(name, "ak_sigma") == 0) {
+            double d;
+            if (!get_real_arg(val, name, &d)) { return NULL; }
+            if (!isfinite(d) || d < 0.0) {
+                char m[96];
+                snprintf(m, sizeof m, "invalid %s (finite, >= 0)", name);
+                return raise_status((int)NAVCTL_E_RANGE, m, name, NAN);
+            }
+            double *slot = name[0] == 'n' ? &job.realism.noise_sigma
+                         : name[0] == 'd' ? &job.realism.disturbance_sigma
+                         : name[0] == 'y' ? &job.realism.y0_sigma : &job.realism.ak_sigma;
+            *slot = d;
         } else {
             PyErr_Format(PyExc_TypeError, "track() got an unexpected keyword argument '%s'", name);
             return NULL;

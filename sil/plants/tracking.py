@@ -13,6 +13,7 @@ import math
 import re
 import sys
 
+from sil.plants import rng
 from sil.plants._process import LcmLockstep, lcm_open, lcm_plant_options, serve_lcm, write_exit
 from sil.transport import lcm_bus as lb
 from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
@@ -49,15 +50,73 @@ class TrackingPlant:
             return self.a_const
         return 0.0
 
-    def step(self, k: int, y: float, u: float) -> float:
-        """y[k+1] (IEEE double; overflow gives inf / nan as in C, never an exception)."""
+    def step(self, k: int, y: float, u: float, a_offset: float = 0.0) -> float:
+        """y[k+1] (IEEE double; overflow gives inf / nan as in C, never an exception);
+        a_offset is added to a(k) (0.0: the same bits as without it)."""
         if k < 250:
-            c = u + self.a(k) * _sin(y)
+            a = self.a(k) if a_offset == 0.0 else self.a(k) + a_offset
+            c = u + a * _sin(y)
             return _div(y * u, 1.0 + y * y) + c * c * c
         if self.model == "script":
             return _div(y * (u * u * u), 1.0 + y * y) + u * u * u
         c = u
         return _div(y * u, 1.0 + y * y) + c * c * c
+
+
+class Realism:
+    """The seeded realism options (issue 21), all off at 0: the twin of tracking_realism_t
+    in sil/plants/tracking_experiment.h, drawing from sil/plants/rng.py's streams in the same
+    order (per iteration: y0, the a(k) factor; per step: the noise of y[k], the disturbance of
+    u[k]; then the noise of y[K+1])."""
+
+    KEYS = ("noise_sigma", "disturbance_sigma", "y0_sigma", "ak_sigma")
+
+    def __init__(self, seed: int = 0, noise_sigma: float = 0.0, disturbance_sigma: float = 0.0,
+                 y0_sigma: float = 0.0, ak_sigma: float = 0.0):
+        if not 0 <= seed < 2 ** 64:
+            raise ValueError("seed must be in 0..2^64-1")
+        for name, v in zip(self.KEYS, (noise_sigma, disturbance_sigma, y0_sigma, ak_sigma)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be a finite number >= 0")
+        self.noise_sigma, self.disturbance_sigma = noise_sigma, disturbance_sigma
+        self.y0_sigma, self.ak_sigma = y0_sigma, ak_sigma
+        self.r_noise, self.r_dist = rng.Rng(seed, rng.NOISE), rng.Rng(seed, rng.DISTURBANCE)
+        self.r_y0, self.r_ak = rng.Rng(seed, rng.Y0), rng.Rng(seed, rng.AK)
+
+    def active(self) -> bool:
+        return any(getattr(self, k) > 0.0 for k in self.KEYS)
+
+    def y0(self) -> float:
+        return self.y0_sigma * self.r_y0.gauss() if self.y0_sigma > 0.0 else 0.0
+
+    def a_offset(self) -> float:
+        return self.ak_sigma * self.r_ak.gauss() if self.ak_sigma > 0.0 else 0.0
+
+    def measure(self, y: float) -> float:
+        return y + self.noise_sigma * self.r_noise.gauss() if self.noise_sigma > 0.0 else y
+
+    def disturb(self, u: float) -> float:
+        return u + self.disturbance_sigma * self.r_dist.gauss() if self.disturbance_sigma > 0.0 else u
+
+
+def run_inproc(plant: "TrackingPlant", tracker, K: int, iterations: int, realism: "Realism",
+               diverge_limit: float = 1e6):
+    """The experiment loop of sil/plants/tracking_experiment.c in Python, for a tracker with
+    step(y, yd_next) / end_iteration(y) / metrics() (navctl.Tracker): the MSE per completed
+    iteration, and whether it diverged (the twin test's reference)."""
+    yd = [yd_next(k) for k in range(K + 1)]
+    mse = []
+    for _ in range(iterations):
+        y = realism.y0()
+        a_off = realism.a_offset()
+        for k in range(1, K + 1):
+            u = tracker.step(realism.measure(y), yd[k])
+            y = plant.step(k, y, realism.disturb(u), a_off)
+            if not math.isfinite(y) or abs(y) > diverge_limit:
+                return mse, True
+        tracker.end_iteration(realism.measure(y))
+        mse.append(tracker.metrics()[0])
+    return mse, False
 
 
 def yd_next(k: int) -> float:
@@ -101,8 +160,10 @@ class PlantProcess(LcmLockstep):
     nan_at = None  # fault injection for tests: (n, k) whose state carries y = NaN
 
     def __init__(self, bus, msgs, plant: TrackingPlant, K: int, iterations: int,
-                 experiment_id: str, step_us: int):
+                 experiment_id: str, step_us: int, realism: "Realism" = None):
         self.lb, self.bus, self.m, self.plant = lb, bus, msgs, plant
+        self.realism = realism if realism is not None else Realism()
+        self.a_offset = 0.0
         self.K = K
         self.text = lb.track_config_text(K, iterations, experiment_id)
         self.hash = lb.fnv1a64(self.text)
@@ -122,6 +183,9 @@ class PlantProcess(LcmLockstep):
 
     def _begin(self, iteration: int):
         self.n, self.k, self.y = iteration, 1, 0.0  # y[1] = 0 every iteration
+        if self.realism.active():  # the draws of tracking_experiment.c, in its order
+            self.y = self.realism.y0()
+            self.a_offset = self.realism.a_offset()
         self._advance_clock()
 
     def _commit_state(self, seq: int):
@@ -130,7 +194,7 @@ class PlantProcess(LcmLockstep):
         s.t_us = self.t_us
         s.iteration = self.n
         s.k = self.k
-        s.y = self.y
+        s.y = self.realism.measure(self.y)
         s.yd = self.yd[self.k] if self.k < len(self.yd) else yd_next(self.k)
         self._commit(seq, lb.CH_TRACK_STATE, s)
 
@@ -142,7 +206,7 @@ class PlantProcess(LcmLockstep):
         if not self.started or c.iteration != self.n or c.k != self.k or c.k < 1:
             self.counts["unexpected"] += 1
             return
-        self.y = self.plant.step(self.k, self.y, c.u)
+        self.y = self.plant.step(self.k, self.y, self.realism.disturb(c.u), self.a_offset)
         self.k += 1
         if self.nan_at == (self.n, self.k):
             self.y = math.nan
@@ -159,6 +223,15 @@ def main(argv=None) -> int:
     ap.add_argument("--K", type=int, default=500)
     ap.add_argument("--iterations", type=int, default=100)
     lcm_plant_options(ap)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the realism options (0..2^64-1)")
+    ap.add_argument("--noise-sigma", type=float, default=0.0,
+                    help="measurement noise: the node receives y + SIGMA * gaussian (default 0: off)")
+    ap.add_argument("--disturbance-sigma", type=float, default=0.0,
+                    help="input disturbance: the plant steps with u + SIGMA * gaussian (default off)")
+    ap.add_argument("--y0-sigma", type=float, default=0.0,
+                    help="initial-state jitter: y[1] = SIGMA * gaussian each iteration (default off)")
+    ap.add_argument("--ak-sigma", type=float, default=0.0,
+                    help="a(k) + SIGMA * gaussian, drawn per iteration (default off)")
     ap.add_argument("--nan-at", default=None, metavar="N:K",
                     help="fault injection (tests): the state of iteration N, step K carries y = NaN")
     ap.add_argument("--drop-prob", type=float, default=0.0, metavar="P",
@@ -178,6 +251,8 @@ def main(argv=None) -> int:
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
+        realism = Realism(args.seed, args.noise_sigma, args.disturbance_sigma, args.y0_sigma,
+                          args.ak_sigma)
         nan_at = parse_nan_at(args.nan_at)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
@@ -196,7 +271,8 @@ def main(argv=None) -> int:
     if isinstance(opened, int):
         return opened
     msgs, bus = opened
-    proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us)
+    proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us,
+                        realism)
     proc.nan_at = nan_at
     proc.faults = faults
     try:

@@ -23,12 +23,30 @@ typedef struct {
     navctl_status_t (*metrics)(const void *obj, double *mse, double *max_abs_e);
 } tracking_controller_t;
 
+/* Plant realism (issue 21), seeded, all off at 0 (then the run's bits are those without it).
+ * Draws come from plant_rng.h, one stream per option, in this order within an iteration:
+ * y0 and the a(k) factor at its start, then per step k = 1..K the noise of y[k] and the
+ * disturbance of u[k], then the noise of y[K+1]. The twin is sil/plants/tracking.py. */
+typedef struct {
+    uint64_t seed;
+    double noise_sigma;        /* >= 0: the tracker sees y[k] + noise_sigma * g (plant keeps y) */
+    double disturbance_sigma;  /* >= 0: the plant gets u[k] + disturbance_sigma * g */
+    double y0_sigma;           /* >= 0: y[1] = y0_sigma * g each iteration (instead of 0) */
+    double ak_sigma;           /* >= 0: a(k) + ak_sigma * g, g drawn per iteration */
+} tracking_realism_t;
+
+#define TRACKING_REALISM_OFF { 0u, 0.0, 0.0, 0.0, 0.0 }
+
 /* The experiment's settings (navctl-track's options). */
 typedef struct {
     long iterations;        /* >= 1 */
     double diverge_limit;   /* |y| above this (or y not finite) ends the run as diverged; > 0 */
     tracking_plant_t plant;
+    tracking_realism_t realism;
 } tracking_experiment_t;
+
+/* true if every sigma is finite and >= 0. */
+bool tracking_realism_valid(const tracking_realism_t *r);
 
 /* Output callbacks, each may be NULL. on_step: after step k of iteration n with y[k], yd[k],
  * u[k], and once at k = K+1 with y[K+1], yd[K+1], u = NaN. on_iteration: after each completed

@@ -44,8 +44,14 @@ double tracking_plant_a(const tracking_plant_t *p, unsigned k)
 
 double tracking_plant_step(const tracking_plant_t *p, unsigned k, double y, double u)
 {
+    return tracking_plant_step_a(p, k, y, u, 0.0);
+}
+
+double tracking_plant_step_a(const tracking_plant_t *p, unsigned k, double y, double u, double a_offset)
+{
     if (k < 250u) {
-        const double c = u + tracking_plant_a(p, k) * sin(y);
+        const double a = a_offset == 0.0 ? tracking_plant_a(p, k) : tracking_plant_a(p, k) + a_offset;
+        const double c = u + a * sin(y);
         return (y * u) / (1.0 + y * y) + c * c * c;
     }
     if (p->model == PLANT_MODEL_SCRIPT) return (y * (u * u * u)) / (1.0 + y * y) + u * u * u;

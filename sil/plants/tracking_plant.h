@@ -29,6 +29,10 @@ double tracking_plant_a(const tracking_plant_t *p, unsigned k);
 /* y[k+1] from y[k] and u[k] at step k (switch at k = 250). */
 double tracking_plant_step(const tracking_plant_t *p, unsigned k, double y, double u);
 
+/* tracking_plant_step with a(k) + a_offset (a_offset 0.0: the same bits as tracking_plant_step;
+ * the realism option ak_sigma draws it per iteration). */
+double tracking_plant_step_a(const tracking_plant_t *p, unsigned k, double y, double u, double a_offset);
+
 /* Reference yd[k+1] for step k (SPEC 2.3). */
 double tracking_plant_yd_next(unsigned k);
 

@@ -182,7 +182,7 @@ int main(int argc, char **argv)
                        cfg.K, "iteration", "mse", "max_abs_e");
     /* the experiment loop is sil/plants/tracking_experiment.c (shared with navctl.track) */
     track_out_t o = { csv, trace, quiet, NAN };
-    const tracking_experiment_t x = { iterations, diverge_limit, plant };
+    const tracking_experiment_t x = { iterations, diverge_limit, plant, TRACKING_REALISM_OFF };
     const tracking_sink_t sink = { trace ? on_step : NULL, on_iteration, &o };
     const tracking_controller_t ctl = tracking_controller_mfac(&g_tracker);
     tracking_outcome_t r;
