@@ -34,13 +34,16 @@ TRACKER_KEYS = {
     "diverge_limit": (float, 1e6),
 }
 PLANT_KEYS = {"a_k": (str, "paper"), "plant": (str, "paper")}
+# the plant's realism options (issue 21; sil/plants/tracking.py Realism): all off by default
+REALISM_KEYS = {"seed": (int, 0), "noise_sigma": (float, 0.0), "disturbance_sigma": (float, 0.0),
+                "y0_sigma": (float, 0.0), "ak_sigma": (float, 0.0)}
 RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms": (int, 5000),
             # real-time mode (period_us 0 = lockstep) and learned-state files ("" = none)
             "period_us": (int, 0), "rt_priority": (int, 0), "cpu": (int, -1),
             "save_state": (str, ""), "load_state": (str, "")}
 RUN_RANGES = {"period_us": (0, 10000000), "rt_priority": (0, 99), "cpu": (-1, 1023)}
 INFO_KEYS = {"name": str, "description": str}
-ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **RUN_KEYS}
+ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS}
 
 STATUS = {0: "done", 1: "unreached", 2: "bad_config", 3: "diverged", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
@@ -74,6 +77,8 @@ def _check_value(key: str, value):
             raise ExperimentError(str(exc)) from None
     if key in ("resend_ms", "timeout_ms") and not 1 <= value <= 3600000:
         raise ExperimentError(f"{key} must be in 1..3600000")
+    if key in REALISM_KEYS and not (0 <= value < 2 ** 64 if key == "seed" else value >= 0.0):
+        raise ExperimentError(f"{key} must be {'in 0..2^64-1' if key == 'seed' else '>= 0'}")
     if key in RUN_RANGES and not RUN_RANGES[key][0] <= value <= RUN_RANGES[key][1]:
         raise ExperimentError(f"{key} must be in {RUN_RANGES[key][0]}..{RUN_RANGES[key][1]}")
     return value
@@ -114,14 +119,24 @@ def effective(file_settings: dict, overrides: dict) -> dict:
     exp.update({k: v for k, v in overrides.items() if v is not None})
     for k in ALL_KEYS:
         exp[k] = _check_value(k, exp[k])
+    if realism_active(exp) and exp["plant_impl"] == "c":
+        raise ExperimentError("the realism options (noise_sigma, ...) need plant_impl python "
+                              "(the C plant process has none yet)")
     return exp
 
 
 def experiment_id(exp: dict) -> str:
     """16 hex digits identifying the numerical experiment (tracker, plant, K, iterations)."""
     keys = sorted(list(TRACKER_KEYS) + list(PLANT_KEYS))
+    if realism_active(exp):  # without realism: the ids of before issue 21
+        keys = sorted(keys + list(REALISM_KEYS))
     canon = json.dumps({k: exp[k] for k in keys}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+
+def realism_active(exp: dict) -> bool:
+    """Any realism option on (a sigma > 0)."""
+    return any(exp.get(k, 0.0) > 0.0 for k in REALISM_KEYS if k != "seed")
 
 
 def _num(x) -> str:
@@ -160,6 +175,11 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
               "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
               "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
               "--ready-file", str(run_dir / "plant.ready")]
+    if realism_active(exp):
+        common += ["--seed", str(exp["seed"])]
+        for k in REALISM_KEYS:
+            if k != "seed" and exp[k] > 0.0:
+                common += [f"--{k.replace('_', '-')}", _num(exp[k])]
     if exp["plant_impl"] == "c":
         return [str(bin_dir / "navctl-tracking-plant")] + common
     return [sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
@@ -417,6 +437,12 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant", choices=["paper", "script"])
     ap.add_argument("--diverge-limit", dest="diverge_limit", type=float)
     ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
+    ap.add_argument("--seed", type=int, help="seed of the plant's realism options (default 0)")
+    for key, text in (("noise_sigma", "measurement noise sigma"), ("disturbance_sigma",
+                      "input disturbance sigma"), ("y0_sigma", "initial-state jitter sigma"),
+                      ("ak_sigma", "a(k) offset sigma, drawn per iteration")):
+        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
+                        help=f"{text} (plant realism, default 0: off)")
     ap.add_argument("--resend-ms", dest="resend_ms", type=int)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
     ap.add_argument("--period-us", dest="period_us", type=int,

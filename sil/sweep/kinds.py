@@ -36,6 +36,8 @@ class Track:
     @classmethod
     def check_key(cls, k):
         t = cls._mod()
+        if k == "seed":
+            raise KindError("seed is not swept here: the sweep's seeds list gives each run's seed")
         if k not in t.ALL_KEYS:
             raise KindError(f"unknown key {k!r} of a track experiment (known: "
                             f"{', '.join(sorted(t.ALL_KEYS))})")
@@ -76,11 +78,15 @@ class Track:
 
     @staticmethod
     def run(task: dict) -> dict:
-        exp = task["config"]
+        exp = {**task["config"], "seed": task["seed"]}  # the realism options' seed
         if task["mode"] == "inproc":
             import navctl
+            realism = {k: exp[k] for k in ("noise_sigma", "disturbance_sigma", "y0_sigma",
+                                           "ak_sigma") if exp[k] > 0.0}
+            if realism:
+                realism["seed"] = exp["seed"]
             r = navctl.track(plant=exp["plant"], a_k=exp["a_k"], iterations=exp["iterations"],
-                             diverge_limit=exp["diverge_limit"], **_tracker_args(exp))
+                             diverge_limit=exp["diverge_limit"], **_tracker_args(exp), **realism)
             rc = 0 if r.status == "done" else 3
             return {"status": r.status, "exit_code": rc, "mse": [float(x) for x in r.mse],
                     "error": r.message if rc else ""}
