@@ -96,14 +96,33 @@ def _lost(task: dict, exc: BaseException) -> dict:
             "run_id": task["run_id"]}
 
 
-def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None) -> bool:
+def chunks(tasks: list, workers: int) -> list:
+    """Groups of consecutive tasks for Dask: inproc runs (milliseconds each) go in groups of
+    up to 32 (about 8 groups per worker), so that Dask's per-task cost is paid per group; SIL
+    runs (seconds each) one by one."""
+    if not tasks:
+        return []
+    if tasks[0]["mode"] != "inproc":
+        return [[t] for t in tasks]
+    size = max(1, min(32, len(tasks) // (8 * max(1, workers))))
+    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
+
+
+def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None,
+             timing: dict = None) -> bool:
     """Runs tasks on Dask distributed: the scheduler at `scheduler` (tcp://HOST:8786; workers
     started with `dask worker`), or a LocalCluster of `jobs` worker processes of one thread.
-    A task whose worker is lost is retried twice by Dask, then written as lost_worker."""
+    Tasks go in groups (chunks()); a group's rows are written when it returns. A group whose
+    worker is lost is retried twice by Dask, then its runs are written as lost_worker.
+    timing (optional dict) receives start_s, the seconds until the cluster was ready."""
+    t0 = time.monotonic()
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError as exc:
         raise RuntimeError(f"--engine dask needs the packages dask and distributed ({exc})") from None
+    import dask
+    # the worker's statistical profiler samples every 10 ms: off (a sweep's tasks are ours)
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = None
     if scheduler:
         client = Client(scheduler, timeout=30)
@@ -112,12 +131,15 @@ def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None) -> b
                                dashboard_address=None, host="127.0.0.1", silence_logs=40)
         client = Client(cluster)
     complete = True
+    if timing is not None:
+        timing["start_s"] = time.monotonic() - t0
     try:
         futs = {}
-        for t in tasks:
-            f = client.submit(kinds.execute, t, key=f"navctl-run-{t['run_id']}", pure=False,
-                              retries=2)
-            futs[f.key] = (f, t)
+        workers = len(client.scheduler_info().get("workers", {})) or jobs
+        for group in chunks(tasks, workers):
+            f = client.submit(kinds.execute_many, group, key=f"navctl-runs-{group[0]['run_id']}",
+                              pure=False, retries=2)
+            futs[f.key] = (f, group)
         ac = as_completed([f for f, _ in futs.values()], with_results=False)
         left = set(futs)
         while left:
@@ -131,15 +153,16 @@ def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None) -> b
                 continue
             for f in batch:
                 left.discard(f.key)
-                task = futs[f.key][1]
+                group = futs[f.key][1]
                 if f.status == "cancelled":
                     complete = False
                     continue
                 try:
                     res = f.result()
                 except Exception as exc:  # noqa: BLE001 - KilledWorker after the retries
-                    res = _lost(task, exc)
-                on_result(task, res)
+                    res = [_lost(t, exc) for t in group]
+                for t, r in zip(group, res):
+                    on_result(t, r)
     finally:
         client.close()
         if cluster is not None:

@@ -235,6 +235,11 @@ class Navigate:
 KINDS = {"track": Track, "plan": Plan, "navigate": Navigate}
 
 
+def execute_many(tasks: list) -> list:
+    """execute() of each task in order (a Dask task of several short inproc runs)."""
+    return [execute(t) for t in tasks]
+
+
 def execute(task: dict) -> dict:
     """Runs one task (spec.tasks) in this process; returns its result (never raises)."""
     t0 = time.monotonic()

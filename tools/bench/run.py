@@ -38,7 +38,7 @@ def main() -> int:
     ap.add_argument("--bin", type=pathlib.Path, default=pathlib.Path("build/host/bin"))
     args = ap.parse_args()
     bench_tracker(args.bin)
-    for name in ("pylib", "apf", "nmath", "sil", "can", "rt", "cross"):
+    for name in ("pylib", "apf", "nmath", "sil", "sweep", "can", "rt", "cross"):
         try:
             mod = importlib.import_module(f"tools.bench.{name}")
         except ModuleNotFoundError:
