@@ -223,14 +223,17 @@ def test_experiment_file_and_overrides(bindir, root, tmp_path):
 
 
 def test_shipped_experiments_are_valid(root):
-    """Every shipped experiment is valid for its runner: navigate-*.json for sil.navigate, the
-    others for sil.track."""
+    """Every shipped experiment is valid for its runner: navigate-*.json for sil.navigate,
+    sweep-*.json for sil.sweep (campaigns), the others for sil.track."""
     from sil import navigate, track
+    from sil.sweep import spec
     files = sorted((root / "sil" / "experiments").glob("*.json"))
     assert any(not f.name.startswith("navigate-") for f in files)
     for f in files:
         if f.name.startswith("navigate-"):
             navigate.effective(json.loads(f.read_text()))
+        elif f.name.startswith("sweep-"):
+            assert spec.load(f)["points"]
         else:
             track.effective(track.load_experiment(f), {})
 
