@@ -119,9 +119,6 @@ def effective(file_settings: dict, overrides: dict) -> dict:
     exp.update({k: v for k, v in overrides.items() if v is not None})
     for k in ALL_KEYS:
         exp[k] = _check_value(k, exp[k])
-    if realism_active(exp) and exp["plant_impl"] == "c":
-        raise ExperimentError("the realism options (noise_sigma, ...) need plant_impl python "
-                              "(the C plant process has none yet)")
     return exp
 
 

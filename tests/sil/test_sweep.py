@@ -48,7 +48,6 @@ BASE = {"experiment": "track", "base": {"K": 50, "iterations": 6},
     ({"grid": {"alpha": [-1.0]}}, "alpha"),
     ({"base": {"K": 50, "itterations": 3}}, "itterations"),
     ({"base": {"K": 50, "noise_sigma": -0.1}}, "noise_sigma"),
-    ({"base": {"noise_sigma": 0.1, "plant_impl": "c"}, "mode": "sil"}, "plant_impl"),
     ({"grid": {"seed": [1, 2]}}, "seed"),
     ({"random": {"n": 3, "ranges": {"eta": [2.0, 1.0]}}}, "random.ranges.eta"),
     ({"random": {"n": 3, "ranges": {"eta": [1.0]}}}, "random.ranges.eta"),
@@ -182,15 +181,16 @@ def test_plan_inproc(tmp_path):
 
 @pytest.mark.usefixtures("need_netns")
 def test_sil_rows_equal_inproc_bits(tmp_path):
-    # with every realism option on: the Python plant process draws what navctl.track's C
-    # experiment loop draws (sil/plants/rng.py = plant_rng.h)
+    # with every realism option on: the Python and the C plant processes draw what
+    # navctl.track's C experiment loop draws (sil/plants/rng.py = plant_rng.h)
     realism = {"noise_sigma": 0.01, "disturbance_sigma": 0.005, "y0_sigma": 0.02, "ak_sigma": 0.1}
     spec = {"experiment": "track", "base": {"K": 40, "iterations": 4, **realism},
-            "grid": {"law": ["conventional", "exponential"]}, "seeds": [3], "mode": "sil"}
+            "grid": {"law": ["conventional", "exponential"], "plant_impl": ["python", "c"]},
+            "seeds": [3], "mode": "sil"}
     p = sweep(tmp_path, spec, "--out", str(tmp_path / "o"), "--jobs", "2")
     assert p.returncode == 0, p.stderr
     rs = rows(tmp_path / "o")
-    assert len(rs) == 2
+    assert len(rs) == 4
     for r in rs:
         want = navctl.track(law=r["law"], K=40, iterations=4, seed=3, **realism)
         assert r["final_mse_hex"] == want.final_mse.hex()
