@@ -196,3 +196,17 @@ def test_sil_rows_equal_inproc_bits(tmp_path):
         assert r["final_mse_hex"] == want.final_mse.hex()
         assert want.final_mse != navctl.track(law=r["law"], K=40, iterations=4).final_mse
         assert (tmp_path / "o" / "runs" / r["run_id"] / "node.lcmlog").is_file()
+
+
+@pytest.mark.usefixtures("need_netns")
+def test_navigate_sil_one_run(tmp_path):
+    spec = {"experiment": "navigate", "base": {"laps": 2, "K": 50},
+            "grid": {"law": ["exponential"]}, "seeds": [0], "mode": "sil"}
+    p = sweep(tmp_path, spec, "--out", str(tmp_path / "o"), "--jobs", "1")
+    assert p.returncode == 0, p.stderr
+    (r,) = rows(tmp_path / "o")
+    m = json.loads((tmp_path / "o" / "runs" / r["run_id"] / "metrics.json").read_text())
+    law = m["laws"]["exponential"]
+    want = (law["mse_x"][-1] + law["mse_y"][-1]) / 2.0
+    assert r["status"] == "done" and r["iterations_done"] == "2"
+    assert r["final_mse_hex"] == want.hex()
