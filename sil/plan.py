@@ -182,6 +182,8 @@ def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Pa
     status = STATUS.get(node_rc, "error")
     if node_rc in (0, 1) and node_res is not None:
         status = node_res["status"]
+    elif runner.interrupted(error):
+        status = "interrupted"
     metrics = {"scenario": scn.name, "method": method, "status": status}
     for k in ("iterations", "length", "min_dist", "turn_deg", "turns", "turns_by_deg", "Q",
               "n_vt", "vt_steps"):
@@ -368,6 +370,7 @@ def main(argv: list) -> int:
         if args.sense_radius is not None:
             sys.stderr.write("sil plan: --sense-radius is not available with --transport can\n")
             return 2
+        runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
             m = run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
                              ifname=args.ifname, use_vm=True if args.vm else None)[0]

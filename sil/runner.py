@@ -20,7 +20,7 @@ import sys
 import threading
 from typing import Optional
 
-from sil.transport import can_batch, netns
+from sil.transport import can_batch, netns, stops
 from sil.transport.vm import VmError  # noqa: F401 - raised by run_can; the kinds' mains catch it
 
 IFNAME = "vcan0"
@@ -38,10 +38,12 @@ def can_bus_args(ifname: str, run_dir: pathlib.Path) -> list:
 # SIGINT, SIGTERM and SIGHUP (a closed terminal) all stop a run the same way: forwarded to the
 # launchers (which forward them to the node, which sends the safe command, and the plant), no
 # new launch once one has come, the run folder written, exit 5.
+# The CAN launchers (the host batch, the VM: a whole process group each) register in the same
+# set (sil/transport/stops.py).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-_STOP = {"sig": None, "installed": False}
-_LIVE = set()  # the launcher processes running now
-_LOCK = threading.Lock()
+_STOP = stops.STOP
+_LIVE = stops.LIVE  # the launcher processes running now
+_LOCK = stops.LOCK
 
 
 def _on_stop_signal(sig, _frame):
@@ -69,6 +71,12 @@ def handle_stop_signals() -> None:
 def stop_signal():
     """The name of the stop signal received (SIGTERM, ...), or None."""
     return signal.Signals(_STOP["sig"]).name if _STOP["sig"] else None
+
+
+def interrupted(error) -> bool:
+    """Whether a run's error text says a stop signal ended it (its status is then
+    "interrupted" in metrics.json and summary.txt)."""
+    return str(error or "").startswith("interrupted by ")
 
 
 def clear(run_dir: pathlib.Path, names) -> None:
@@ -243,9 +251,14 @@ def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
         return [], {"boot_s": 0.0, "output": ""}
     jobs = [job for job, _ in runs]
     work = pathlib.Path(work_dir or pathlib.Path(jobs[0]["run_dir"])).resolve()
+    if stop_signal():  # interrupted before: no boot, every run folder says so
+        return [finish(None, f"interrupted by {stop_signal()} before the run started")
+                for _, finish in runs], {"boot_s": 0.0, "output": ""}
     r = can_batch.run_jobs(jobs, build_dir_of(bin_dir), work, rwdirs, ifname, timeout, use_vm)
     error = None
-    if r["boot"].timed_out:
+    if stop_signal():  # forwarded to the VM's (or the host batch's) process group: all gone
+        error = f"interrupted by {stop_signal()}"
+    elif r["boot"].timed_out:
         error = f"the CAN VM timed out after {r['boot'].seconds:.0f} s"
     ms = []
     for (_, finish), res in zip(runs, r["results"]):

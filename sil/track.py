@@ -280,7 +280,7 @@ def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, e
     log), written to metrics.json and summary.txt; returned with the summary line."""
     if res is None:
         res = analyse(run_dir, bin_dir, exp["K"])
-    status = STATUS.get(node_rc, "error")
+    status = "interrupted" if runner.interrupted(error) else STATUS.get(node_rc, "error")
     steps = len(res["mse"]) * exp["K"]
     metrics = {
         "status": status, "exit_code": node_rc, "plant_exit_code": plant_rc,
@@ -473,6 +473,7 @@ def main(argv: list) -> int:
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
             return 2
+        runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
             m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
                               use_vm=True if args.vm else None)[0]

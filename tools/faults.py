@@ -33,7 +33,7 @@ import pathlib
 import sys
 import time
 
-from sil import ROOT
+from sil import ROOT, runner
 from sil.transport import can_bus as cb
 from tools.fault_matrix.judge import judge
 from tools.fault_matrix.report import markdown
@@ -85,6 +85,7 @@ def main(argv=None) -> int:
         sys.stderr.write(f"tools/faults.py: navctl-node / navctl-track not built in {bindir} (run make)\n")
         return 2
     os.environ["NAVCTL_BIN"] = str(bindir)
+    runner.handle_stop_signals()  # INT, TERM, HUP: to the row's (or the VM's) group, exit 5
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     allres = []
@@ -115,13 +116,17 @@ def main(argv=None) -> int:
            "bit for bit.")
     md = markdown(allres, wall, hdr)
     (out / "matrix.md").write_text(md)
-    (out / "matrix.json").write_text(json.dumps({"wall_time_s": wall, "rows": allres}, indent=1,
-                                                default=str) + "\n")
+    (out / "matrix.json").write_text(json.dumps(
+        {"wall_time_s": wall, "interrupted": runner.stop_signal(), "rows": allres}, indent=1,
+        default=str) + "\n")
     print(md)
     failed = [r for r in allres if not r["holds"]]
     # CAN rows that could not run at all fail the command too (make faults must show them)
     print(f"{len(allres) - len(failed)}/{len(allres)} rows hold; matrix in {out / 'matrix.md'}",
           file=sys.stderr)
+    if runner.stop_signal():
+        print(f"tools/faults.py: interrupted by {runner.stop_signal()}", file=sys.stderr)
+        return 5
     return 1 if failed else 0
 
 

@@ -43,6 +43,7 @@ from sil.plants.robot_can import RobotCanPlant
 from sil.plants.tracking import TrackingPlant
 from sil.plants.tracking_can import CanPlant
 from sil.transport import can_bus as cb
+from sil.transport import stops
 from sil.transport.vm import CanVm, VmError
 
 
@@ -311,8 +312,8 @@ def native_command(cmd: str, ifname: str) -> list:
 class _NativeResult:
     """What run_jobs reads from a VM boot, for a run on the host."""
     def __init__(self, p, seconds: float, timed_out: bool):
-        self.returncode = p.returncode if p is not None else None
-        self.output = ((p.stdout or "") + (p.stderr or "")) if p is not None else ""
+        self.returncode = p[0] if p is not None else None
+        self.output = (p[1] + p[2]) if p is not None else ""
         self.seconds = seconds
         self.timed_out = timed_out
 
@@ -335,11 +336,11 @@ def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
         else:
             argv = ["unshare", "--net", "sh", "-c", "ip link set lo up && " + cmd]
         t0 = time.monotonic()
-        try:
-            p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
-            boot = _NativeResult(p, time.monotonic() - t0, False)
-        except subprocess.TimeoutExpired:
-            boot = _NativeResult(None, time.monotonic() - t0, True)
+        # its own process group (unshare, the batch, node, candump), registered with the
+        # runner's stop signals; killed on a time-out (stops.run_group)
+        rc, out, err, timed_out, _ = stops.run_group(argv, timeout)
+        boot = _NativeResult(None if timed_out else (rc, out, err), time.monotonic() - t0,
+                             timed_out)
     else:
         boot = CanVm(build_dir).run(cmd, rwdirs=sorted(dirs), timeout=timeout)
     results = []

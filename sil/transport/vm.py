@@ -27,10 +27,11 @@ import os
 import pathlib
 import shlex
 import shutil
-import signal
 import subprocess
 import sys
 import time
+
+from sil.transport import stops
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -71,6 +72,8 @@ def _venv_bin() -> pathlib.Path:
 
 
 def _find_vng() -> str | None:
+    if os.environ.get("NAVCTL_VNG"):  # another vng (the tests' stand-in for the VM)
+        return os.environ["NAVCTL_VNG"]
     cand = _venv_bin() / "vng"
     if cand.exists():
         return str(cand)
@@ -220,16 +223,14 @@ class CanVm:
         env = dict(os.environ)
         env["PATH"] = f"{_venv_bin()}:{env.get('PATH', '/usr/bin:/bin')}:/usr/sbin:/sbin"
         t0 = time.monotonic()
-        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, env=env, text=True,
-                                start_new_session=True)
-        try:
-            out, _ = proc.communicate(timeout=timeout)
-            return VmResult(proc.returncode, out, time.monotonic() - t0)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)  # the group of the vng we started
-            out, _ = proc.communicate()
+        # vng and its qemu in their own process group, registered with the runner's stop
+        # signals (a SIGTERM/SIGHUP/SIGINT to the runner goes to the whole group, the rest is
+        # killed after a grace time); on a time-out the group is killed (stops.run_group)
+        rc, out, err, timed_out, _ = stops.run_group(args, timeout, env=env)
+        out += err
+        if timed_out:
             return VmResult(124, out, time.monotonic() - t0, timed_out=True)
+        return VmResult(rc, out, time.monotonic() - t0)
 
     def run_many(self, commands: list, workdir: str | os.PathLike, timeout: float = 240.0,
                  rwdirs: list | tuple = ()) -> tuple[VmResult, list]:

@@ -18,7 +18,7 @@ import can  # noqa: F401 - imported once by the plant server, inherited by every
 from sil import ROOT, track
 from sil.transport import can_bus as cb
 from sil.transport import lcm_bus
-from sil.transport import netns
+from sil.transport import netns, stops
 from sil.transport.vm import CanVm, VmError
 from tools import faults_can_plant as fcp
 from tools.fault_matrix.judge import judge, results
@@ -308,15 +308,21 @@ def run_lcm(rows, out: pathlib.Path, bindir: pathlib.Path, ref, log) -> List[dic
                  "not_run": f"no private network namespace ({exc})"} for r in rows]
     env = dict(os.environ, NAVCTL_BIN=str(bindir))
     for row in rows:
+        if stops.stop_name():  # a stop signal came: no new row
+            res.append({"fault": row.title, "key": row.key, "transport": "lcm", "holds": False,
+                        "not_run": f"interrupted by {stops.stop_name()}"})
+            continue
         d = out / "lcm" / row.key
         clean(d)
         spec = lcm_spec(row, d, bindir)
         (d / "spec.json").write_text(json.dumps(spec, indent=1))
         t = time.monotonic()
-        subprocess.run(netns.wrap([sys.executable, str(FAULTS_PY), "drive",
-                                   str(d / "spec.json")]), env=netns.child_env(env),
-                       capture_output=True, text=True, timeout=300)
+        # the driver's process group (driver, node, plant) gets the runner's stop signals
+        stops.run_group(netns.wrap([sys.executable, str(FAULTS_PY), "drive",
+                                    str(d / "spec.json")]), 300, env=netns.child_env(env))
         r = judge(row, "lcm", d, bindir, ref)
+        if stops.stop_name():
+            r.update(holds=False, not_run=f"interrupted by {stops.stop_name()}")
         res.append(r)
         print(f"  LCM {row.key:14s} {'holds' if r['holds'] else r.get('why')} "
               f"({time.monotonic() - t:.1f} s)", file=log, flush=True)
@@ -328,6 +334,8 @@ def run_can(rows, out: pathlib.Path, bindir: pathlib.Path, build: pathlib.Path, 
     def not_run(why):
         return [{"fault": r.title, "key": r.key, "transport": "can", "holds": False,
                  "not_run": why} for r in rows]
+    if stops.stop_name():
+        return not_run(f"interrupted by {stops.stop_name()}")
     if not node_supports_can(bindir):
         return not_run("navctl-node has no --transport can in this build")
     vm = CanVm(build)
@@ -370,6 +378,8 @@ def run_can(rows, out: pathlib.Path, bindir: pathlib.Path, build: pathlib.Path, 
         print(f"  CAN: the plant fork server did not start: {results[0].output[-500:]}", file=log)
     for row in rows:
         r = judge(row, "can", work / row.key, bindir, ref, codec)
+        if stops.stop_name():  # the VM's group was stopped (vm.run): the row did not finish
+            r.update(holds=False, not_run=f"interrupted by {stops.stop_name()}")
         res.append(r)
         print(f"  CAN {row.key:14s} {'holds' if r['holds'] else r.get('why')}", file=log, flush=True)
     return res
