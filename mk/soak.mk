@@ -1,10 +1,13 @@
 # Soak (issue 18): one long lockstep run over LCM (SOAK_STEPS, default 10^6 steps) with the
 # node's memory, counters and round-trip latency percentiles sampled over time (tools/soak.py);
 # the figures in $(BUILD)/soak/soak.json. make test runs a 2000-step slice (tests/sil/test_soak.py).
-#   make soak [SOAK_STEPS=1000000] [SOAK_PLANT=c|python]
+#   make soak [SOAK_STEPS=1000000] [SOAK_PLANT=c|python] [SOAK_PERIOD_US=1000]
+# SOAK_PERIOD_US: real-time mode (the node acts every N us; 10^6 steps at 1000 us take ~17 min),
+# the node's real-time report (periods, late, overruns, jitter) in soak.json; 0: lockstep.
 SOAK_STEPS ?= 1000000
 SOAK_PLANT ?= c
+SOAK_PERIOD_US ?= 0
 .PHONY: soak
 soak: setup all
 	NAVCTL_BIN=$(abspath $(HOST)/bin) $(PY) -m tools.soak --steps $(SOAK_STEPS) \
-	  --plant-impl $(SOAK_PLANT) --out $(BUILD)/soak
+	  --plant-impl $(SOAK_PLANT) --period-us $(SOAK_PERIOD_US) --out $(BUILD)/soak

@@ -4,6 +4,7 @@ and the round-trip latency (request sent -> answer received, the node's own log)
 flat memory, no counter drift, no late growth of p99.
 
     python -m tools.soak [--steps 1000000] [--K 500] [--plant-impl c|python] [--out DIR]
+                         [--period-us N]   (real-time mode: the node acts every N us)
     make soak [SOAK_STEPS=1000000]
 
 Writes DIR/soak.json (samples, windows, verdict) and prints a table. Exit 0 when the run
@@ -100,6 +101,9 @@ def main(argv) -> int:
     ap.add_argument("--sample-s", type=float, default=1.0)
     ap.add_argument("--rss-slack-kb", type=int, default=256)
     ap.add_argument("--p99-ratio", type=float, default=3.0)
+    ap.add_argument("--period-us", dest="period_us", type=int, default=0,
+                    help="real-time mode: the node acts every N us on absolute deadlines "
+                         "(default 0: lockstep); its real-time report goes into soak.json")
     ap.add_argument("--out")
     ap.add_argument("--bin")
     try:
@@ -114,8 +118,12 @@ def main(argv) -> int:
     if runner.enter_namespace("soak") is not None:
         return 5
     runner.handle_stop_signals()
-    exp = track.effective({}, {"K": args.K, "iterations": args.steps // args.K,
-                               "plant_impl": args.plant_impl})
+    try:
+        exp = track.effective({}, {"K": args.K, "iterations": args.steps // args.K,
+                                   "plant_impl": args.plant_impl, "period_us": args.period_us})
+    except track.ExperimentError as exc:
+        sys.stderr.write(f"soak: {exc}\n")
+        return 2
     samples, done = [], threading.Event()
     th = threading.Thread(target=sample, args=(run_dir, done, args.sample_s, samples), daemon=True)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -140,12 +148,21 @@ def main(argv) -> int:
               "no_counter_drift": not drift,
               "p99_no_late_growth": p99_ratio is None or p99_ratio <= args.p99_ratio}
     report = {"steps": len(m["mse"]) * args.K, "wall_s": wall, "exit_code": m["exit_code"],
-              "plant_impl": args.plant_impl, "rss_samples_kb": samples, "rss_growth_kb": growth,
+              "plant_impl": args.plant_impl, "period_us": args.period_us,
+              "realtime": m.get("realtime"), "rss_samples_kb": samples, "rss_growth_kb": growth,
               "windows": wins, "p99_ratio_last_first": p99_ratio, "counter_drift": drift,
               "checks": checks}
     (run_dir / "soak.json").write_text(json.dumps(report, indent=1) + "\n")
-    print(f"soak: {report['steps']} lockstep steps over LCM in {wall:.1f} s (plant {args.plant_impl}), "
+    mode = f"real-time (period {args.period_us} us)" if args.period_us else "lockstep"
+    print(f"soak: {report['steps']} {mode} steps over LCM in {wall:.1f} s (plant {args.plant_impl}), "
           f"run folder {run_dir}")
+    rt = m.get("realtime")
+    if rt:
+        j = rt.get("jitter_us") or {}
+        print(f"  real time: {rt.get('periods')} periods, {rt.get('computed')} computed, "
+              f"{rt.get('late')} late, {rt.get('overruns')} overruns; jitter us p50 {j.get('p50')} "
+              f"p99 {j.get('p99')} max {j.get('max')}; compute max {rt.get('compute_max_us')} us "
+              f"(SCHED_FIFO {rt.get('sched_fifo')}, pinned {rt.get('pinned')})")
     rss = [r for _, r in samples]
     print(f"  node RSS kB: first {rss[0] if rss else None} last {rss[-1] if rss else None} "
           f"max {max(rss) if rss else None} ({len(rss)} samples), growth after warm-up {growth}")
