@@ -469,11 +469,12 @@ def main(argv: list) -> int:
     except safeio.InputError as exc:
         sys.stderr.write(f"sil track: {exc}\n")
         return 2
+    # INT, TERM, HUP: forwarded (LCM launcher, or the CAN VM's group), run folder, exit 5
+    runner.handle_stop_signals()
     if args.transport == "can":
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
             return 2
-        runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
             m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
                               use_vm=True if args.vm else None)[0]
