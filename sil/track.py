@@ -459,6 +459,8 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {', '.join(missing) or 'generated LCM types'} not built in "
                          f"{bin_dir} (run make)\n")
         return 2
+    # INT, TERM, HUP: forwarded (LCM launcher, or the CAN VM's group), run folder, exit 5
+    runner.handle_stop_signals()
     try:  # every output path, before the run (exit 2)
         if args.csv is not None:
             safeio.check_output(args.csv, "--csv")
@@ -469,8 +471,6 @@ def main(argv: list) -> int:
     except safeio.InputError as exc:
         sys.stderr.write(f"sil track: {exc}\n")
         return 2
-    # INT, TERM, HUP: forwarded (LCM launcher, or the CAN VM's group), run folder, exit 5
-    runner.handle_stop_signals()
     if args.transport == "can":
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
