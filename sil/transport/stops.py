@@ -69,13 +69,15 @@ def stop_name():
     return signal.Signals(STOP["sig"]).name if STOP["sig"] else None
 
 
-def run_group(argv: list, timeout: float, **popen_kw) -> tuple:
+def run_group(argv: list, timeout: float, merge_stderr: bool = False, **popen_kw) -> tuple:
     """Runs argv in a new process group, stdout and stderr captured as text, registered in LIVE
-    (a stop signal is forwarded to the whole group). Returns (returncode, stdout, stderr,
+    (a stop signal is forwarded to the whole group; merge_stderr: stderr into stdout, as one
+    stream in the order written). Returns (returncode, stdout, stderr,
     timed_out, interrupted). The group is gone when this returns: on a time-out or a stop
     signal, or if anything of it outlives its leader, it is killed."""
     with LOCK:
-        p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        err_to = subprocess.STDOUT if merge_stderr else subprocess.PIPE
+        p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=err_to, text=True,
                              stdin=subprocess.DEVNULL, start_new_session=True, **popen_kw)
         g = Group(p)
         LIVE.add(g)

@@ -226,8 +226,7 @@ class CanVm:
         # vng and its qemu in their own process group, registered with the runner's stop
         # signals (a SIGTERM/SIGHUP/SIGINT to the runner goes to the whole group, the rest is
         # killed after a grace time); on a time-out the group is killed (stops.run_group)
-        rc, out, err, timed_out, _ = stops.run_group(args, timeout, env=env)
-        out += err
+        rc, out, _, timed_out, _ = stops.run_group(args, timeout, merge_stderr=True, env=env)
         if timed_out:
             return VmResult(124, out, time.monotonic() - t0, timed_out=True)
         return VmResult(rc, out, time.monotonic() - t0)
