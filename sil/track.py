@@ -297,7 +297,7 @@ def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, e
     log), written to metrics.json and summary.txt; returned with the summary line."""
     if res is None:
         res = analyse(run_dir, bin_dir, exp["K"])
-    status = STATUS.get(node_rc, "error")
+    status = "interrupted" if runner.interrupted(error) else STATUS.get(node_rc, "error")
     steps = len(res["mse"]) * exp["K"]
     metrics = {
         "status": status, "exit_code": node_rc, "plant_exit_code": plant_rc,
@@ -482,6 +482,8 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {', '.join(missing) or 'generated LCM types'} not built in "
                          f"{bin_dir} (run make)\n")
         return 2
+    # INT, TERM, HUP: forwarded (LCM launcher, or the CAN VM's group), run folder, exit 5
+    runner.handle_stop_signals()
     try:  # every output path, before the run (exit 2)
         if args.csv is not None:
             safeio.check_output(args.csv, "--csv")
