@@ -426,6 +426,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
                          "(default: on this host in a private namespace when it can, else the VM)")
+    ap.add_argument("--target", default="host",
+                    help="host (default), or an MCU image processor in the loop: m4f, m7, "
+                    "rv32imafc (make pil; qemu -icount, the UART as SLCAN; sil/track_pil.py)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--csv", help="also write iteration,mse,max_abs_e (as navctl-track --csv)")
     ap.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -454,7 +457,14 @@ def main(argv: list) -> int:
                          f"{bin_dir} (run make)\n")
         return 2
     run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-"))
-    if args.transport == "can":
+    if args.target != "host":
+        from sil import track_pil
+        try:
+            m = track_pil.run_experiment(exp, run_dir, args.target, bin_dir)
+        except (FileNotFoundError, ValueError) as exc:
+            sys.stderr.write(f"sil track: {exc}\n")
+            return 2
+    elif args.transport == "can":
         if exp["period_us"]:
             sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
             return 2
