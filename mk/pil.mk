@@ -56,3 +56,24 @@ PIL_CODEC_SRC := $(XPORT)/slcan.c
 $(BUILD)/test/test_slcan: $(call obj,$(HOST),$(PIL_CODEC_SRC))
 $(ASAN)/test/test_slcan: $(call obj,$(ASAN),$(PIL_CODEC_SRC))
 $(COV)/test/test_slcan: $(call obj,$(COV),$(PIL_CODEC_SRC))
+
+# make test: tests/sil/test_pil.py needs the images and the host references of the same real
+# type with the portable math (navctl-track of the pmath and float-pmath variants)
+PIL_REFS := $(BUILD)/pmath/bin/navctl-track $(BUILD)/float-pmath/bin/navctl-track
+test-py: pil $(PIL_REFS)
+
+test-pil: pil $(PIL_REFS) venv
+	$(PY) -m pytest -q tests/sil/test_pil.py
+
+# make sil TARGET=m4f: the reproduction's tracking rows processor in the loop on that target
+# (sil/transports.py: transport pil-<target>; the planner rows run over LCM as usual)
+ifneq ($(TARGET),)
+TRANSPORT := pil-$(TARGET)
+sil: pil
+endif
+
+# make bench: the worst control step per target against a 1 kHz deadline (tools/bench/pil.py)
+bench: bench-pil
+.PHONY: bench-pil
+bench-pil: pil venv
+	$(PY) -m tools.bench.pil --cross $(XB) --bin $(HOST)/bin

@@ -10,7 +10,10 @@ import json
 import pathlib
 from typing import Optional
 
+import numpy as np
+
 from sil import runner, track
+from sil.logs import candump
 from sil.transport import pil
 
 # the clock of the part each target stands for (the deadline table)
@@ -33,6 +36,36 @@ def budget(max_instructions: Optional[int], target: str) -> dict:
             "margin": 1.0 - step_s / DEADLINE_S}
 
 
+def float_agreement(run_dir: pathlib.Path, K: int) -> Optional[bool]:
+    """For a float image: the MSE and max |e| the node reported in END_ITERATION, recomputed
+    from the states in its log in binary32 with SPEC's sequential formula (y and yd rounded to
+    float as the node stores them): True when every ended iteration agrees bit for bit."""
+    seen, states, ended = set(), {}, []
+    for ch, msg, _ in candump.messages(pathlib.Path(run_dir) / "node.candump"):
+        if ch not in (candump.CH_TRACK_STATE, candump.CH_RUN_NODE) or (ch, msg.seq) in seen:
+            continue
+        seen.add((ch, msg.seq))
+        if ch == candump.CH_TRACK_STATE:
+            states.setdefault(msg.iteration, {}).setdefault(msg.k, (msg.y, msg.yd))
+        elif msg.kind == 4:
+            ended.append((msg.iteration, msg.mse, msg.max_abs_e))
+    if not ended:
+        return None
+    f32 = np.float32
+    for n, mse, mx in ended:
+        it = states.get(n, {})
+        if not all(k in it for k in range(1, K + 2)):
+            return False
+        total, peak = f32(0.0), f32(0.0)
+        for k in range(2, K + 2):
+            e = f32(it[k - 1][1]) - f32(it[k][0])  # e[k] = yd[k] - y[k]
+            total = f32(total + e * e)
+            peak = max(peak, f32(abs(e)))
+        if float(f32(total / f32(K))) != mse or float(peak) != mx:
+            return False
+    return True
+
+
 def run_experiment(exp: dict, run_dir, target: str, bin_dir, cross_dir=None,
                    faults: Optional[dict] = None) -> dict:
     """One PIL tracking run into run_dir; its metrics (also metrics.json, summary.txt)."""
@@ -48,13 +81,16 @@ def run_experiment(exp: dict, run_dir, target: str, bin_dir, cross_dir=None,
     res = track.analyse_track_can(run_dir, exp["K"])
     m = track.finish_experiment(exp, run_dir, pathlib.Path(bin_dir), exp_id, r["node"],
                                 r["plant"], r["error"], r["seconds"], res)
+    real = pil.targets(cross_dir)[target]["real"]
+    if real == "float":
+        m["node_mse_agrees"] = float_agreement(run_dir, exp["K"])
     con = r["console"]
     its = con["iterations"]
     worst = max((i["max_instructions"] for i in its), default=None)
     m["transport"] = "pil"
     m["plant_counts"] = r["plant_counts"]
     m["pil"] = {
-        "target": target, "real": pil.targets(cross_dir)[target]["real"],
+        "target": target, "real": real,
         "clock": con["clock"], "clock_hz": con["hz"],
         "resolution_instructions": con["resolution_instructions"],
         "node_mse": [i["node_mse"] for i in its],
@@ -63,7 +99,6 @@ def run_experiment(exp: dict, run_dir, target: str, bin_dir, cross_dir=None,
         "worst_step_instructions": worst, "budget": budget(worst, target),
         "image_counters": con["counters"], "link": r["link"],
     }
-    # the tracker's own MSE, in the image's real type, must be what it sent in END_ITERATION
     runner.write_metrics(run_dir, m)
     b = m["pil"]["budget"]
     if worst is not None:

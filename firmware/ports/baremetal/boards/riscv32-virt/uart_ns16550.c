@@ -43,7 +43,8 @@ void uart_ns16550_init(uart_ns16550_t *u, uintptr_t base, bm_uart_t *out)
     u->tx_spin_limit = 10000000u;
     R8(base, U_IER) = 0x00u; /* polled */
     R8(base, U_LCR) = 0x03u; /* 8N1, DLAB off (qemu ignores the divisor) */
-    R8(base, U_FCR) = 0x07u; /* FIFOs on and cleared */
+    R8(base, U_FCR) = 0xC7u; /* FIFOs on and cleared, receive trigger at 14 bytes (qemu then
+                              * hands over up to 14 bytes per main-loop turn) */
     out->ctx = u;
     out->put = ns_put;
     out->get = ns_get;

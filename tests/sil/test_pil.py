@@ -1,0 +1,118 @@
+"""Processor in the loop (issue 22): the MCU images under qemu (make pil) drive the Python
+tracking plant over their UART as SLCAN lines; results bit for bit those of the host build of
+the same real type with the portable math; UART faults detected, re-sent and counted; the plant
+lost gives the safe command. Short runs (K = 100, 2 iterations): a CMSDK UART takes one byte
+per qemu main-loop turn, about 30 ms per step."""
+import csv
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+from sil import track, track_pil
+from sil.transport import pil
+from sil.transport import can_bus as cb
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BUILD = ROOT / "build"
+CROSS = BUILD / "cross"
+BIN = BUILD / "host" / "bin"
+TARGETS = ("m4f", "m7", "rv32imafc")
+K, ITER = 100, 2
+
+
+def host_reference(real: str, law: str = "conventional", K: int = K, iterations: int = ITER,
+                   tmp: pathlib.Path = None) -> list:
+    """(mse, max_abs_e) per iteration of navctl-track, same real type, portable math."""
+    exe = BUILD / ("pmath" if real == "double" else "float-pmath") / "bin" / "navctl-track"
+    out = tmp / f"ref-{real}-{law}-{K}-{iterations}.csv"
+    subprocess.run([str(exe), "--law", law, "--K", str(K), "--iterations", str(iterations),
+                    "--quiet", "--csv", str(out)], check=True, stdout=subprocess.DEVNULL)
+    with open(out) as f:
+        return [(float(r["mse"]), float(r["max_abs_e"])) for r in csv.DictReader(f)]
+
+
+def test_python_slcan_codec():
+    data = bytes(range(64))
+    line = pil.slcan_encode(0x101, data)
+    assert line == b"d101F" + data.hex().upper().encode() + b"\r"
+    assert pil.slcan_decode(line[:-1]) == (0x101, data, {"fd": True, "brs": False, "ext": False})
+    assert pil.slcan_encode(0x123, b"\xde\xad\x01", fd=False) == b"t1233DEAD01\r"
+    assert pil.slcan_decode(b"b1009" + b"00" * 12)[1] == bytes(12)
+    assert pil.slcan_decode(b"T1ABCDEF01A5")[:2] == (0x1ABCDEF0, b"\xa5")
+    for bad, reason in ((b"t1233DEAD0", "len"), (b"t1G33DEAD01", "hex"), (b"r1230", "cmd"),
+                        (b"t8000", "id"), (b"t1239" + b"00" * 9, "len"),
+                        (b"D" + b"0" * 200, "long")):
+        with pytest.raises(pil.SlcanError) as e:
+            pil.slcan_decode(bad)
+        assert e.value.reason == reason, bad
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_pil_track_bit_identical(target, tmp_path):
+    info = pil.targets(CROSS)[target]
+    exp = track.effective({}, {"K": K, "iterations": ITER})
+    m = track_pil.run_experiment(exp, tmp_path / target, target, BIN, CROSS)
+    assert m["status"] == "done", m.get("error")
+    assert m["exit_code"] == 0 and m["plant_exit_code"] == 0
+    assert m["iterations_done"] == ITER
+    assert m["node_mse_agrees"] is True  # the log, recomputed in the image's real type
+    ref = host_reference(info["real"], tmp=tmp_path)
+    got = m["pil"]["node_mse"]
+    assert [cb.bits(x) for x in got] == [cb.bits(r[0]) for r in ref]
+    if info["real"] == "double":
+        assert [cb.bits(x) for x in m["mse"]] == [cb.bits(r[0]) for r in ref]
+        assert [cb.bits(x) for x in m["max_abs_e"]] == [cb.bits(r[1]) for r in ref]
+    # the step costs, per iteration, from the emulator's instruction count
+    steps = m["pil"]["steps"]
+    assert [s["steps"] for s in steps] == [K] * ITER
+    assert all(0 < s["mean_instructions"] <= s["max_instructions"] for s in steps)
+    assert m["pil"]["worst_step_instructions"] == max(s["max_instructions"] for s in steps)
+    assert 0.0 < m["pil"]["budget"]["margin"] < 1.0
+    c = m["pil"]["image_counters"]
+    assert c["rx_errors"] == 0 and c["resends"] == 0 and c["malformed"] == 0
+    on_disk = json.loads((tmp_path / target / "metrics.json").read_text())
+    assert on_disk["pil"]["worst_step_instructions"] == m["pil"]["worst_step_instructions"]
+    assert (tmp_path / target / "summary.txt").read_text().startswith("status done")
+
+
+def test_pil_uart_faults_detected_resent_counted(tmp_path):
+    exp = track.effective({}, {"K": 20, "iterations": 1, "resend_ms": 20})
+    clean = track_pil.run_experiment(exp, tmp_path / "clean", "m4f", BIN, CROSS)
+    assert clean["status"] == "done"
+    # plant -> image lines: 0 ACK(START), 1 state k=1, 2.. states
+    faults = {"drop_byte": {"5": 30}, "flip_byte": {"9": 40}, "drop_lines": [12]}
+    m = track_pil.run_experiment(exp, tmp_path / "faults", "m4f", BIN, CROSS, faults)
+    assert m["status"] == "done", m.get("error")
+    assert m["pil"]["link"]["injected"] == 3
+    c = m["pil"]["image_counters"]
+    assert c["rx_errors"] >= 1       # the short line failed the SLCAN length check
+    assert c["malformed"] >= 1       # the flipped digit failed the frame CRC
+    assert c["resends"] >= 3         # every lost answer was asked for again
+    assert m["plant_counts"]["duplicates"] >= 3  # ... and answered from the stored reply
+    assert [cb.bits(x) for x in m["pil"]["node_mse"]] == [cb.bits(x) for x in clean["pil"]["node_mse"]]
+
+
+def test_pil_plant_lost_gives_safe_command(tmp_path):
+    exp = track.effective({}, {"K": 20, "iterations": 2, "resend_ms": 10, "timeout_ms": 100})
+    m = track_pil.run_experiment(exp, tmp_path / "lost", "m4f", BIN, CROSS, {"silent_after": 8})
+    assert m["exit_code"] == 4 and m["status"] == "plant_lost"
+    assert m["pil"]["image_counters"]["timeouts"] >= 1
+    safe = m["safe_commands"]
+    assert safe and safe[0]["status"] == 2 and safe[0]["u"] == 0.0  # SAFE_PLANT_LOST, u = 0
+
+
+def test_sil_track_target_cli(tmp_path):
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "sil", "track", "--target", "rv32imafc", "--K", "10",
+                        "--iterations", "2", "--out", str(out), "--quiet", "--bin", str(BIN)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "pil rv32imafc worst_step" in r.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["transport"] == "pil" and m["iterations_done"] == 2
+    bad = subprocess.run([sys.executable, "-m", "sil", "track", "--target", "z80", "--out",
+                          str(tmp_path / "z"), "--bin", str(BIN)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown PIL target" in bad.stderr
