@@ -75,3 +75,31 @@ def batch_can(jobs: list, iterations: int, out: pathlib.Path, plant_impl: str = 
 
 # over CAN the runs go to one VM boot together (reproduce calls batch_can)
 RUNNERS = {"lcm": (track_lcm, plan_lcm), "can": (None, None)}
+
+
+# ------------------------------------------------------------------ processor in the loop
+def _track_pil(target: str):
+    """The tracking runner of transport pil-<target>: the MCU image under qemu is the node
+    (sil/track_pil.py), the plant the host's Python plant; traces from its node.candump."""
+
+    def run(law: str, alpha: float, iterations: int, run_dir: pathlib.Path,
+            plant_impl: str = "python") -> dict:
+        from sil import track_pil
+        exp = track.effective({}, {"law": law, "alpha": alpha, "iterations": iterations})
+        m = track_pil.run_experiment(exp, run_dir, target, _bin_dir())
+        if m["exit_code"] not in (0, 3):
+            raise RuntimeError(f"node exit {m['exit_code']} ({m['status']}): {m.get('error', '')}".strip())
+        log = pathlib.Path(run_dir) / "node.candump"
+        t = read_track_log(log) if log.is_file() else {}
+        m["traces"] = {}
+        for n in sorted(set(TRACE_ITERATIONS) | {iterations}):
+            if n in t:
+                yd_next = list(t[n]["yd_next"])
+                m["traces"][n] = (list(t[n]["y"]), [0.5] + yd_next[:-1] if yd_next else [])
+        return m
+    return run
+
+
+# make sil TARGET=m4f: the tracking rows through PIL on that target, the planner rows over LCM
+for _t in ("m4f", "m7", "rv32imafc"):
+    RUNNERS[f"pil-{_t}"] = (_track_pil(_t), plan_lcm)
