@@ -32,6 +32,7 @@ import lcm
 from sil import ROOT
 from sil import plan as plan_mod
 from sil import runner
+from sil import safeio
 from sil import scenario as scenario_mod
 from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
@@ -61,6 +62,13 @@ def effective(raw: dict) -> dict:
     unknown = sorted(set(raw) - EXPERIMENT_KEYS)
     if unknown:
         raise NavError(f"{unknown[0]}: unknown experiment key")
+    for key, typ, what in (("set", dict, "an object"), ("tracker", dict, "an object"),
+                           ("plant", dict, "an object"), ("laws", list, "an array"),
+                           ("name", str, "a string"), ("description", str, "a string"),
+                           ("scenario", str, "a string"), ("method", str, "a string"),
+                           ("profile", str, "a string")):
+        if raw.get(key) is not None and not isinstance(raw[key], typ):  # (found by fuzzing)
+            raise NavError(f"{key}: must be {what}")
     exp = {"name": raw.get("name", "navigate"), "description": raw.get("description", ""),
            "scenario": raw.get("scenario", "U"), "method": raw.get("method", "exp_vt"),
            "set": dict(raw.get("set", {})), "laws": list(raw.get("laws", LAWS)),
@@ -331,9 +339,9 @@ def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None) -> tuple:
     writes its plots into out_dir and returns (Markdown lines of the navigation section,
     True when every law completed every lap safely)."""
     out_dir = pathlib.Path(out_dir)
-    exp = effective(json.loads(pathlib.Path(experiment).read_text()))
+    exp = effective(safeio.load_json(experiment))  # (capped, strict: sil/safeio.py)
     m = run_experiment(exp, out_dir / "navigate", bin_dir)
-    raw = json.loads(plan_mod.scenario_path(exp["scenario"]).read_text())
+    raw = safeio.load_json(plan_mod.scenario_path(exp["scenario"]))
     m["plots"] = [plots_nav.trajectories(raw, m["laws"], out_dir / "nav-trajectories.png").name,
                   plots_nav.mse_per_lap(m["laws"], out_dir / "nav-mse.png").name]
     return build_nav_section(m), m["status"] == "done"
@@ -354,7 +362,7 @@ def main(argv: list) -> int:
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     try:
-        raw = json.loads(pathlib.Path(args.experiment).read_text())
+        raw = safeio.load_json(args.experiment)  # capped, regular file, strict JSON
         if not isinstance(raw, dict):
             raise NavError("the experiment must be a JSON object")
         if args.laws:
@@ -362,7 +370,10 @@ def main(argv: list) -> int:
         if args.laps:
             raw["laps"] = args.laps
         exp = effective(raw)
-    except (OSError, json.JSONDecodeError, NavError, TypeError) as exc:
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
+    except (NavError, TypeError, ValueError, OverflowError) as exc:  # a value of a wrong type
         sys.stderr.write(f"sil navigate: {args.experiment}: {exc}\n")
         return 2
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
@@ -371,7 +382,13 @@ def main(argv: list) -> int:
         return 2
     if runner.enter_namespace("sil navigate") is not None:
         return 5
-    run_dir = pathlib.Path(args.out) if args.out else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-"))
+    runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
+    try:  # the output folder, before the run (exit 2)
+        run_dir = (safeio.check_out_dir(args.out) if args.out is not None
+                   else pathlib.Path(tempfile.mkdtemp(prefix="navctl-nav-")))
+    except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
     try:
         m = run_experiment(exp, run_dir, bin_dir)
     except NavError as exc:

@@ -69,6 +69,12 @@ def float_agreement(run_dir: pathlib.Path, K: int) -> Optional[bool]:
 def run_experiment(exp: dict, run_dir, target: str, bin_dir, cross_dir=None,
                    faults: Optional[dict] = None) -> dict:
     """One PIL tracking run into run_dir; its metrics (also metrics.json, summary.txt)."""
+    unsupported = [k for k in ("period_us", "save_state", "load_state") if exp.get(k)]
+    if exp.get("plant_impl", "python") != "python":
+        unsupported.append("plant_impl c")
+    if unsupported:
+        raise ValueError(f"--target {target}: the PIL runs the lockstep with the Python plant "
+                         f"(not supported: {', '.join(unsupported)})")
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
     runner.clear(run_dir, ("node.candump", "pil.out", "metrics.json", "summary.txt"))

@@ -4,6 +4,7 @@
  * only through y, yd and u, as they do over a bus, in sil/plants/tracking_experiment.c.
  * Exit: 0 done, 2 bad option or configuration, 3 diverged.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -95,7 +96,11 @@ int main(int argc, char **argv)
             if (r < 0) return bad("missing value for", reals[j].name);
             if (r > 0) {
                 double d;
-                if (!cli_parse_double(v, &d)) return bad("not a finite number", argv[i]);
+                if (!cli_parse_double(v, &d)) {
+                    char what[64];
+                    snprintf(what, sizeof what, "invalid %s (not a finite number)", reals[j].name);
+                    return bad(what, v);
+                }
                 *reals[j].dst = (navctl_real_t)d;
                 matched = 1;
                 break;
@@ -141,16 +146,34 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-track: %s\n", navctl_status_str(s));
         return 2;
     }
+    /* every output path is checked before the run (exit 2 naming the option) */
+    const char *outs[2][2] = { { "--csv", csv_path }, { "--trace", trace_path } };
+    for (int j = 0; j < 2; ++j) {
+        char why[160];
+        if (outs[j][1] != NULL && !cli_output_ok(outs[j][1], why, sizeof why)) {
+            fprintf(stderr, "navctl-track: %s %s: %s\n", outs[j][0], outs[j][1], why);
+            return 2;
+        }
+    }
+    if (csv_path != NULL && trace_path != NULL && cli_same_file(csv_path, trace_path)) {
+        fprintf(stderr, "navctl-track: --csv %s and --trace %s name the same file\n", csv_path,
+                trace_path);
+        return 2;
+    }
     FILE *csv = NULL;
     if (csv_path != NULL) {
         csv = fopen(csv_path, "w");
-        if (csv == NULL) { perror(csv_path); return 2; }
+        if (csv == NULL) { fprintf(stderr, "navctl-track: --csv %s: %s\n", csv_path, strerror(errno)); return 2; }
         fprintf(csv, "iteration,mse,max_abs_e\n");
     }
     FILE *trace = NULL;
     if (trace_path != NULL) {
         trace = fopen(trace_path, "w");
-        if (trace == NULL) { perror(trace_path); if (csv) fclose(csv); return 2; }
+        if (trace == NULL) {
+            fprintf(stderr, "navctl-track: --trace %s: %s\n", trace_path, strerror(errno));
+            if (csv) fclose(csv);
+            return 2;
+        }
         fprintf(trace, "iteration,k,y,yd,u\n");
     }
 
@@ -175,8 +198,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "navctl-track: diverged at iteration %ld step %u: |y| = %g exceeds "
                 "the limit %g; safe command u = 0 applied\n", r.fail_n, r.fail_k, r.fail_y, diverge_limit);
     }
-    if (csv && fclose(csv) != 0) { perror(csv_path); return 2; }
-    if (trace && fclose(trace) != 0) { perror(trace_path); return 2; }
+    if (csv && fclose(csv) != 0) { fprintf(stderr, "navctl-track: --csv %s: write error\n", csv_path); return 2; }
+    if (trace && fclose(trace) != 0) { fprintf(stderr, "navctl-track: --trace %s: write error\n", trace_path); return 2; }
     if (diverged) {
         printf("status diverged law %s alpha %.17g iterations_done %u\n", law, (double)cfg.alpha,
                mfac_iterations_done(&g_tracker));
