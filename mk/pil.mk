@@ -77,3 +77,9 @@ bench: bench-pil
 .PHONY: bench-pil
 bench-pil: pil venv
 	$(PY) -m tools.bench.pil --cross $(XB) --bin $(HOST)/bin
+
+# make lint: the PIL main and the CMSDK UART driver with the arm group (mk/lint.mk)
+PIL_LINT_ARM := $(XPORT)/boards/cmsdk-uart/uart_cmsdk.c $(XPORT)/pil/pil_main.c
+LINT_SRC_arm += $(PIL_LINT_ARM)
+LINT_F_arm += -I$(XPORT)/boards/cmsdk-uart -DPIL_UART_CMSDK
+lint-tidy: $(patsubst %.c,$(LINT_DIR)/tidy/arm/%.ok,$(PIL_LINT_ARM))

@@ -37,8 +37,9 @@ int slcan_encode(const can_frame_t *f, char *line, size_t cap)
     }
     const size_t need = 1u + id_digits + 1u + 2u * (size_t)f->len + 1u;
     if (cap < need) return SLCAN_E_ARG;
-    char cmd = fd ? ((f->flags & SLCAN_FLAG_BRS) != 0u ? 'b' : 'd') : 't';
-    if (ext) cmd = (char)(cmd - ('a' - 'A'));
+    static const char k_cmd[] = "tdbTDB"; /* classic, FD, FD + BRS; then 29-bit ids */
+    const unsigned kind = fd ? ((f->flags & SLCAN_FLAG_BRS) != 0u ? 2u : 1u) : 0u;
+    const char cmd = k_cmd[(ext ? 3u : 0u) + kind];
     size_t p = 0u;
     line[p++] = cmd;
     for (unsigned i = 0u; i < id_digits; ++i) {
@@ -82,7 +83,7 @@ int slcan_decode(const char *line, size_t n, can_frame_t *f)
     const uint32_t len = k_fd_len[dlc];
     const size_t head = 1u + id_digits + 1u;
     if (n != head + 2u * (size_t)len) return SLCAN_E_LEN;
-    for (uint32_t i = 0u; i < len; ++i) {
+    for (size_t i = 0u; i < len; ++i) {
         const int hi = hexval(line[head + 2u * i]);
         const int lo = hexval(line[head + 2u * i + 1u]);
         if (hi < 0 || lo < 0) return SLCAN_E_HEX;

@@ -7,7 +7,7 @@
 #include "uart_if.h"
 
 typedef struct {
-    uintptr_t base;
+    volatile uint32_t *regs; /* the register block (32-bit registers) */
     uint32_t overruns;      /* received bytes lost before they were read */
     uint32_t tx_spin_limit; /* status polls allowed while the transmitter is full */
 } uart_cmsdk_t;

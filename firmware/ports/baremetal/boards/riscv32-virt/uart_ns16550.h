@@ -7,7 +7,7 @@
 #include "uart_if.h"
 
 typedef struct {
-    uintptr_t base;
+    volatile uint8_t *regs; /* the register block (byte registers) */
     uint32_t overruns;      /* receive overruns seen in LSR */
     uint32_t tx_spin_limit; /* status polls allowed while the transmitter is busy */
 } uart_ns16550_t;
