@@ -255,10 +255,11 @@ def _from_bits(h: str) -> float:
 
 # ------------------------------------------------------------------ one run
 def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.Path,
-              exp_id: str, faults: Optional[dict] = None, timeout_s: float = 600.0) -> dict:
+              exp_id: str, faults: Optional[dict] = None, timeout_s: Optional[float] = None) -> dict:
     """Boots target's PIL image with exp's tracker options and serves the tracking plant over
     its UART until the node stops; returns {"node", "plant", "seconds", "plant_counts",
-    "link", "console", "error"} (node: the image's semihosting exit status)."""
+    "link", "console", "error"} (node: the image's semihosting exit status). timeout_s: the
+    wall-time limit (default 120 s + 0.25 s per step: a CMSDK UART under qemu needs 20-30 ms)."""
     from sil.plants.tracking import TrackingPlant
     from sil.plants.tracking_can import CanPlant
     from sil.transport.lcm_bus import fnv1a64, track_config_text
@@ -269,6 +270,8 @@ def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.
         raise ValueError(f"unknown PIL target {target!r} (built: {', '.join(sorted(t))})")
     info = t[target]
     K, iters = exp["K"], exp["iterations"]
+    if timeout_s is None:
+        timeout_s = 120.0 + 0.25 * K * iters
     hash_ = fnv1a64(track_config_text(K, iters, exp_id))
     args = [f"law={exp['law']}", f"K={K}", f"iterations={iters}", f"hash={hash_:016x}",
             "seq0=1", f"resend_us={exp['resend_ms'] * 1000}",
