@@ -67,7 +67,7 @@ test-pil: pil $(PIL_REFS) venv
 
 # make sil TARGET=m4f: the reproduction's tracking rows processor in the loop on that target
 # (sil/transports.py: transport pil-<target>; the planner rows run over LCM as usual)
-ifneq ($(TARGET),)
+ifeq ($(origin TARGET),command line)
 TRANSPORT := pil-$(TARGET)
 sil: pil
 endif

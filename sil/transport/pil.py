@@ -21,10 +21,11 @@ import re
 import select
 import shlex
 import socket
+import struct
 import subprocess
 import tempfile
 import time
-from typing import Dict, Optional, Tuple
+from typing import Optional, Tuple
 
 from sil.transport import can_bus as cb
 
@@ -249,8 +250,7 @@ def parse_console(text: str) -> dict:
 
 
 def _from_bits(h: str) -> float:
-    import struct
-    return struct.unpack("<d", bytes.fromhex(h)[::-1])[0]
+    return struct.unpack(">d", bytes.fromhex(h))[0]
 
 
 # ------------------------------------------------------------------ one run
