@@ -17,7 +17,7 @@ LCM_GEN_OBJ = $(call obj,$(HOST),$(LCM_GEN_SRC))
 LCM_STAMP := $(LCM_GEN_DIR)/.stamp
 
 # the LCM headers and library (generated code is compiled with -w: its warnings are not ours)
-LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl
+LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl -Ifirmware/ports/linux/node
 LCM_LIBS = $(LCM_SP)/lib/liblcm.a -l:libglib-2.0.so.0 -pthread
 
 NODE_OBJ := $(call obj,$(HOST),$(NODE_SRC))
@@ -50,6 +50,21 @@ $(NODE_BIN): $(NODE_OBJ) $(PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
 $(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM_GEN_OBJ)
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
+# cmocka test of the pure LCM codec (no bus): with the unit tests (valgrind) and the sanitizers
+LCM_UNIT_BIN := $(BUILD)/test/test_lcm_codec
+LCM_ASAN_BIN := $(BUILD)/asan/test/test_lcm_codec
+UNIT_BINS += $(LCM_UNIT_BIN)
+ASAN_BINS += $(LCM_ASAN_BIN)
+test-unit: $(LCM_UNIT_BIN)
+test-asan: $(LCM_ASAN_BIN)
+$(LCM_UNIT_BIN): $(HOST)/obj/tests/lcm/test_lcm_codec.o $(HOST)/obj/firmware/ports/linux/node/lcm_codec.o \
+                 $(LCM_GEN_OBJ)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+$(LCM_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/lcm/test_lcm_codec.c firmware/ports/linux/node/lcm_codec.c $(LCM_GEN_SRC))
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
 
 # Bare LCM ping-pong (the baseline of the SIL benchmark, tools/bench/sil.py).
 PINGPONG_BIN := $(HOST)/bin/navctl-lcm-pingpong
