@@ -4,10 +4,7 @@ end of iteration with and without the Q-filter. `run(bin_dir)` is the tools/benc
 import pathlib
 import sys
 
-HERE = pathlib.Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent.parent))
-
-from tools.bench import callgrind  # noqa: E402
+from tools.bench import callgrind
 
 STEPS = 20000
 FORMS = [
