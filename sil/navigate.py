@@ -1,11 +1,14 @@
 """python -m sil navigate [EXPERIMENT.json] [--out DIR] [--laws conventional,exponential] [--bin DIR]
+                        [--transport lcm|can [--ifname IF] [--vm]]
 
 Navigation end to end through the SIL: `navctl-node --mode navigate` plans a path with the APF
 against the mecanum plant's map (sil/plants/mecanum.py answers the sensing queries; the robot
 does not move), resamples it by arc length into K steps per axis and drives it with two
 ILC-MFAC channels (x, y) over N laps, learning lap after lap; the plant puts the robot back at
 the start between laps. One node + plant pair per control law, each in its own private network
-namespace over LCM. Default experiment: sil/experiments/navigate-U.json.
+namespace over LCM, or with --transport can over CAN FD on vcan (sil/plants/mecanum_can.py, the
+laws in a row in one boot of the CAN VM when this kernel has no vcan; node.candump in place of
+node.lcmlog). Default experiment: sil/experiments/navigate-U.json.
 
 Run folder DIR (created; default a new temporary folder): metrics.json (both laws),
 summary.txt, config.json, and one folder per law (DIR/<law>/) with node.lcmlog, plant.lcmlog,
@@ -34,6 +37,7 @@ from sil import plan as plan_mod
 from sil import runner
 from sil import safeio
 from sil import scenario as scenario_mod
+from sil.logs import candump
 from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
 from sil.report import plots_nav
@@ -124,53 +128,69 @@ def spec_mse(e) -> tuple:
     return s / len(e), mx
 
 
-def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, K: int) -> dict:
-    """The run from the node's log: planned path (sil.logs.readers.read_plan_log), per lap the driven
-    trajectory, references, the node's lap reports and the per-axis MSE recomputed here."""
-    log = run_dir / "node.lcmlog"
+def _nav_messages(log: pathlib.Path, bin_dir: pathlib.Path):
+    """(channel, message) of the navigation channels of the node's log: an LCM event log, or
+    a candump log of a CAN run (sil/logs/candump.py gives the same attribute names)."""
+    chans = (mecanum.CH_NAV_CMD, mecanum.CH_NAV_STATE, mecanum.CH_NAV_LAP)
+    if candump.is_candump(log):
+        for ch, msg, _ts in candump.messages(log, channels=chans):
+            yield ch, msg
+        return
+    m = lcm_bus.types(bin_dir)
+    types = {mecanum.CH_NAV_CMD: m.nav_command_t, mecanum.CH_NAV_STATE: m.nav_state_t,
+             mecanum.CH_NAV_LAP: m.nav_lap_t}
+    ev = lcm.EventLog(str(log), "r")
+    try:
+        for e in ev:
+            if e.channel in types:
+                yield e.channel, types[e.channel].decode(e.data)
+    finally:
+        ev.close()
+
+
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, scn, K: int,
+            log_name: str = "node.lcmlog") -> dict:
+    """The run from the node's log run_dir/log_name (LCM, or candump over CAN): planned path
+    (sil.logs.readers.read_plan_log), per lap the driven trajectory, references, the node's lap
+    reports and the per-axis MSE recomputed here."""
+    log = run_dir / log_name
     out = {"plan": None, "laps": {}, "node_laps": {}, "status": None}
     if not log.is_file():
         return out
     out["plan"] = read_plan_log(log, bin_dir, goal=scn.goal)
-    m = lcm_bus.types(bin_dir)
-    ev = lcm.EventLog(str(log), "r")
     cmd_seen, st_seen = set(), set()
     laps = out["laps"]
-    try:
-        for e in ev:
-            ch, data = e.channel, e.data
-            if ch == mecanum.CH_NAV_CMD:
-                c = m.nav_command_t.decode(data)
-                key = c.seq & 0xFFFFFFFF
-                if key in cmd_seen:
-                    continue
-                cmd_seen.add(key)
-                if c.status == 0:
-                    laps.setdefault(c.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
-                    L = laps[c.lap]
-                    L["ref"][c.k] = list(c.ref)
-                    L["u"][c.k] = list(c.u)
-                    L["sp"][c.k] = list(c.setpoint)
-                else:
-                    out.setdefault("safe_commands", []).append({"lap": c.lap, "k": c.k, "status": c.status})
-            elif ch == mecanum.CH_NAV_STATE:
-                s = m.nav_state_t.decode(data)
-                key = (s.lap, s.k)
-                if key in st_seen:
-                    continue
-                st_seen.add(key)
-                L = laps.setdefault(s.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
-                L["pos"][s.k] = list(s.position)
-                L["clear"][s.k] = s.clearance
-            elif ch == mecanum.CH_NAV_LAP:
-                r = m.nav_lap_t.decode(data)
-                out["node_laps"][r.lap] = {"status": LAP_STATUS.get(r.status, str(r.status)),
-                                          "steps": r.steps, "mse": list(r.mse),
-                                          "max_abs_e": list(r.max_abs_e),
-                                          "min_clearance": r.min_clearance,
-                                          "saturated_steps": r.saturated_steps}
-    finally:
-        ev.close()
+    for ch, msg in _nav_messages(log, bin_dir):
+        if ch == mecanum.CH_NAV_CMD:
+            c = msg
+            key = c.seq & 0xFFFFFFFF
+            if key in cmd_seen:
+                continue
+            cmd_seen.add(key)
+            if c.status == 0:
+                laps.setdefault(c.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
+                L = laps[c.lap]
+                L["ref"][c.k] = list(c.ref)
+                L["u"][c.k] = list(c.u)
+                L["sp"][c.k] = list(c.setpoint)
+            else:
+                out.setdefault("safe_commands", []).append({"lap": c.lap, "k": c.k, "status": c.status})
+        elif ch == mecanum.CH_NAV_STATE:
+            s = msg
+            key = (s.lap, s.k)
+            if key in st_seen:
+                continue
+            st_seen.add(key)
+            L = laps.setdefault(s.lap, {"pos": {}, "clear": {}, "ref": {}, "u": {}, "sp": {}})
+            L["pos"][s.k] = list(s.position)
+            L["clear"][s.k] = s.clearance
+        elif ch == mecanum.CH_NAV_LAP:
+            r = msg
+            out["node_laps"][r.lap] = {"status": LAP_STATUS.get(r.status, str(r.status)),
+                                      "steps": r.steps, "mse": list(r.mse),
+                                      "max_abs_e": list(r.max_abs_e),
+                                      "min_clearance": r.min_clearance,
+                                      "saturated_steps": r.saturated_steps}
     start = scn.start
     for n, L in laps.items():
         ks = sorted(L["pos"])
@@ -198,9 +218,10 @@ def _num(x):
     return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
-def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.Path,
-            bin_dir: pathlib.Path, url: str = lcm_bus.DEFAULT_URL) -> dict:
-    """One law: node and mecanum plant in a private namespace into run_dir; returns metrics."""
+def law_setup(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib.Path,
+              bus: list) -> tuple:
+    """(node argv, experiment id, sensing radius) of one law (writes run_dir/task.json); bus:
+    runner.lcm_bus_args or can_bus_args."""
     run_dir.mkdir(parents=True, exist_ok=True)
     runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
                            "plant.ready", "metrics.json"))
@@ -213,11 +234,21 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
             "--profile", exp["profile"], "--feedforward", "on" if exp["feedforward"] else "off",
             "--u-max", repr(exp["u_max"]), "--margin", repr(exp["margin"]),
             "--diverge-limit", repr(exp["diverge_limit"]),
-            "--experiment-id", exp_id, "--lcm-url", url, "--log", str(run_dir / "node.lcmlog"),
+            "--experiment-id", exp_id, *bus,
             "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]), "--quiet"]
     for k in TRACKER_KEYS:
         node += [f"--{k}", repr(tr[k])]
+    for k, v in exp["set"].items():
+        node += ["--set", f"{k}={v}"]
     radius = scn.planner["Po"] if exp["sense_radius"] is None else float(exp["sense_radius"])
+    return node, exp_id, radius
+
+
+def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.Path,
+            bin_dir: pathlib.Path, url: str = lcm_bus.DEFAULT_URL) -> dict:
+    """One law: node and mecanum plant in a private namespace into run_dir; returns metrics."""
+    node, exp_id, radius = law_setup(exp, scn, law, run_dir, bin_dir,
+                                     runner.lcm_bus_args(url, run_dir))
     plant = [sys.executable, "-m", "sil.plants.mecanum", str(scen_path), "--experiment-id", exp_id,
              "--K", str(exp["K"]), "--laps", str(exp["laps"]), "--sense-radius", repr(radius),
              "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
@@ -225,13 +256,19 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
              "--ready-file", str(run_dir / "plant.ready"), "--bin", str(bin_dir)]
     for k, v in exp["set"].items():
         plant += ["--set", f"{k}={v}"]
-        node += ["--set", f"{k}={v}"]
     for k, v in exp["plant"].items():
         plant += ["--param", f"{k}={v!r}"]
     t0 = time.monotonic()
     node_rc, plant_rc, error = runner.launch(run_dir, runner.procs(run_dir, plant, node))
     wall = time.monotonic() - t0
-    an = analyse(run_dir, bin_dir, scn, exp["K"])
+    return finish_law(exp, scn, law, run_dir, bin_dir, exp_id, node_rc, plant_rc, error, wall)
+
+
+def finish_law(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib.Path,
+               exp_id: str, node_rc, plant_rc, error, wall: float,
+               log_name: str = "node.lcmlog") -> dict:
+    """The metrics of a finished law from the node's log (run_dir/metrics.json)."""
+    an = analyse(run_dir, bin_dir, scn, exp["K"], log_name)
     lg = an["plan"]
     laps = an["laps"]
     nl = an["node_laps"]
@@ -293,9 +330,38 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
     return metrics
 
 
-def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2) -> dict:
-    """Every law of exp (validated by effective()) into run_dir/<law>/; returns the combined
-    metrics written to run_dir/metrics.json."""
+def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.Path,
+            bin_dir: pathlib.Path, ifname: str = runner.IFNAME) -> tuple:
+    """(job, finish) of one law over CAN FD for runner.run_can: the node over SocketCAN, the
+    mecanum plant (sil/plants/mecanum_can.py) served by sil/transport/can_batch.py."""
+    node, exp_id, radius = law_setup(exp, scn, law, run_dir, bin_dir,
+                                     runner.can_bus_args(ifname, run_dir))
+    job = {"name": f"navigate-{law}", "kind": "navigate", "run_dir": str(run_dir),
+           "node_argv": node, "faults": {},
+           "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
+                     "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
+                     "params": exp["plant"], "experiment_id": exp_id}}
+
+    def finish(result, error):
+        node_rc, plant_rc, wall, error = runner.outcome(result, error)
+        m = finish_law(exp, scn, law, run_dir, bin_dir, exp_id, node_rc, plant_rc, error, wall,
+                       "node.candump")
+        m["transport"] = "can"
+        m["can"] = runner.can_line(run_dir)
+        runner.note_capture(run_dir, m)
+        if result:
+            m["plant_counts"] = result.get("plant_counts")
+        (run_dir / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
+        return m
+    return job, finish
+
+
+def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: str = "lcm",
+                   ifname: str = runner.IFNAME, use_vm=None) -> dict:
+    """Every law of exp (validated by effective()) into run_dir/<law>/ over transport (lcm: in
+    private namespaces; can: CAN FD on vcan, on this host or in one boot of the CAN VM, which
+    raises runner.VmError when it is not ready); returns the combined metrics written to
+    run_dir/metrics.json."""
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -310,15 +376,20 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2) -> dict:
                                                     indent=1, default=str) + "\n")
     t0 = time.monotonic()
     results = {}
-    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futs = {law: pool.submit(run_law, exp, scn, scen_path, law, run_dir / law, bin_dir)
-                for law in exp["laws"]}
-        for law in exp["laws"]:
-            results[law] = futs[law].result()
+    if transport == "can":
+        ms, _info = runner.run_can([can_run(exp, scn, scen_path, law, run_dir / law, bin_dir, ifname)
+                                    for law in exp["laws"]], bin_dir, ifname=ifname, use_vm=use_vm)
+        results = dict(zip(exp["laws"], ms))
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+            futs = {law: pool.submit(run_law, exp, scn, scen_path, law, run_dir / law, bin_dir)
+                    for law in exp["laws"]}
+            for law in exp["laws"]:
+                results[law] = futs[law].result()
     statuses = [results[law]["status"] for law in exp["laws"]]
     overall = "done" if all(s == "done" for s in statuses) else next(s for s in statuses if s != "done")
     combined = {"name": exp["name"], "scenario": scn.name, "method": exp["method"],
-                "status": overall, "laws": results, "wall_time_s": time.monotonic() - t0,
+                "status": overall, "transport": transport, "laws": results, "wall_time_s": time.monotonic() - t0,
                 "config": exp}
     (run_dir / "metrics.json").write_text(json.dumps(combined, indent=1, default=str) + "\n")
     lines = []
@@ -355,6 +426,12 @@ def main(argv: list) -> int:
     ap.add_argument("--out", help="run folder (created; default a new temporary folder)")
     ap.add_argument("--laws", help="comma-separated subset of the experiment's laws")
     ap.add_argument("--laps", type=int, help="override the number of laps")
+    ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
+                    help="lcm (default: private network namespaces) or can: CAN FD frames on a "
+                         "vcan interface (this host's, or the CAN VM's)")
+    ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
+    ap.add_argument("--vm", action="store_true",
+                    help="--transport can: run in the CAN VM even when this kernel has vcan")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
     try:
@@ -380,7 +457,7 @@ def main(argv: list) -> int:
     if not (bin_dir / "navctl-node").is_file():
         sys.stderr.write(f"sil navigate: navctl-node not built in {bin_dir} (run make)\n")
         return 2
-    if runner.enter_namespace("sil navigate") is not None:
+    if args.transport == "lcm" and runner.enter_namespace("sil navigate") is not None:
         return 5
     runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     try:  # the output folder, before the run (exit 2)
@@ -390,10 +467,14 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil navigate: {exc}\n")
         return 2
     try:
-        m = run_experiment(exp, run_dir, bin_dir)
+        m = run_experiment(exp, run_dir, bin_dir, transport=args.transport, ifname=args.ifname,
+                           use_vm=True if args.vm else None)
     except NavError as exc:
         sys.stderr.write(f"sil navigate: {exc}\n")
         return 2
+    except runner.VmError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 5
     if not args.quiet:
         for law, r in m["laws"].items():
             print(f"{law}: {r['status']}, {r['laps_done']} laps, min clearance {r['min_clearance']}")

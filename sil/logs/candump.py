@@ -22,6 +22,7 @@ CH_RUN_NODE, CH_RUN_PLANT = "NAVCTL_RUN_NODE", "NAVCTL_RUN_PLANT"
 CH_TRACK_CMD, CH_TRACK_STATE = "NAVCTL_TRACK_CMD", "NAVCTL_TRACK_STATE"
 CH_NODE_STATUS = "NAVCTL_NODE_STATUS"
 CH_PLAN_CMD, CH_PLAN_STATE, CH_PLAN_RESULT = "NAVCTL_PLAN_CMD", "NAVCTL_PLAN_STATE", "NAVCTL_PLAN_RESULT"
+CH_NAV_CMD, CH_NAV_STATE, CH_NAV_LAP = "NAVCTL_NAV_CMD", "NAVCTL_NAV_STATE", "NAVCTL_NAV_LAP"
 SOURCE_CAPACITY = 256
 VT_STEPS_PER_FRAME = 13
 
@@ -46,6 +47,8 @@ def messages(path, codec: Optional[cb.Codec] = None,
     state = None        # [msg, missing frame indices]
     cmd = None          # a PlanCmd waiting for its PlanVt
     result = None       # [msg, frames still expected or None]
+    nav_ref = None      # the NavRef of the NavCmd that follows it
+    nav_lap = None      # a NavLap waiting for its NavLapMax
 
     def out(ch, msg, ts):
         return (ch, msg, ts) if want is None or ch in want else None
@@ -75,6 +78,30 @@ def messages(path, codec: Optional[cb.Codec] = None,
                 "stale", "unexpected", "malformed", "timeouts")})
             st.state = s["phase"]
             pending.append(out(CH_NODE_STATUS, st, ts))
+        elif name == "NavRef":
+            nav_ref = s
+        elif name == "NavCmd":
+            ref = ([nav_ref["ref_x"], nav_ref["ref_y"]] if nav_ref is not None and
+                   nav_ref["seq"] == s["seq"] else [0.0, 0.0])
+            nav_ref = None
+            pending.append(out(CH_NAV_CMD, SimpleNamespace(
+                seq=s["seq"], t_us=s["t_us"], lap=s["lap"], k=s["k"], u=[s["u_x"], s["u_y"]],
+                setpoint=[s["sp_x"], s["sp_y"]], ref=ref, status=s["status"],
+                saturated=s["saturated"]), ts))
+        elif name == "NavState":
+            pending.append(out(CH_NAV_STATE, SimpleNamespace(
+                seq=s["seq"], t_us=s["t_us"], lap=s["lap"], k=s["k"], position=[s["x"], s["y"]],
+                clearance=s["clearance"], collision=s["collision"]), ts))
+        elif name == "NavLap":
+            nav_lap = (SimpleNamespace(
+                seq=s["seq"], t_us=s["t_us"], lap=s["lap"], K=s["K"], steps=s["steps"],
+                status=s["status"], mse=[s["mse_x"], s["mse_y"]], max_abs_e=[0.0, 0.0],
+                min_clearance=s["min_clearance"], saturated_steps=s["saturated_steps"]), ts)
+        elif name == "NavLapMax":
+            if nav_lap is not None and nav_lap[0].seq == s["seq"]:
+                nav_lap[0].max_abs_e = [s["max_abs_e_x"], s["max_abs_e_y"]]
+                pending.append(out(CH_NAV_LAP, nav_lap[0], nav_lap[1]))
+            nav_lap = None
         elif name == "PlanState":
             n = min(s["n_sources"], SOURCE_CAPACITY)
             msg = SimpleNamespace(seq=s["seq"], t_us=s["t_us"], j=s["j"], dim=s["dim"],

@@ -1,14 +1,17 @@
 """Many CAN SIL runs in one VM boot: the host writes a job list, boots the CAN VM once
 (sil/transport/vm.py), and inside the guest ONE Python process (this module's `run`) serves
 every job in a row: for each it starts candump (the bus log), starts the node, and plays the
-plant itself (sil/plants/tracking_can.CanPlant or sil/plants/robot_can.RobotCanPlant) until
+plant itself (sil/plants/tracking_can.CanPlant, robot_can.RobotCanPlant or
+mecanum_can.MecanumCanPlant) until
 the node exits. Python starts once (under emulation over 9p that takes 30-60 s); a job then
 costs only its frames.
 
 Job (a dict, JSON):
-    {"name": "...", "kind": "track" | "plan", "run_dir": DIR, "node_argv": [...],
+    {"name": "...", "kind": "track" | "plan" | "navigate", "run_dir": DIR, "node_argv": [...],
      "plant": {track: "a_k", "plant", "K", "iterations", "experiment_id", "step_us";
-               plan: "scenario", "overrides", "sense_radius", "experiment_id", "step_us"},
+               plan: "scenario", "overrides", "sense_radius", "experiment_id", "step_us";
+               navigate: "scenario", "overrides", "sense_radius", "K", "laps", "params",
+               "experiment_id"},
      "faults": {"drop_frames": [i, ...],   # drop the plant's i-th sent frame (0-based)
                 "drop_after": N,           # drop every frame the plant sends after N frames
                 "ifdown_after": N},        # after N sent frames: ip link set IF down
@@ -38,6 +41,8 @@ import sys
 import time
 
 from sil import scenario as scenario_mod
+from sil.plants.mecanum import plant_params
+from sil.plants.mecanum_can import MecanumCanPlant
 from sil.plants.robot import Robot
 from sil.plants.robot_can import RobotCanPlant
 from sil.plants.tracking import TrackingPlant
@@ -87,6 +92,10 @@ def _plant(job: dict, bus, codec):
                         int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
                         int(p.get("step_us", 1000)))
     scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
+    if job["kind"] == "navigate":
+        return MecanumCanPlant(bus, codec, scn, plant_params(p.get("params") or {}),
+                               float(p["sense_radius"]), int(p["K"]), int(p["laps"]),
+                               p.get("experiment_id", ""))
     radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
     return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
                          int(p.get("step_us", 1000)))

@@ -143,6 +143,10 @@ class Codec:
             raise FrameError("value", f"{m.name}: kind {sig['kind']}")
         if m.name == "TrackCmd" and sig["status"] > 3:
             raise FrameError("value", f"TrackCmd: status {sig['status']}")
+        if m.name == "NavCmd" and (sig["status"] > 4 or sig["saturated"] > 3):
+            raise FrameError("value", f"NavCmd: status {sig['status']}")
+        if m.name == "NavState" and sig["collision"] > 1:
+            raise FrameError("value", f"NavState: collision {sig['collision']}")
         if m.name == "NodeStatus" and sig["phase"] > 7:
             raise FrameError("value", f"NodeStatus: phase {sig['phase']}")
         return m.name, sig

@@ -6,13 +6,24 @@
 
 #include <linux/can.h>
 
+#include "can_nav_frames.h"
+
 void can_plan_port_init(can_plan_port_t *pp, can_port_t *port)
 {
     if (pp == NULL) {
         return;
     }
     pp->port = port;
+    pp->nav = false;
     can_plan_frames_rx_reset(&pp->rx);
+}
+
+void can_plan_port_init_nav(can_plan_port_t *pp, can_port_t *port)
+{
+    can_plan_port_init(pp, port);
+    if (pp != NULL) {
+        pp->nav = true;
+    }
 }
 
 int can_plan_port_send(can_plan_port_t *pp, const node_msg_t *m)
@@ -20,11 +31,11 @@ int can_plan_port_send(can_plan_port_t *pp, const node_msg_t *m)
     if (pp == NULL || pp->port == NULL || m == NULL) {
         return -1;
     }
-    const uint32_t n = can_plan_frames_count(m);
+    const uint32_t n = can_nav_frames_count(m);
     for (uint32_t i = 0u; i < n; ++i) {
         uint8_t buf[CAN_FRAME_PAYLOAD];
         uint32_t id = 0u;
-        const can_frames_status_t s = can_plan_frames_encode(m, i, &id, buf);
+        const can_frames_status_t s = can_nav_frames_encode(m, i, &id, buf);
         if (s != CAN_FRAMES_OK) {
             fprintf(stderr, "%s: encoding a planner frame failed: %s\n",
                     pp->port->prog != NULL ? pp->port->prog : "can_plan_port",
@@ -60,6 +71,17 @@ int can_plan_port_wait(can_plan_port_t *pp, int64_t deadline_us, node_msg_t *in)
         if ((id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0u) {
             p->stats.unknown_id += 1u;
             continue;
+        }
+        if (pp->nav && id == CAN_ID_NAV_STATE) {
+            const can_frames_status_t s = can_nav_frames_state_decode(data, len, &in->u.nav_state);
+            if (s == CAN_FRAMES_E_CRC) {
+                p->stats.crc_errors += 1u;
+            } else if (s != CAN_FRAMES_OK) {
+                p->stats.malformed += 1u;
+            }
+            in->kind = s == CAN_FRAMES_OK ? NODE_MSG_NAV_STATE : NODE_MSG_MALFORMED;
+            p->stats.rx_inputs += 1u;
+            return 1;
         }
         bool done = false;
         const can_frames_status_t s = can_plan_frames_rx_feed(&pp->rx, id, data, len, &done);

@@ -2,7 +2,8 @@
  * node_nav_mode.c - `navctl-node --mode navigate`: plan with the APF against the plant's map
  * (firmware/loop/node_plan through firmware/loop/node_nav), then drive the plan with two
  * ILC-MFAC channels over N laps, in lockstep with the mecanum robot plant over LCM
- * (lcm_port.c: subscriptions, codecs, event log). Exit: 0 done, 1 plan did not reach the goal, 2 bad option or
+ * (lcm_port.c: subscriptions, codecs, event log) or, with --transport can, CAN FD frames over
+ * SocketCAN (can_plan_port.c bound for navigation: can_plan_frames.h, can_nav_frames.h). Exit: 0 done, 1 plan did not reach the goal, 2 bad option or
  * configuration, 3 tracker error, 4 plant lost, 5 transport error (or interrupted),
  * 6 configuration mismatch, 7 safety stop (clearance below the margin or collision).
  */
@@ -13,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "can_plan_port.h"
+#include "can_port.h"
 #include "channels.h"
 #include "cli.h"
 #include "lcm_port.h"
@@ -21,6 +24,8 @@
 #include "scenario.h"
 
 static node_nav_t g_nav; /* ~120 kB: static storage, owned by this port */
+static can_port_t g_can; /* --transport can */
+static can_plan_port_t g_can_nav; /* its framing (planner phase assembler, NavState) */
 
 typedef struct {
     node_cli_t cli;       /* the options the modes share (node_common.h) */
@@ -35,7 +40,8 @@ static void usage(FILE *f)
         "usage: navctl-node --mode navigate --task FILE --method M [options]   (any order)\n"
         "Plans a path with the APF against the robot plant's map (the plant answers sensing\n"
         "queries; the robot does not move), resamples it by arc length into K steps per axis and\n"
-        "drives it with two ILC-MFAC channels (x, y) over N laps, in lockstep over LCM.\n"
+        "drives it with two ILC-MFAC channels (x, y) over N laps, in lockstep over LCM (or, with\n"
+        "--transport can, CAN FD frames over SocketCAN).\n"
         "planner:\n"
         "  --task FILE --method traditional|gnron|conv_vt|exp_vt --set NAME=VALUE   (as --mode plan;\n"
         "                                   the task is 2D and has no obstacles)\n"
@@ -53,7 +59,7 @@ static void usage(FILE *f)
         "                                   (default 0.1; 0: only on contact)\n"
         "  --diverge-limit D                |position - start| above D: error stop (default 1e3)\n"
         "protocol and transport: --lcm-url --log --resend-ms --timeout-ms --experiment-id --seq0\n"
-        "  --quiet (as the other modes)\n"
+        "  --transport lcm|can --ifname IF --quiet (as the other modes)\n"
         "The configuration hash is FNV-1a 64 of \"%s;dim=2;start=<x>,<y>;goal=<x>,<y>;K=<K>;\n"
         "laps=<N>;experiment=<ID>\" (coordinates as the 16 hex digits of their IEEE-754 bits).\n"
         "exit status: 0 done, 1 plan not reached, 2 bad option or configuration, 3 tracker error,\n"
@@ -191,7 +197,8 @@ int node_nav_main(int argc, char **argv)
             else if (strcmp(v, "off") == 0) cfg.ref_feedforward = false;
             else return bad("invalid --feedforward (on|off)", v);
         } else if ((r = node_opt_task(argc, argv, &i, &o.cli)) == 0 &&
-                   (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0) {
+                   (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0 &&
+                   (r = node_opt_can(argc, argv, &i, &o.cli)) == 0) {
             return bad("unknown option (navigation mode)", argv[i]);
         }
         if (r < 0) return NODE_EXIT_USAGE;
@@ -209,13 +216,23 @@ int node_nav_main(int argc, char **argv)
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)strlen(o.config_text));
     s = node_nav_configure(&g_nav, &cfg);
     if (s != NAVCTL_OK) return node_refused(s);
-    lcm_port_t *lcm = lcm_port_open("navctl-node", o.cli.url, o.cli.log_path, LCM_PORT_NAV);
-    if (lcm == NULL) return NODE_EXIT_TRANSPORT;
     node_transport_t tp;
-    lcm_port_transport(lcm, &tp);
     uint32_t rx_dropped = 0u;
-    int code = node_nav_run(&g_nav, &tp, on_event, &o);
-    code = node_lcm_finish(lcm, &o.cli, code, "the robot was stopped", false, &rx_dropped);
+    int code;
+    if (o.cli.can) {
+        if (!node_can_open(&g_can, &o.cli)) return NODE_EXIT_TRANSPORT;
+        can_plan_port_init_nav(&g_can_nav, &g_can);
+        can_plan_port_transport(&g_can_nav, &tp);
+        code = node_nav_run(&g_nav, &tp, on_event, &o);
+        code = node_can_finish(&g_can, &o.cli, code, "the robot was stopped", false,
+                               &g_can_nav.rx.stray, &rx_dropped);
+    } else {
+        lcm_port_t *lcm = lcm_port_open("navctl-node", o.cli.url, o.cli.log_path, LCM_PORT_NAV);
+        if (lcm == NULL) return NODE_EXIT_TRANSPORT;
+        lcm_port_transport(lcm, &tp);
+        code = node_nav_run(&g_nav, &tp, on_event, &o);
+        code = node_lcm_finish(lcm, &o.cli, code, "the robot was stopped", false, &rx_dropped);
+    }
     node_status_msg_t st;
     node_nav_get_status(&g_nav, &st);
     printf("status %s law %s laps_done %" PRIu32 " path_points %" PRIu32 " path_length %.17g "
