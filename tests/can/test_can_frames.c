@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "can_frames.h"
+#include "can_nav_frames.h"
 #include "can_plan_frames.h"
 
 static uint64_t bits(double d)
@@ -414,6 +415,109 @@ static void test_plan_cmd_and_result_frames(void **state)
     assert_int_equal(can_plan_frames_count(&m), 0u);
 }
 
+static void test_nav_frames(void **state)
+{
+    (void)state;
+    node_msg_t m;
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_NAV_CMD;
+    node_nav_cmd_t *c = &m.u.nav_cmd;
+    c->seq = 77u;
+    c->t_us = 123456;
+    c->lap = 3u;
+    c->k = 41u;
+    c->u[0] = 1e-300;
+    c->u[1] = -0.1;
+    c->setpoint[0] = 2.5;
+    c->setpoint[1] = from_bits(0x3FF0000000000001ull);
+    c->ref[0] = 0.3;
+    c->ref[1] = -7.0;
+    c->status = NODE_NAV_CMD_OK;
+    c->saturated = 2u;
+    assert_int_equal(can_nav_frames_count(&m), 2u);
+    uint8_t buf[CAN_FRAME_PAYLOAD];
+    uint32_t id = 0u;
+    uint64_t x;
+    /* NavRef first (the plant answers the NavCmd that completes the command) */
+    assert_int_equal(can_nav_frames_encode(&m, 0u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_NAV_REF);
+    assert_int_equal(can_frames_seq(buf, 64u), 77u);
+    memcpy(&x, buf + 16, 8);
+    assert_true(x == bits(0.3)); /* ref_x at byte 16 */
+    assert_int_equal(can_nav_frames_encode(&m, 1u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_NAV_CMD);
+    memcpy(&x, buf + 48, 8);
+    assert_true(x == 0x3FF0000000000001ull); /* sp_y at byte 48, bit for bit */
+    assert_int_equal(buf[13], 2u);           /* saturated */
+    assert_int_equal(can_nav_frames_encode(&m, 2u, &id, buf), CAN_FRAMES_E_KIND);
+    c->status = (node_nav_cmd_status_t)9;
+    assert_int_equal(can_nav_frames_encode(&m, 1u, &id, buf), CAN_FRAMES_E_VALUE);
+
+    /* the lap report: NavLap + NavLapMax */
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_NAV_LAP;
+    m.u.nav_lap.seq = 5u;
+    m.u.nav_lap.lap = 2u;
+    m.u.nav_lap.K = 200u;
+    m.u.nav_lap.mse[1] = 0.0123;
+    m.u.nav_lap.max_abs_e[0] = 0.5;
+    assert_int_equal(can_nav_frames_count(&m), 2u);
+    assert_int_equal(can_nav_frames_encode(&m, 0u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_NAV_LAP);
+    memcpy(&x, buf + 40, 8);
+    assert_true(x == bits(0.0123)); /* mse_y at byte 40 */
+    assert_int_equal(can_nav_frames_encode(&m, 1u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_NAV_LAP_MAX);
+    memcpy(&x, buf + 8, 8);
+    assert_true(x == bits(0.5));
+
+    /* other kinds go through the planner's frames */
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_RUN;
+    m.u.run.kind = NODE_RUN_START;
+    assert_int_equal(can_nav_frames_count(&m), 1u);
+    assert_int_equal(can_nav_frames_encode(&m, 0u, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_RUN_NODE);
+
+    /* the state: round trip, then every bit flip and a wrong length rejected */
+    node_nav_state_t s, back;
+    memset(&s, 0, sizeof s);
+    s.seq = 0xFFFFFFFFu;
+    s.t_us = -5;
+    s.lap = 20u;
+    s.k = 201u;
+    s.position[0] = -1.25;
+    s.position[1] = from_bits(0x0000000000000001ull);
+    s.clearance = -0.01;
+    s.collision = true;
+    assert_int_equal(can_nav_frames_state_encode(&s, &id, buf), CAN_FRAMES_OK);
+    assert_int_equal(id, CAN_ID_NAV_STATE);
+    memset(&back, 0, sizeof back);
+    assert_int_equal(can_nav_frames_state_decode(buf, sizeof buf, &back), CAN_FRAMES_OK);
+    assert_int_equal(back.seq, s.seq);
+    assert_true(back.t_us == s.t_us);
+    assert_int_equal(back.lap, 20u);
+    assert_int_equal(back.k, 201u);
+    assert_true(bits(back.position[0]) == bits(s.position[0]));
+    assert_true(bits(back.position[1]) == 1u);
+    assert_true(bits(back.clearance) == bits(s.clearance));
+    assert_true(back.collision);
+    for (unsigned b = 0u; b < 8u * CAN_FRAME_PAYLOAD; ++b) {
+        uint8_t bad[CAN_FRAME_PAYLOAD];
+        memcpy(bad, buf, sizeof bad);
+        bad[b / 8u] = (uint8_t)(bad[b / 8u] ^ (1u << (b % 8u)));
+        assert_int_equal(can_nav_frames_state_decode(bad, sizeof bad, &back), CAN_FRAMES_E_CRC);
+    }
+    assert_int_equal(can_nav_frames_state_decode(buf, 63u, &back), CAN_FRAMES_E_LENGTH);
+    buf[12] = 2u; /* collision flag out of range, CRC re-sealed */
+    const uint16_t crc = can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
+    buf[62] = (uint8_t)(crc & 0xFFu);
+    buf[63] = (uint8_t)(crc >> 8);
+    assert_int_equal(can_nav_frames_state_decode(buf, sizeof buf, &back), CAN_FRAMES_E_VALUE);
+    assert_null(can_nav_frames_name(0x100u));
+    assert_string_equal(can_nav_frames_name(CAN_ID_NAV_STATE), "NavState");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -428,6 +532,7 @@ int main(void)
         cmocka_unit_test(test_wire_layout),
         cmocka_unit_test(test_plan_state_frames),
         cmocka_unit_test(test_plan_cmd_and_result_frames),
+        cmocka_unit_test(test_nav_frames),
     };
     return cmocka_run_group_tests_name("can_frames", tests, NULL, NULL);
 }
