@@ -330,6 +330,18 @@ def finish_law(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib
     return metrics
 
 
+def load_scenario(exp: dict) -> tuple:
+    """(scenario, its path) of exp; NavError when it cannot be loaded or is not 2D."""
+    scen_path = plan_mod.scenario_path(exp["scenario"])
+    try:
+        scn = plan_mod.load(scen_path, exp["method"], {k: str(v) for k, v in exp["set"].items()})
+    except plan_mod.PlanError as exc:
+        raise NavError(str(exc)) from None
+    if scn.dim != 2:
+        raise NavError(f"{scen_path}: dim: navigation is 2D")
+    return scn, scen_path
+
+
 def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.Path,
             bin_dir: pathlib.Path, ifname: str = runner.IFNAME) -> tuple:
     """(job, finish) of one law over CAN FD for runner.run_can: the node over SocketCAN, the
@@ -365,13 +377,7 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: s
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
-    scen_path = plan_mod.scenario_path(exp["scenario"])
-    try:
-        scn = plan_mod.load(scen_path, exp["method"], {k: str(v) for k, v in exp["set"].items()})
-    except plan_mod.PlanError as exc:
-        raise NavError(str(exc)) from None
-    if scn.dim != 2:
-        raise NavError(f"{scen_path}: dim: navigation is 2D")
+    scn, scen_path = load_scenario(exp)
     (run_dir / "config.json").write_text(json.dumps({**exp, "scenario_file": str(scen_path)},
                                                     indent=1, default=str) + "\n")
     t0 = time.monotonic()
@@ -405,13 +411,16 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: s
     return combined
 
 
-def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None) -> tuple:
-    """For the reproduction report: runs the experiment (both laws) into out_dir/navigate,
-    writes its plots into out_dir and returns (Markdown lines of the navigation section,
-    True when every law completed every lap safely)."""
+def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None,
+                 transport: str = "lcm") -> tuple:
+    """For the reproduction report: runs the experiment (both laws) into out_dir/navigate over
+    transport (lcm, or can: CAN FD on vcan), writes its plots into out_dir and returns
+    (Markdown lines of the navigation section, True when every law completed every lap
+    safely)."""
     out_dir = pathlib.Path(out_dir)
     exp = effective(safeio.load_json(experiment))  # (capped, strict: sil/safeio.py)
-    m = run_experiment(exp, out_dir / "navigate", bin_dir)
+    m = run_experiment(exp, out_dir / "navigate", bin_dir,
+                       transport="can" if transport == "can" else "lcm")
     raw = safeio.load_json(plan_mod.scenario_path(exp["scenario"]))
     m["plots"] = [plots_nav.trajectories(raw, m["laws"], out_dir / "nav-trajectories.png").name,
                   plots_nav.mse_per_lap(m["laws"], out_dir / "nav-mse.png").name]

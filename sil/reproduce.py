@@ -211,7 +211,9 @@ def main(argv: list) -> int:
     results["wall_s"] = time.monotonic() - t0
     report = build_report(results)
     try:  # navigation (issue 11): both laws after the others, its plots and section appended
-        nav_lines, nav_ok = report_lines(out)
+        if transport == "can":  # (its own VM boot, after the others)
+            print("navigation over CAN (both laws) ...", flush=True)
+        nav_lines, nav_ok = report_lines(out, transport=transport)
         report += "\n" + "\n".join(nav_lines)
         if not nav_ok:
             errors.append("navigate: a law did not complete every lap safely (see report.md)")

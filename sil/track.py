@@ -470,9 +470,6 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {exc}\n")
         return 2
     if args.transport == "can":
-        if exp["period_us"]:
-            sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
-            return 2
         try:
             m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
                               use_vm=True if args.vm else None)[0]

@@ -48,7 +48,9 @@ def build_nav_section(results: dict) -> List[str]:
                  f"{any_r.get('laps_requested')} laps with two ILC-MFAC channels (x, y) on the "
                  "mecanum plant (sil/plants/mecanum.py: dead zone, saturation, Coulomb + viscous "
                  "friction, axis coupling, payload change). Safety margin "
-                 f"{_f(any_r.get('margin'))} m; lap time {_f(any_r.get('lap_time_s'))} s (simulated).")
+                 f"{_f(any_r.get('margin'))} m; lap time {_f(any_r.get('lap_time_s'))} s (simulated)."
+                 + (" Node and plant over CAN FD frames on vcan (sil/plants/mecanum_can.py)."
+                    if results.get("transport") == "can" else ""))
     lines += ["", "| law | status | laps | lap | MSE x | MSE y | max abs e x | max abs e y | "
               "min clearance | verdict |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for law, r in laws.items():

@@ -83,7 +83,16 @@ def test_fast_codec_equals_cantools():
 
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
-        "plan_concave", "c_plant")
+        "plan_concave", "c_plant", "navigate", "realtime")
+NAV_LAW, NAV_LAPS = "exponential", 3
+RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
+
+
+def _nav_exp():
+    from sil import navigate
+    raw = json.loads(navigate.DEFAULT_EXPERIMENT.read_text())
+    raw.update(laps=NAV_LAPS, laws=[NAV_LAW])
+    return navigate.effective(raw)
 PLAN_SCENARIO, PLAN_METHOD = "concave", "conv_vt"
 
 
@@ -146,6 +155,13 @@ def vm_run(bindir):
     jobs.append(pjob)
     jobs.append(track.track_job(_track_exp("exponential", plant_impl="c"), runs["c_plant"],
                                   bindir, IF))
+    from sil import navigate
+    nexp = _nav_exp()
+    nscn, npath = navigate.load_scenario(nexp)
+    njob, nfinish = navigate.can_run(nexp, nscn, npath, NAV_LAW, runs["navigate"], bindir, IF)
+    jobs.append(njob)
+    jobs.append(track.track_job(_track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c",
+                                           period_us=RT_PERIOD_US), runs["realtime"], bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -169,6 +185,7 @@ def vm_run(bindir):
         f = runs[name] / "exit.json"
         exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
     exits["_plan_ctx"] = pctx
+    exits["_nav_finish"] = nfinish
     return work, res, boot, exits
 
 
@@ -356,3 +373,54 @@ def test_c_plant_twin_over_can(vm_run, bindir, tmp_path):
     ref = _track_mse(bindir, "exponential", tmp_path)
     assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(v for _, v in ref)
     print(f"C plant: {ITERATIONS * 500} steps in {ex['seconds']:.1f} s")
+
+
+@pytest.mark.usefixtures("need_netns")  # the LCM reference run
+def test_navigation_over_can_bit_identical(vm_run, bindir, tmp_path):
+    """python -m sil navigate --transport can: the planner on the map, then the two channels
+    over laps; every lap's MSE and max |e| equal to the navigation over LCM, bit for bit."""
+    from sil import navigate
+    run_dir, ex = _job(vm_run, "navigate")
+    assert ex["plant"] == 0, ex
+    m = vm_run[3]["_nav_finish"](ex, None)
+    assert m["status"] == "done" and m["laps_done"] == NAV_LAPS, m.get("error")
+    assert m["node_mse_agrees"] is True and m["plan"]["status"] == "reached"
+    exp = _nav_exp()
+    scn, path = navigate.load_scenario(exp)
+    ref = navigate.run_law(exp, scn, path, NAV_LAW, tmp_path / "lcm", bindir)
+    assert ref["status"] == "done", ref.get("error")
+    for key in ("mse_x", "mse_y", "max_abs_e_x", "max_abs_e_y", "min_clearance_per_lap"):
+        assert _hexes(m[key]) == _hexes(ref[key]), key
+    assert m["plan"]["path"] == ref["plan"]["path"]
+    assert m["trajectories"] == ref["trajectories"]
+    port, cnt = _can_counters(run_dir)
+    assert port["crc_errors"] == 0 and port["malformed"] == 0 and port["unknown_id"] == 0
+    assert cnt["resends"] == 0 and cnt["timeouts"] == 0
+    assert m["capture"]["complete"], m["capture"]
+
+
+def test_realtime_over_can(vm_run, bindir, tmp_path):
+    """navctl-node --transport can --period-us: the real-time scheduler over the CAN port (its
+    report, deadline counts), with the results of the lockstep run."""
+    from sil import track
+    run_dir, ex = _job(vm_run, "realtime")
+    assert ex["plant"] == 0, ex
+    exp = _track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c", period_us=RT_PERIOD_US)
+    m = track.finish_track(exp, run_dir, bindir, ex, None)
+    assert m["exit_code"] == 0, m.get("summary")
+    rt = m["realtime"]
+    assert rt is not None and rt["period_us"] == RT_PERIOD_US
+    # one new request per period that had its answer (START before the first deadline)
+    assert rt["computed"] == 1 + RT_ITERATIONS * (1 + RT_K + 1) + 1 - 1
+    assert rt["computed"] + rt["late"] <= rt["periods"]
+    hist = rt["histogram"]
+    assert sum(b["count"] for b in hist) == rt["periods"]
+    j = rt["jitter_us"]
+    assert 0 <= j["p50"] <= j["p99"] <= j["max"]
+    assert "jitter histogram" in (run_dir / "node.out").read_text()
+    csv = tmp_path / "lockstep.csv"
+    subprocess.run([str(bindir / "navctl-track"), "--law", "conventional", "--K", str(RT_K),
+                    "--iterations", str(RT_ITERATIONS), "--csv", str(csv), "--quiet"],
+                   capture_output=True, text=True, check=True)
+    rows = [ln.split(",") for ln in csv.read_text().splitlines()[1:] if ln.strip()]
+    assert _hexes(m["mse"]) == _hexes(float(r[1]) for r in rows)

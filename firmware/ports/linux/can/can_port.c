@@ -447,3 +447,9 @@ int can_port_close(can_port_t *p)
     }
     return rc;
 }
+
+int can_port_pump_now(void *ctx)
+{
+    const can_port_t *p = ctx;
+    return (p == NULL || p->fd < 0) ? -1 : 0;
+}

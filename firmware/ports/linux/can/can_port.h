@@ -79,6 +79,11 @@ int can_port_send_msg(can_port_t *p, const node_msg_t *m);
  * transport error. Unknown IDs and error frames are counted and skipped. */
 int can_port_wait_msg(can_port_t *p, int64_t deadline_us, node_msg_t *in);
 
+/* The real-time mode's input pump (rt.h's rt_pump_fn; ctx: the can_port_t): the socket's
+ * receive queue is the port's queue, and a wait with a past deadline takes only the frames
+ * already queued there, so nothing needs moving: 0, or -1 for a closed port. */
+int can_port_pump_now(void *ctx);
+
 /* Fills *tp with functions over p (send = can_port_send_msg, wait = can_port_wait_msg). */
 void can_port_transport(can_port_t *p, node_transport_t *tp);
 

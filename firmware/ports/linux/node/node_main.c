@@ -187,8 +187,6 @@ int main(int argc, char **argv)
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)tn);
     s = node_configure(&g_node, &cfg);
     if (s != NAVCTL_OK) return node_refused(s);
-    if (o.cli.can && g_ext.rt.period_us > 0)
-        return bad("--period-us (real-time mode) is not available with --transport can (lockstep only)", NULL);
     const int ext_rc = node_ext_prepare(&g_ext, &g_node); /* learned state: before the loop */
     if (ext_rc != 0) return ext_rc;
 
@@ -198,6 +196,7 @@ int main(int argc, char **argv)
     if (o.cli.can) {
         if (!node_can_open(&g_can, &o.cli)) return NODE_EXIT_TRANSPORT;
         can_port_transport(&g_can, &tp);
+        node_ext_transport(&g_ext, &tp, can_port_pump_now, &g_can); /* real-time mode wraps it */
         code = node_run(&g_node, &tp, on_event, &o);
         code = node_can_finish(&g_can, &o.cli, code, "safe command u = 0 sent", false, NULL, &rx_dropped);
     } else {
