@@ -288,6 +288,79 @@ static int emit_mode(const char *ifname)
     return rc == 0 ? 0 : 1;
 }
 
+/* Two-process ping-pong (the fair baseline of the SIL, which has two processes): `echo N`
+ * answers N commands with states (plant role); `ping N` (node role) sends N commands, each
+ * after the previous answer, and prints the round trips. Same 64-byte frames as the SIL. */
+static int echo_mode(const char *ifname, long n)
+{
+    if (can_port_open(&g_plant, "can_port_check", ifname, CAN_ROLE_PLANT, NULL) != 0) {
+        return 2;
+    }
+    printf("ready\n");
+    fflush(stdout);
+    node_msg_t in, st;
+    memset(&st, 0, sizeof st);
+    st.kind = NODE_MSG_TRACK_STATE;
+    long done = 0;
+    while (done < n) {
+        const int r = can_port_wait_msg(&g_plant, can_port_now_us() + 10 * WAIT_US, &in);
+        if (r <= 0) {
+            break;
+        }
+        if (in.kind != NODE_MSG_TRACK_CMD) {
+            continue;
+        }
+        st.u.state.seq = in.u.cmd.seq;
+        if (can_port_send_msg(&g_plant, &st) != 0) {
+            break;
+        }
+        ++done;
+    }
+    (void)can_port_close(&g_plant);
+    printf("echo %ld\n", done);
+    return done == n ? 0 : 1;
+}
+
+static int ping_mode(const char *ifname, long n)
+{
+    enum { N_MAX = 100000 };
+    static int64_t rtt[N_MAX];
+    if (n < 1 || n > N_MAX ||
+        can_port_open(&g_node, "can_port_check", ifname, CAN_ROLE_NODE, NULL) != 0) {
+        return 2;
+    }
+    node_msg_t m, in;
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_TRACK_CMD;
+    const int64_t t_all = can_port_now_us();
+    long i = 0;
+    for (; i < n; ++i) {
+        m.u.cmd.seq = (uint32_t)i;
+        const int64_t t0 = can_port_now_us();
+        if (can_port_send_msg(&g_node, &m) != 0) {
+            break;
+        }
+        int r;
+        do {
+            r = can_port_wait_msg(&g_node, t0 + 10 * WAIT_US, &in);
+        } while (r == 1 && !(in.kind == NODE_MSG_TRACK_STATE && in.u.state.seq == (uint32_t)i));
+        if (r != 1) {
+            break;
+        }
+        rtt[i] = can_port_now_us() - t0;
+    }
+    const int64_t wall = can_port_now_us() - t_all;
+    (void)can_port_close(&g_node);
+    if (i < n) {
+        printf("ping: no answer to %ld\n", i);
+        return 1;
+    }
+    qsort(rtt, (size_t)n, sizeof rtt[0], cmp_i64);
+    printf("rtt2_us p50 %" PRId64 " p99 %" PRId64 " max %" PRId64 " n %ld per_s %.1f\n",
+           rtt[n / 2], rtt[n * 99 / 100], rtt[n - 1], n, wall > 0 ? 1e6 * (double)n / (double)wall : 0.0);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc >= 3 && strcmp(argv[2], "selftest") == 0) {
@@ -296,9 +369,15 @@ int main(int argc, char **argv)
     if (argc >= 5 && strcmp(argv[2], "recv") == 0) {
         return recv_mode(argv[1], strtol(argv[3], NULL, 10), strtol(argv[4], NULL, 10));
     }
+    if (argc >= 4 && strcmp(argv[2], "echo") == 0) {
+        return echo_mode(argv[1], strtol(argv[3], NULL, 10));
+    }
+    if (argc >= 4 && strcmp(argv[2], "ping") == 0) {
+        return ping_mode(argv[1], strtol(argv[3], NULL, 10));
+    }
     if (argc >= 3 && strcmp(argv[2], "emit") == 0) {
         return emit_mode(argv[1]);
     }
-    fprintf(stderr, "usage: can_port_check IFNAME selftest | recv N MS | emit\n");
+    fprintf(stderr, "usage: can_port_check IFNAME selftest | recv N MS | emit | echo N | ping N\n");
     return 2;
 }
