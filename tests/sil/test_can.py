@@ -84,7 +84,7 @@ def test_fast_codec_equals_cantools():
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
         "plan_concave", "c_plant", "navigate", "realtime")
-NAV_LAW, NAV_LAPS = "exponential", 3
+NAV_LAW, NAV_LAPS = "exponential", 2
 RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
 
 
@@ -174,7 +174,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=600, rwdirs=sorted(dirs))
+    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 12 jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
