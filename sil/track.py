@@ -20,7 +20,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from sil import runner, safeio
+from sil import runner, safeio, track_pil  # track_pil uses this module's functions at call time only
 from sil.logs import candump
 from sil.logs.metrics import recompute_iterations
 from sil.plants.tracking import parse_ak
@@ -498,16 +498,12 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil track: {exc}\n")
         return 2
     if args.target != "host":
-        from sil import track_pil
         try:
             m = track_pil.run_experiment(exp, run_dir, args.target, bin_dir)
         except (FileNotFoundError, ValueError) as exc:
             sys.stderr.write(f"sil track: {exc}\n")
             return 2
     elif args.transport == "can":
-        if exp["period_us"]:
-            sys.stderr.write("sil track: --transport can runs the lockstep only (no --period-us)\n")
-            return 2
         try:
             m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
                               use_vm=True if args.vm else None)[0]
