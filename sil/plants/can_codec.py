@@ -7,6 +7,7 @@ from sil.transport import can_bus as cb
 
 ID_PLAN_CMD, ID_PLAN_STATE, ID_PLAN_SOURCES, ID_PLAN_VT = 0x102, 0x103, 0x104, 0x105
 ID_PLAN_RESULT, ID_PLAN_RESULT_COUNTS, ID_PLAN_VT_STEPS = 0x121, 0x122, 0x123
+ID_NAV_CMD, ID_NAV_STATE, ID_NAV_REF, ID_NAV_LAP, ID_NAV_LAP_MAX = 0x106, 0x107, 0x108, 0x124, 0x125
 
 
 class CanCodec:
@@ -19,8 +20,12 @@ class CanCodec:
         "tracking": dict(info=(cb.ID_NODE_STATUS,), info_key="status"),
         "robot": dict(info=(ID_PLAN_VT, cb.ID_NODE_STATUS, ID_PLAN_RESULT, ID_PLAN_RESULT_COUNTS,
                             ID_PLAN_VT_STEPS), info_key="info"),
+        "mecanum": dict(info=(ID_PLAN_VT, cb.ID_NODE_STATUS, ID_PLAN_RESULT, ID_PLAN_RESULT_COUNTS,
+                              ID_PLAN_VT_STEPS, ID_NAV_REF, ID_NAV_LAP, ID_NAV_LAP_MAX),
+                        info_key="info"),
     }
-    IN = {"RunNode": cb.ID_RUN_NODE, "TrackCmd": cb.ID_TRACK_CMD, "PlanCmd": ID_PLAN_CMD}
+    IN = {"RunNode": cb.ID_RUN_NODE, "TrackCmd": cb.ID_TRACK_CMD, "PlanCmd": ID_PLAN_CMD,
+          "NavCmd": ID_NAV_CMD}
 
     def __init__(self, bus, codec: cb.Codec):
         self.bus, self.codec = bus, codec
@@ -55,6 +60,8 @@ class CanCodec:
                 counts["malformed"] += 1
                 return
             f["next"] = [f["next_x"], f["next_y"], f["next_z"]]
+        elif name == "NavCmd":
+            f["setpoint"] = [f["sp_x"], f["sp_y"]]
         self.server.request(name, f)
 
     def transmit(self, frame_id, data) -> None:
@@ -63,6 +70,11 @@ class CanCodec:
     def encode(self, name: str, f: dict) -> list:
         if name == "PlanState":
             return self.plan_state_frames(f)
+        if name == "NavState":  # the physics gives the position as a list, the frame x and y
+            p = f["position"]
+            return [self.codec.encode("NavState", dict(
+                seq=f["seq"], lap=f["lap"], k=f["k"], collision=1 if f["clearance"] < 0 else 0,
+                t_us=f["t_us"], x=p[0], y=p[1], clearance=f["clearance"]))]
         return [self.codec.encode(name, f)]
 
     def plan_state_frames(self, f: dict) -> list:
