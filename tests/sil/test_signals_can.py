@@ -70,6 +70,24 @@ def test_signal_to_a_can_run_stops_the_vm_group(bindir, root, tmp_path, sig, cmd
     assert not os.path.exists(out / "exit.json")
 
 
+def _stopped_process(folder) -> bool:
+    """True while a process whose command line names folder is stopped (state T)."""
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().decode(errors="replace")
+            if str(folder) not in cmd:
+                continue
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] == "T":
+                    return True
+        except (OSError, IndexError):
+            continue
+    return False
+
+
 @pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP"])
 def test_signal_to_the_fault_matrix_stops_the_row(bindir, root, tmp_path, sig):
     """tools/faults.py signalled during an LCM row (its plant SIGSTOPped by the row's fault, so
@@ -86,7 +104,10 @@ def test_signal_to_the_fault_matrix_stops_the_row(bindir, root, tmp_path, sig):
     try:
         assert wait_for(lambda: (row / "node.pid").is_file() or p.poll() is not None, 60), \
             "the row did not start"
-        time.sleep(1.0)
+        # signal while the row's plant is SIGSTOPped (a fixed wait missed that window on a quiet
+        # machine: the node times out 600 ms after the stop and the row ends by itself)
+        assert wait_for(lambda: _stopped_process(row) or p.poll() is not None, 60), \
+            "the row's plant was never stopped"
         p.send_signal(getattr(signal, sig))
         _, err = p.communicate(timeout=40)
     finally:
