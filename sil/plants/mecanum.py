@@ -239,7 +239,8 @@ def NavPlantProcess(bus, msgs, scn, params: dict, radius: float, K: int, laps: i
                   LcmCodec(bus, msgs), bus, first_sample=False)
 
 
-def _set_pair(text: str):
+def name_value_pair(text: str):
+    """(NAME, VALUE) of a NAME=VALUE option (--set, --param); an argparse error otherwise."""
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"wants NAME=VALUE, not {text!r}")
     k, v = text.split("=", 1)
@@ -252,9 +253,9 @@ def main(argv=None) -> int:
                                  "defaults) as an LCM process answering navctl-node --mode navigate "
                                  "(run it inside a private network namespace).")
     ap.add_argument("scenario", help="scenario JSON file (the map: start, goal, obstacles; 2D)")
-    ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE",
+    ap.add_argument("--set", action="append", default=[], type=name_value_pair, metavar="NAME=VALUE",
                     help="planner key override (as navctl-plan; Po is the default sensing radius)")
-    ap.add_argument("--param", action="append", default=[], type=_set_pair, metavar="NAME=VALUE",
+    ap.add_argument("--param", action="append", default=[], type=name_value_pair, metavar="NAME=VALUE",
                     help="plant parameter (T n_sub m0 dm payload_lap kp kd d0 a_max G c_xy c_yx b Fc)")
     ap.add_argument("--sense-radius", type=float, default=None, help="sensing radius (default Po)")
     ap.add_argument("--K", type=int, default=200)

@@ -19,7 +19,7 @@ import sys
 from sil import scenario as scenario_mod
 from sil.plants._process import serve_can, write_exit
 from sil.plants.can_codec import CanCodec
-from sil.plants.mecanum import MecanumPhysics, plant_params
+from sil.plants.mecanum import MecanumPhysics, name_value_pair, plant_params
 from sil.plants.server import Server
 from sil.transport import can_bus as cb
 
@@ -32,12 +32,6 @@ def MecanumCanPlant(bus, codec: cb.Codec, scn, params: dict, radius: float, K: i
                   CanCodec(bus, codec), bus, first_sample=False)
 
 
-def _set_pair(text: str):
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"wants NAME=VALUE, not {text!r}")
-    return tuple(text.split("=", 1))
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sil.plants.mecanum_can",
                                  description="The mecanum robot plant (sil/plants/mecanum.py) as "
@@ -45,8 +39,8 @@ def main(argv=None) -> int:
                                  "--transport can.")
     ap.add_argument("scenario", help="scenario JSON file (the map; 2D)")
     ap.add_argument("--ifname", default="vcan0")
-    ap.add_argument("--set", action="append", default=[], type=_set_pair, metavar="NAME=VALUE")
-    ap.add_argument("--param", action="append", default=[], type=_set_pair, metavar="NAME=VALUE")
+    ap.add_argument("--set", action="append", default=[], type=name_value_pair, metavar="NAME=VALUE")
+    ap.add_argument("--param", action="append", default=[], type=name_value_pair, metavar="NAME=VALUE")
     ap.add_argument("--sense-radius", type=float, default=None)
     ap.add_argument("--K", type=int, default=200)
     ap.add_argument("--laps", type=int, default=20)
