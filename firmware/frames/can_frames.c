@@ -38,12 +38,18 @@ static uint16_t payload_crc(const uint8_t *buf)
     return can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
 }
 
-/* Writes the CRC of bytes 0-61 into bytes 62-63 (little-endian, as the DBC's crc signal). */
-static void seal(uint8_t *buf)
+void can_frames_seal(uint8_t *buf)
 {
     const uint16_t c = payload_crc(buf);
     buf[CAN_FRAME_CRC_OFFSET] = (uint8_t)(c & 0xFFu);
     buf[CAN_FRAME_CRC_OFFSET + 1u] = (uint8_t)(c >> 8);
+}
+
+bool can_frames_crc_ok(const uint8_t *buf)
+{
+    const uint16_t got = (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET] |
+                                    (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET + 1u] << 8));
+    return got == payload_crc(buf);
 }
 
 static can_frames_status_t encode_run(uint32_t id, const node_run_msg_t *r, uint8_t *buf)
@@ -145,7 +151,7 @@ can_frames_status_t can_frames_encode(can_role_t role, const node_msg_t *m, uint
     if (n != (int)CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    seal(tmp);
+    can_frames_seal(tmp);
     memcpy(buf, tmp, CAN_FRAME_PAYLOAD);
     *id = fid;
     return CAN_FRAMES_OK;

@@ -49,6 +49,13 @@ static inline uint16_t can_crc16_ccitt_false(const uint8_t *p, size_t n)
     return can_frames_crc16(p, n);
 }
 
+/* Writes the CRC of bytes 0-61 of a CAN_FRAME_PAYLOAD-byte frame into bytes 62-63
+ * (little-endian, as the DBC's crc signal). */
+void can_frames_seal(uint8_t *buf);
+
+/* True when bytes 62-63 of a CAN_FRAME_PAYLOAD-byte frame hold the CRC of bytes 0-61. */
+bool can_frames_crc_ok(const uint8_t *buf);
+
 /* Encodes m as sent by `role` into buf (CAN_FRAME_PAYLOAD bytes, CRC filled) and *id.
  * Node: RUN -> 0x110, TRACK_CMD -> 0x100, STATUS -> 0x120; plant: RUN -> 0x111,
  * TRACK_STATE -> 0x101. Other kinds: CAN_FRAMES_E_KIND (buf and *id untouched). */

@@ -17,20 +17,6 @@ _Static_assert(NAVCTL_CAN_NAV_REF_LENGTH == CAN_FRAME_PAYLOAD, "dbc: NavRef leng
 _Static_assert(NAVCTL_CAN_NAV_LAP_LENGTH == CAN_FRAME_PAYLOAD, "dbc: NavLap length");
 _Static_assert(NAVCTL_CAN_NAV_LAP_MAX_LENGTH == CAN_FRAME_PAYLOAD, "dbc: NavLapMax length");
 
-static void seal(uint8_t *buf)
-{
-    const uint16_t c = can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
-    buf[CAN_FRAME_CRC_OFFSET] = (uint8_t)(c & 0xFFu);
-    buf[CAN_FRAME_CRC_OFFSET + 1u] = (uint8_t)(c >> 8);
-}
-
-static bool crc_ok(const uint8_t *buf)
-{
-    const uint16_t got = (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET] |
-                                    (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET + 1u] << 8));
-    return got == can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
-}
-
 const char *can_nav_frames_name(uint32_t id)
 {
     switch (id) {
@@ -145,7 +131,7 @@ can_frames_status_t can_nav_frames_encode(const node_msg_t *m, uint32_t index, u
     if (n != (int)CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    seal(tmp);
+    can_frames_seal(tmp);
     memcpy(buf, tmp, CAN_FRAME_PAYLOAD);
     *id = fid;
     return CAN_FRAMES_OK;
@@ -172,7 +158,7 @@ can_frames_status_t can_nav_frames_state_encode(const node_nav_state_t *s, uint3
     if (navctl_can_nav_state_pack(tmp, &f, CAN_FRAME_PAYLOAD) != (int)CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    seal(tmp);
+    can_frames_seal(tmp);
     memcpy(buf, tmp, CAN_FRAME_PAYLOAD);
     *id = CAN_ID_NAV_STATE;
     return CAN_FRAMES_OK;
@@ -187,7 +173,7 @@ can_frames_status_t can_nav_frames_state_decode(const uint8_t *buf, size_t len,
     if (len != CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    if (!crc_ok(buf)) {
+    if (!can_frames_crc_ok(buf)) {
         return CAN_FRAMES_E_CRC;
     }
     struct navctl_can_nav_state_t f;

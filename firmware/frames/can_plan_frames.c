@@ -19,20 +19,6 @@ _Static_assert(NAVCTL_CAN_PLAN_VT_STEPS_LENGTH == CAN_FRAME_PAYLOAD, "dbc: PlanV
 _Static_assert(CAN_PLAN_SOURCE_FRAMES_MAX <= 128u, "PlanSources index range of the DBC");
 _Static_assert(CAN_PLAN_VT_STEP_FRAMES_MAX <= 20u, "PlanVtSteps index range of the DBC");
 
-static void seal(uint8_t *buf)
-{
-    const uint16_t c = can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
-    buf[CAN_FRAME_CRC_OFFSET] = (uint8_t)(c & 0xFFu);
-    buf[CAN_FRAME_CRC_OFFSET + 1u] = (uint8_t)(c >> 8);
-}
-
-static bool crc_ok(const uint8_t *buf)
-{
-    const uint16_t got = (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET] |
-                                    (uint16_t)((uint16_t)buf[CAN_FRAME_CRC_OFFSET + 1u] << 8));
-    return got == can_frames_crc16(buf, CAN_FRAME_CRC_OFFSET);
-}
-
 static int32_t clamp_i32(long v)
 {
     return v > (long)INT32_MAX ? INT32_MAX : (v < (long)INT32_MIN ? INT32_MIN : (int32_t)v);
@@ -218,7 +204,7 @@ can_frames_status_t can_plan_frames_encode(const node_msg_t *m, uint32_t index,
     if (n != (int)CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    seal(tmp);
+    can_frames_seal(tmp);
     memcpy(buf, tmp, CAN_FRAME_PAYLOAD);
     *id = fid;
     return CAN_FRAMES_OK;
@@ -294,7 +280,7 @@ can_frames_status_t can_plan_frames_state_encode(const node_plan_state_t *s, uin
     if (n != (int)CAN_FRAME_PAYLOAD) {
         return CAN_FRAMES_E_LENGTH;
     }
-    seal(tmp);
+    can_frames_seal(tmp);
     memcpy(buf, tmp, CAN_FRAME_PAYLOAD);
     *id = fid;
     return CAN_FRAMES_OK;
@@ -426,7 +412,7 @@ can_frames_status_t can_plan_frames_rx_feed(can_plan_rx_t *rx, uint32_t id, cons
     can_frames_status_t s = CAN_FRAMES_OK;
     if (len != CAN_FRAME_PAYLOAD) {
         s = CAN_FRAMES_E_LENGTH;
-    } else if (!crc_ok(buf)) {
+    } else if (!can_frames_crc_ok(buf)) {
         s = CAN_FRAMES_E_CRC;
     } else if (id == CAN_ID_PLAN_STATE) {
         s = rx_state(rx, buf, len, done);
