@@ -138,8 +138,19 @@ class SerialLink:
             # a hex digit replaced by another hex digit: the SLCAN checks pass, the CRC fails
             line[off] = ord("0") if line[off] != ord("0") else ord("1")
             self.stats["injected"] += 1
-        self.sock.sendall(bytes(line))
+        if self.closed:
+            return
+        try:
+            self.sock.sendall(bytes(line))
+        except (BrokenPipeError, ConnectionResetError):
+            # the image has gone (qemu exited): the line is lost; recv reports the end
+            self._hang_up()
+            return
         self.stats["tx_lines"] += 1
+
+    def _hang_up(self) -> None:
+        self.closed = True
+        self.stats["eof"] = 1
 
     def recv(self, timeout: float):
         """(id, data) of the next good line within timeout seconds, or None; bad lines are
@@ -166,10 +177,13 @@ class SerialLink:
             r, _, _ = select.select([self.sock], [], [], left)
             if not r:
                 return None
-            chunk = self.sock.recv(65536)
+            try:
+                chunk = self.sock.recv(65536)
+            except ConnectionResetError:
+                # qemu closed the socket with our lines unread (a reset, not a FIN): an end too
+                chunk = b""
             if not chunk:
-                self.closed = True
-                self.stats["eof"] = 1
+                self._hang_up()
                 continue
             self.buf += chunk
             while True:

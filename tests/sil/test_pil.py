@@ -78,6 +78,24 @@ def test_pil_track_bit_identical(target, tmp_path):
     assert (tmp_path / target / "summary.txt").read_text().startswith("status done")
 
 
+def test_serial_link_peer_reset_is_an_end_not_an_error():
+    # qemu closing the UART socket with the plant's lines unread resets the connection
+    # (ECONNRESET, not a FIN): the link reports the end (EOFError) and drops later lines
+    import socket
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+    link = pil.SerialLink(a)
+    link.send(0x101, bytes(8))      # left unread in b's buffer
+    b.sendall(pil.slcan_encode(0x102, bytes(4)))
+    b.close()                       # unread data: the peer sees a reset
+    got = link.recv(1.0)
+    assert got == (0x102, bytes(4))
+    with pytest.raises(EOFError):
+        link.recv(1.0)
+    link.send(0x101, bytes(8))      # after the end: no BrokenPipeError
+    assert link.stats["eof"] == 1
+    link.close()
+
+
 def test_pil_uart_faults_detected_resent_counted(tmp_path):
     exp = track.effective({}, {"K": 20, "iterations": 1, "resend_ms": 20})
     clean = track_pil.run_experiment(exp, tmp_path / "clean", "m4f", BIN, CROSS)
