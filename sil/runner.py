@@ -240,12 +240,24 @@ def write_metrics(run_dir: pathlib.Path, m: dict) -> None:
                                                      indent=1) + "\n")
 
 
+def _note_vcan(path: pathlib.Path, where: str) -> None:
+    """Adds can.vcan = where to the metrics.json a kind's finish wrote (its layout kept)."""
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    if isinstance(d, dict) and isinstance(d.get("can"), dict):
+        d["can"]["vcan"] = where
+        path.write_text(json.dumps(d, indent=1) + "\n")
+
+
 def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
             timeout: float = 7200.0, use_vm: Optional[bool] = None) -> tuple:
     """Every run on vcan in one go: on this host when its kernel has vcan, else (or with use_vm
     True) in one VM boot. runs: [(job, finish)], job a kind's can_batch job dict, finish(result,
     error) its metrics from the job's exit.json (None: it did not finish). Returns ([metrics],
-    batch info {"boot_s", "output"}). Raises VmError when the VM is not ready."""
+    batch info {"boot_s", "output", "vcan": "host" or "vm"}); each run's metrics["can"]["vcan"]
+    says the same. Raises VmError when the VM is not ready."""
     bin_dir = pathlib.Path(bin_dir).resolve()
     if not runs:
         return [], {"boot_s": 0.0, "output": ""}
@@ -260,10 +272,17 @@ def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
         error = f"interrupted by {stop_signal()}"
     elif r["boot"].timed_out:
         error = f"the CAN VM timed out after {r['boot'].seconds:.0f} s"
+    where = "host" if r["native"] else "vm"
     ms = []
-    for (_, finish), res in zip(runs, r["results"]):
+    for (job, finish), res in zip(runs, r["results"]):
         err = error if res is None else None
         if res is None and error is None:
-            err = "the run did not finish inside the VM: " + r["output"][-500:].strip()
-        ms.append(finish(res, err))
-    return ms, {"boot_s": r["boot"].seconds, "output": r["output"]}
+            err = f"the run did not finish {'on vcan' if r['native'] else 'inside the VM'}: " \
+                + r["output"][-500:].strip()
+        m = finish(res, err)
+        if isinstance(m, dict) and isinstance(m.get("can"), dict):
+            # where vcan was: this host's kernel (a private namespace) or the CAN VM
+            m["can"]["vcan"] = where
+            _note_vcan(pathlib.Path(job["run_dir"]) / "metrics.json", where)
+        ms.append(m)
+    return ms, {"boot_s": r["boot"].seconds, "output": r["output"], "vcan": where}

@@ -1,11 +1,13 @@
-"""Soak of the lockstep SIL over LCM: one long `sil track` run (default 10^6 steps), with the
-node's resident memory sampled over time, its counters per iteration (its NodeStatus messages)
+"""Soak of the lockstep SIL over LCM or CAN: one long `sil track` run (default 10^6 steps), with
+the node's resident memory sampled over time, its counters per iteration (its NodeStatus messages)
 and the round-trip latency (request sent -> answer received, the node's own log) in windows:
 flat memory, no counter drift, no late growth of p99.
 
     python -m tools.soak [--steps 1000000] [--K 500] [--plant-impl c|python] [--out DIR]
                          [--period-us N]   (real-time mode: the node acts every N us)
-    make soak [SOAK_STEPS=1000000]
+                         [--transport can]  (CAN FD on vcan: on this host when its kernel has
+                                             vcan, else the whole soak runs inside the CAN VM)
+    make soak [SOAK_STEPS=1000000] [SOAK_TRANSPORT=can]
 
 Writes DIR/soak.json (samples, windows, verdict) and prints a table. Exit 0 when the run
 completed and the checks hold (RSS growth after the warm-up within --rss-slack-kb, no
@@ -15,13 +17,15 @@ causes them), the last window's p99 within --p99-ratio of the first's), 1 when a
 import argparse
 import json
 import pathlib
+import shlex
 import sys
 import tempfile
 import threading
 import time
 
 from sil import runner, track
-from sil.transport import lcm_bus
+from sil.logs import candump
+from sil.transport import can_batch, lcm_bus, vm
 
 
 def rss_kb(pid: int):
@@ -38,6 +42,21 @@ def rss_kb(pid: int):
     return None
 
 
+def find_node(run_dir: pathlib.Path):
+    """The pid of the navctl-node whose command line names run_dir (the CAN runs write no
+    node.pid), or None."""
+    key = str(run_dir).encode()
+    for d in pathlib.Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            if (d / "comm").read_text().startswith("navctl-node") and key in (d / "cmdline").read_bytes():
+                return int(d.name)
+        except OSError:
+            continue
+    return None
+
+
 def sample(run_dir: pathlib.Path, done: threading.Event, every_s: float, out: list) -> None:
     """(t_s, rss_kB) of the node every every_s seconds while the run goes on."""
     t0 = time.monotonic()
@@ -48,6 +67,8 @@ def sample(run_dir: pathlib.Path, done: threading.Event, every_s: float, out: li
                 pid = int((run_dir / "node.pid").read_text())
             except ValueError:
                 pid = None
+        if pid is None:
+            pid = find_node(run_dir)
         if pid is not None:
             r = rss_kb(pid)
             if r is not None:
@@ -62,25 +83,40 @@ def percentile(xs, q):
     return s[min(len(s) - 1, int(q * (len(s) - 1) + 0.5))]
 
 
+def _events(run_dir: pathlib.Path, bin_dir: pathlib.Path):
+    """(kind, seq or status fields, t_us) of the node's tracking commands, states and status
+    messages, from its LCM log or its candump log (CAN)."""
+    if (run_dir / "node.candump").is_file() and not (run_dir / "node.lcmlog").is_file():
+        want = (candump.CH_TRACK_CMD, candump.CH_TRACK_STATE, candump.CH_NODE_STATUS)
+        for ch, msg, ts in candump.messages(run_dir / "node.candump", channels=want):
+            yield ch, msg, int(round(ts * 1e6))
+        return
+    m = lcm_bus.types(bin_dir)
+    dec = {lcm_bus.CH_TRACK_CMD: m.tracker_command_t, lcm_bus.CH_TRACK_STATE: m.tracker_state_t,
+           lcm_bus.CH_NODE_STATUS: m.node_status_t}
+    for ch, data, t in lcm_bus.read_log(run_dir / "node.lcmlog"):
+        if ch in dec:
+            try:
+                yield ch, dec[ch].decode(data), t
+            except Exception:  # noqa: BLE001 - a malformed message (the node counts it)
+                continue
+
+
 def windows(run_dir: pathlib.Path, bin_dir: pathlib.Path, n_windows: int) -> list:
     """Latency (us) of each step's round trip, and the counters at the end of each window."""
-    m = lcm_bus.types(bin_dir)
     sent, lat, status = {}, [], []
-    for ch, data, t in lcm_bus.read_log(run_dir / "node.lcmlog"):
-        try:
-            if ch == lcm_bus.CH_TRACK_CMD:
-                sent.setdefault(m.tracker_command_t.decode(data).seq, t)
-            elif ch == lcm_bus.CH_TRACK_STATE:
-                seq = m.tracker_state_t.decode(data).seq
-                if seq in sent:  # (the answer to the request of the same seq)
-                    lat.append(t - sent.pop(seq))
-            elif ch == lcm_bus.CH_NODE_STATUS:
-                st = m.node_status_t.decode(data)
-                status.append((len(lat), {k: getattr(st, k) for k in (
-                    "rx", "tx", "resends", "duplicates", "stale", "unexpected", "malformed",
-                    "timeouts")}))
-        except Exception:  # noqa: BLE001 - a malformed message (the node counts it)
-            continue
+    for ch, msg, t in _events(run_dir, bin_dir):
+        if ch == lcm_bus.CH_TRACK_CMD:
+            sent.setdefault(msg.seq, t)
+        elif ch == lcm_bus.CH_TRACK_STATE:
+            if msg.seq in sent:  # (the answer to the request of the same seq)
+                lat.append(t - sent.pop(msg.seq))
+        elif ch == lcm_bus.CH_NODE_STATUS:
+            status.append((len(lat), {k: getattr(msg, k) for k in (
+                "rx", "tx", "resends", "duplicates", "stale", "unexpected", "malformed",
+                "timeouts")}))
+    if not lat:
+        return []
     n = max(1, len(lat) // n_windows)
     out = []
     for w in range(0, len(lat), n):
@@ -104,6 +140,10 @@ def main(argv) -> int:
     ap.add_argument("--period-us", dest="period_us", type=int, default=0,
                     help="real-time mode: the node acts every N us on absolute deadlines "
                          "(default 0: lockstep); its real-time report goes into soak.json")
+    ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
+                    help="lcm (default, a private namespace) or can (CAN FD on vcan)")
+    ap.add_argument("--timeout-s", dest="timeout_s", type=float, default=14400.0,
+                    help="CAN in the VM: the boot's wall-time limit (default 4 h)")
     ap.add_argument("--out")
     ap.add_argument("--bin")
     try:
@@ -115,7 +155,9 @@ def main(argv) -> int:
         return 2
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
     run_dir = pathlib.Path(args.out or tempfile.mkdtemp(prefix="navctl-soak-")).resolve()
-    if runner.enter_namespace("soak") is not None:
+    if args.transport == "can" and not vm.inside_can_vm() and not can_batch.host_has_vcan():
+        return in_vm(argv, run_dir, bin_dir, args.timeout_s)
+    if args.transport == "lcm" and runner.enter_namespace("soak") is not None:
         return 5
     runner.handle_stop_signals()
     try:
@@ -130,7 +172,10 @@ def main(argv) -> int:
     th.start()
     t0 = time.monotonic()
     try:
-        m = track.run_experiment(exp, run_dir, bin_dir)
+        if args.transport == "can":
+            m = track.run_track_can([(exp, run_dir)], bin_dir)[0]
+        else:
+            m = track.run_experiment(exp, run_dir, bin_dir)
     finally:
         done.set()
         th.join()
@@ -148,14 +193,16 @@ def main(argv) -> int:
               "no_counter_drift": not drift,
               "p99_no_late_growth": p99_ratio is None or p99_ratio <= args.p99_ratio}
     report = {"steps": len(m["mse"]) * args.K, "wall_s": wall, "exit_code": m["exit_code"],
+              "transport": args.transport, "vcan": (m.get("can") or {}).get("vcan"),
               "plant_impl": args.plant_impl, "period_us": args.period_us,
               "realtime": m.get("realtime"), "rss_samples_kb": samples, "rss_growth_kb": growth,
               "windows": wins, "p99_ratio_last_first": p99_ratio, "counter_drift": drift,
               "checks": checks}
     (run_dir / "soak.json").write_text(json.dumps(report, indent=1) + "\n")
     mode = f"real-time (period {args.period_us} us)" if args.period_us else "lockstep"
-    print(f"soak: {report['steps']} {mode} steps over LCM in {wall:.1f} s (plant {args.plant_impl}), "
-          f"run folder {run_dir}")
+    over = "LCM" if args.transport == "lcm" else f"CAN FD (vcan on the {report['vcan']})"
+    print(f"soak: {report['steps']} {mode} steps over {over} in {wall:.1f} s "
+          f"(plant {args.plant_impl}), run folder {run_dir}")
     rt = m.get("realtime")
     if rt:
         j = rt.get("jitter_us") or {}
@@ -176,6 +223,28 @@ def main(argv) -> int:
     if m["exit_code"] != 0:
         return int(m["exit_code"] or 5)
     return 0 if all(checks.values()) else 1
+
+
+def in_vm(argv: list, run_dir: pathlib.Path, bin_dir: pathlib.Path, timeout_s: float) -> int:
+    """The whole soak inside the CAN VM (this host's kernel has no vcan): the same command
+    there, where the runner takes the host path; its output printed here, its exit status."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    drop = {i + 1 for i, a in enumerate(argv) if a in ("--out", "--bin")}
+    rest = [a for i, a in enumerate(argv) if i not in drop and a not in ("--out", "--bin")
+            and not a.startswith(("--out=", "--bin="))]
+    cmd = (f"cd /tmp && {shlex.quote(sys.executable)} -m tools.soak "
+           + " ".join(shlex.quote(a) for a in rest)
+           + f" --out {shlex.quote(str(run_dir))} --bin {shlex.quote(str(bin_dir))}")
+    try:
+        r = vm.CanVm(runner.build_dir_of(bin_dir)).run(cmd, rwdirs=[run_dir], timeout=timeout_s)
+    except vm.VmError as exc:
+        sys.stderr.write(f"soak: {exc}\n")
+        return 5
+    sys.stdout.write(r.output)
+    if r.timed_out:
+        sys.stderr.write(f"soak: the CAN VM timed out after {r.seconds:.0f} s\n")
+        return 5
+    return r.code
 
 
 if __name__ == "__main__":

@@ -4,20 +4,26 @@ function writes one PNG and returns its path."""
 import pathlib
 from typing import Dict, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
 DPI = 110
+
+
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend, imported when a plot is drawn: sil.navigate imports
+    this module, and a run that draws nothing (the CAN VM's guest, in-process callers) should not
+    pay matplotlib's start-up (seconds; minutes under emulation, font cache included)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 
 def _save(fig, path) -> pathlib.Path:
     path = pathlib.Path(path)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
 
 
@@ -25,6 +31,7 @@ def trajectories(scenario: dict, law_metrics: Dict[str, dict], path, laps: Seque
     """One panel per law: obstacles, planned path, driven trajectories of the given laps and
     the last lap. law_metrics = {law: sil.navigate metrics (plan.path, trajectories)}."""
     n = max(1, len(law_metrics))
+    plt = _pyplot()
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 5), squeeze=False)
     for ax, (law, r) in zip(axes[0], law_metrics.items()):
         pts = np.array(scenario.get("points", []), dtype=float).reshape(-1, 2)
@@ -54,6 +61,7 @@ def trajectories(scenario: dict, law_metrics: Dict[str, dict], path, laps: Seque
 
 def mse_per_lap(law_metrics: Dict[str, dict], path) -> pathlib.Path:
     """MSE per lap (log scale), x and y, for each law."""
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     styles = {"conventional": "-", "exponential": "--"}
     for law, r in law_metrics.items():

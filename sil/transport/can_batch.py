@@ -48,7 +48,7 @@ from sil.plants.robot_can import RobotCanPlant
 from sil.plants.tracking import TrackingPlant
 from sil.plants.tracking_can import CanPlant
 from sil.transport import can_bus as cb
-from sil.transport import stops
+from sil.transport import stops, vm
 from sil.transport.vm import CanVm, VmError
 
 
@@ -297,15 +297,28 @@ def prepare_jobs(jobs: list, work_dir, rwdirs=(), ifname: str = "vcan0") -> tupl
     return cmd, _minimal(dirs)
 
 
-def host_has_vcan() -> bool:
-    """True when this host's kernel can create a vcan interface (tried inside a throw-away
-    network namespace, as root). These machines' kernel cannot: the jobs then run in the VM."""
-    if os.geteuid() != 0 or shutil.which("unshare") is None or shutil.which("ip") is None:
-        return False
+def host_vcan_problem():
+    """None when this host can run the jobs itself (root, unshare and ip present, and the kernel
+    creates a vcan interface inside a throw-away network namespace), else why not, in words.
+    These machines' kernel cannot: the jobs then run in the VM."""
+    if os.geteuid() != 0:
+        return ("not root: the host path creates vcan0 in a private network namespace, which "
+                "needs root (CAP_SYS_ADMIN and CAP_NET_ADMIN)")
+    for tool in ("unshare", "ip"):
+        if shutil.which(tool) is None:
+            return f"{tool} not found (util-linux, iproute2)"
     p = subprocess.run(["unshare", "--net", "sh", "-c",
                         "modprobe vcan 2>/dev/null; ip link add dev navctlprobe type vcan"],
                        capture_output=True, text=True, timeout=20)
-    return p.returncode == 0
+    if p.returncode != 0:
+        return ("this kernel cannot create a vcan interface (modprobe vcan: "
+                + (p.stderr.strip().splitlines() or ["no message"])[-1] + ")")
+    return None
+
+
+def host_has_vcan() -> bool:
+    """True when this host can run the jobs on its own kernel's vcan (host_vcan_problem)."""
+    return host_vcan_problem() is None
 
 
 def native_command(cmd: str, ifname: str) -> list:
@@ -333,12 +346,16 @@ def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
     its kernel has vcan (use_vm None: detect; False: require it), else (or with use_vm True)
     in one boot of the CAN VM. work_dir (a host folder, writable from the guest) gets
     can_jobs.json and the output. Returns {"boot": result, "results": [exit.json dicts or
-    None], "output": text}. Raises sil.transport.vm.VmError when the VM is not prepared."""
+    None], "output": text, "native": True when the jobs ran on this host}. Raises sil.transport.vm.VmError when the VM is not prepared."""
     work = pathlib.Path(work_dir).resolve()
     cmd, dirs = prepare_jobs(jobs, work, rwdirs, ifname)
-    native = (not use_vm) and host_has_vcan()
-    if use_vm is False and not native:
-        raise VmError("this host's kernel has no vcan (or not root): run without --no-vm")
+    problem = None if use_vm else host_vcan_problem()
+    native = (not use_vm) and problem is None
+    if not native and (use_vm is False or vm.inside_can_vm()):
+        if vm.inside_can_vm():
+            raise VmError("inside the CAN VM, which boots no VM of its own (no nested VM): "
+                          + (problem or "--vm asks for one; this kernel has vcan: run without --vm"))
+        raise VmError(f"no vcan on this host: {problem}")
     if native:
         if ifname == "vcan0" or " type vcan" not in cmd:
             argv = native_command(cmd, ifname)
@@ -357,7 +374,7 @@ def run_jobs(jobs: list, build_dir, work_dir, rwdirs=(), ifname: str = "vcan0",
         f = pathlib.Path(j["run_dir"]) / "exit.json"
         results.append(json.loads(f.read_text()) if f.is_file() else None)
     out = work / "can_batch.out"
-    return {"boot": boot, "results": results,
+    return {"boot": boot, "results": results, "native": native,
             "output": out.read_text(errors="replace") if out.is_file() else boot.output}
 
 

@@ -46,6 +46,14 @@ VCAN_SETUP = ("modprobe vcan && (ip link show vcan0 >/dev/null 2>&1 || "
               "ip link add dev vcan0 type vcan) && ip link set vcan0 mtu 72 && "
               "ip link set vcan0 txqueuelen 1000 && ip link set up vcan0")
 MODULES_ROOT = pathlib.Path("/lib/modules")
+# set in the guest's environment by CanVm.run: a runner inside the VM uses the guest kernel's
+# vcan (the host path) and never boots a VM of its own
+IN_VM_ENV = "NAVCTL_IN_CAN_VM"
+
+
+def inside_can_vm() -> bool:
+    """True inside the CAN VM (a command CanVm.run started)."""
+    return os.environ.get(IN_VM_ENV) == "1"
 
 
 class VmError(RuntimeError):
@@ -208,12 +216,15 @@ class CanVm:
         """Boots the VM, runs `command` (a shell command line) as root with vcan0 up, powers off.
         rwdirs: host folders the guest may write (everything else is read-only; the guest has
         its own /tmp). Raises VmError when the VM is not prepared."""
+        if inside_can_vm():
+            raise VmError("already inside the CAN VM: no nested VM (its kernel has vcan: the "
+                          "runs use it directly)")
         miss = self.missing()
         if miss:
             raise VmError("the CAN VM is not ready (missing: " + "; ".join(miss) + "). Run: "
                           + self.how_to_prepare())
         vmlinuz, _ = self.kernel()  # type: ignore[misc]
-        script = f"{VCAN_SETUP} && {command}" if setup_vcan else command
+        script = f"export {IN_VM_ENV}=1; " + (f"{VCAN_SETUP} && {command}" if setup_vcan else command)
         args = [_find_vng(), "--disable-kvm", "--disable-microvm", "--force-9p",
                 "--run", str(vmlinuz), "--user", "root", "--cpus", str(self.cpus),
                 "--memory", self.memory, "--cwd", str(ROOT)]
