@@ -1,8 +1,9 @@
 # mk/pil.mk - processor in the loop (issue 22): the node's image on its emulated core, talking
 # to the host's plant over the board's UART (SLCAN lines of the frame layer's CAN FD frames).
 #   make pil          the PIL images $(BUILD)/cross/<target>/pil/pil.elf and $(BUILD)/cross/pil.json
-#   make test-pil     a short PIL tracking run per target against the Python plant, compared bit
-#                     for bit with the host SIL (tests/pil); part of make test
+#   make test-pil     a short PIL tracking run and planner run per target against the Python
+#                     plants, compared bit for bit with the host build of the same real type
+#                     and math (tests/sil/test_pil.py); part of make test
 # Targets: m4f (mps2-an386, float), m7 (mps2-an500, double), rv32imafc (riscv32 virt, float).
 # The images are built with the portable math option (the same bits as the host) and the
 # default capacities; the tracker + plan self-test images and the flash budget are unchanged.
@@ -17,19 +18,21 @@ PIL_UART_SRC_m4f := $(XPORT)/boards/cmsdk-uart/uart_cmsdk.c
 PIL_UART_SRC_m7 := $(XPORT)/boards/cmsdk-uart/uart_cmsdk.c
 PIL_UART_SRC_rv32imafc := $(XPORT)/boards/riscv32-virt/uart_ns16550.c
 # the PIL runs in icount mode: one instruction = one virtual nanosecond (the step counts)
+# the planner task's frames (multi-frame states and results) and its bare-metal transport
+PIL_PLAN_SRC := $(FRAMES_DIR)/can_plan_frames.c $(XPORT)/pil/pil_plan.c
 PIL_QEMU_OPTS := -nographic -monitor none -semihosting-config enable=on,target=native -icount shift=0
 
 .PHONY: pil test-pil
 
 define PIL_RULES
 PIL_CF_$(1) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$$(X_$(1)_REAL)) $$(X_MATHDEF_$(PIL_MATH)) \
-               -DTT_TARGET='"$(1)"' -I$(XPORT)/boards/$$(X_$(1)_ARCH) $$(PIL_UART_$(1))
+               -DTT_TARGET='"$(1)"' -I$(XPORT)/boards/$$(X_$(1)_ARCH) -I$(XPORT)/pil $$(PIL_UART_$(1))
 
 $(call TREE_RULES,$(XB)/$(1)/pil,$$(X_$(1)_CC),$$(PIL_CF_$(1)),,,$(CAN_GEN_C))
 
 PIL_OBJ_$(1) := $$(call obj,$(XB)/$(1)/pil,$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c \
-    $$(PIL_UART_SRC_$(1)) $(XPORT)/pil/pil_main.c)
+    $$(PIL_UART_SRC_$(1)) $(PIL_PLAN_SRC) $(XPORT)/pil/pil_main.c)
 
 $(XB)/$(1)/pil/pil.elf: $$(PIL_OBJ_$(1)) $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
 	$$(LINK)
@@ -58,8 +61,9 @@ $(ASAN)/test/test_slcan: $(call obj,$(ASAN),$(PIL_CODEC_SRC))
 $(COV)/test/test_slcan: $(call obj,$(COV),$(PIL_CODEC_SRC))
 
 # make test: tests/sil/test_pil.py needs the images and the host references of the same real
-# type with the portable math (navctl-track of the pmath and float-pmath variants)
-PIL_REFS := $(BUILD)/pmath/bin/navctl-track $(BUILD)/float-pmath/bin/navctl-track
+# type with the portable math (navctl-track and navctl-plan of the pmath and float-pmath variants)
+PIL_REFS := $(BUILD)/pmath/bin/navctl-track $(BUILD)/float-pmath/bin/navctl-track \
+            $(BUILD)/pmath/bin/navctl-plan $(BUILD)/float-pmath/bin/navctl-plan
 test-py: pil $(PIL_REFS)
 
 test-pil: pil $(PIL_REFS) venv
@@ -78,8 +82,9 @@ bench: bench-pil
 bench-pil: pil venv
 	$(PY) -m tools.bench.pil --cross $(XB) --bin $(HOST)/bin
 
-# make lint: the PIL main and the CMSDK UART driver with the arm group (mk/lint.mk)
-PIL_LINT_ARM := $(XPORT)/boards/cmsdk-uart/uart_cmsdk.c $(XPORT)/pil/pil_main.c
+# make lint: the PIL main, its planner transport and the CMSDK UART driver with the arm group
+# (mk/lint.mk)
+PIL_LINT_ARM := $(XPORT)/boards/cmsdk-uart/uart_cmsdk.c $(XPORT)/pil/pil_main.c $(XPORT)/pil/pil_plan.c
 LINT_SRC_arm += $(PIL_LINT_ARM)
-LINT_F_arm += -I$(XPORT)/boards/cmsdk-uart -DPIL_UART_CMSDK
+LINT_F_arm += -I$(XPORT)/boards/cmsdk-uart -I$(XPORT)/pil -DPIL_UART_CMSDK
 lint-tidy: $(patsubst %.c,$(LINT_DIR)/tidy/arm/%.ok,$(PIL_LINT_ARM))

@@ -316,6 +316,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
                          "(default: on this host in a private namespace when it can, else the VM)")
+    ap.add_argument("--target", default="host",
+                    help="host (default), or an MCU image processor in the loop: m4f, m7, "
+                    "rv32imafc (make pil; qemu -icount, the UART as SLCAN; sil/plan_pil.py)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
     ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
@@ -366,6 +369,20 @@ def main(argv: list) -> int:
     except safeio.InputError as exc:
         sys.stderr.write(f"sil plan: {exc}\n")
         return 2
+    if args.target != "host":
+        from sil import plan_pil  # (it imports this module)
+        if args.transport != "lcm":
+            sys.stderr.write("sil plan: --target runs over the image's UART (no --transport)\n")
+            return 2
+        runner.handle_stop_signals()  # INT, TERM, HUP: qemu stopped, run folder written, exit 5
+        try:
+            m = plan_pil.run_scenario(scn, path, args.method, run_dir, args.target, bin_dir,
+                                      overrides=overrides, resend_ms=args.resend_ms,
+                                      timeout_ms=args.timeout_ms, sense_radius=args.sense_radius)
+        except (FileNotFoundError, ValueError) as exc:
+            sys.stderr.write(f"sil plan: {exc}\n")
+            return 2
+        return _report(args, scn, m)
     if args.transport == "can":
         if args.sense_radius is not None:
             sys.stderr.write("sil plan: --sense-radius is not available with --transport can\n")
@@ -390,7 +407,10 @@ def _report(args, scn, m: dict) -> int:
     """Prints a finished run (as the options ask) and returns the node's exit code."""
     if m.get("error"):
         sys.stderr.write(f"sil plan: {m['error']}\n")
-    if m["python_metrics_agree"] is False:
+    if m["python_metrics_agree"] is False and m.get("pil", {}).get("real") == "float":
+        sys.stderr.write("sil plan: note: the metrics recomputed from the log (binary64) differ from "
+                         "the float image's; its bits are those of the float build of navctl-plan\n")
+    elif m["python_metrics_agree"] is False:
         sys.stderr.write("sil plan: warning: the metrics recomputed from the log differ from the node's\n")
     if args.json:
         text = json.dumps({k: m[k] for k in PLAN_KEYS}, indent=1) + "\n"
@@ -403,7 +423,9 @@ def _report(args, scn, m: dict) -> int:
                 sys.stderr.write(f"sil plan: --json {args.json}: cannot write: {exc.strerror or exc}\n")
                 return 2
     if not args.quiet and args.json != "-":
-        print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations (SIL over {args.transport.upper()})")
+        over = (f"PIL on {args.target}" if args.target != "host"
+                else f"SIL over {args.transport.upper()}")
+        print(f"{scn.name} {args.method}: {m['status']} after {m['iterations']} iterations ({over})")
         print(f"  length {m['length']}  min_dist {m['min_dist']}  turns(>{m['turn_deg']:g} deg) "
               f"{m['turns']}  Q {m['Q']}  virtual targets {m['n_vt']}")
     if args.json != "-":

@@ -229,12 +229,14 @@ def real_bits(x: float) -> str:
 _ITER = re.compile(r"^PIL iter (\d+) steps (\d+) max (\d+) sum (\d+) mse (?:0x)?([0-9a-fA-F]{16})")
 _CLOCK = re.compile(r"^PIL clock (instret|ticks) (\d+)")
 _EXIT = re.compile(r"^PIL exit (-?\d+)(.*)$")
+_PASS = re.compile(r"^PIL pass (\d+) (\d+)$")
 
 
 def parse_console(text: str) -> dict:
     """The image's console: clock, per-iteration step costs (in instructions: ticks scaled by
-    1e9 / HZ under -icount shift=0), the node's own MSE bits per iteration, final counters."""
-    out = {"clock": None, "hz": None, "iterations": [], "exit": None, "counters": {}}
+    1e9 / HZ under -icount shift=0), the node's own MSE bits per iteration, the planner mode's
+    per-pass costs, final counters."""
+    out = {"clock": None, "hz": None, "iterations": [], "passes": [], "exit": None, "counters": {}}
     scale = 1.0
     for line in text.splitlines():
         m = _CLOCK.match(line)
@@ -252,6 +254,10 @@ def parse_console(text: str) -> dict:
                 "mean_instructions": (total * scale / steps) if steps else None,
                 "node_mse": mse})
             continue
+        m = _PASS.match(line)
+        if m:  # planner mode: one line per pass (j of the command, its cost)
+            out["passes"].append({"j": int(m.group(1)), "instructions": round(int(m.group(2)) * scale)})
+            continue
         m = _EXIT.match(line)
         if m:
             out["exit"] = int(m.group(1))
@@ -268,6 +274,41 @@ def _from_bits(h: str) -> float:
 
 
 # ------------------------------------------------------------------ one run
+def track_args(exp: dict, exp_id: str) -> list:
+    """The tracking image's command line (pil_main.c): the tracker options, reals as bits."""
+    from sil.transport.lcm_bus import fnv1a64, track_config_text
+    K, iters = exp["K"], exp["iterations"]
+    hash_ = fnv1a64(track_config_text(K, iters, exp_id))
+    args = ["mode=track", f"law={exp['law']}", f"K={K}", f"iterations={iters}",
+            f"hash={hash_:016x}", "seq0=1", f"resend_us={exp['resend_ms'] * 1000}",
+            f"timeout_us={exp['timeout_ms'] * 1000}"]
+    for key in ("eta", "rho", "lambda", "mu", "alpha", "beta", "phi1", "eps"):
+        args.append(f"{key}={real_bits(exp[key])}")
+    args.append(f"diverge={real_bits(exp['diverge_limit'])}")
+    return args
+
+
+PLAN_REALS = ("kappa", "beta", "Po", "step", "alpha", "d", "n", "lm_ratio", "lm_cos",
+              "vt_turn_deg", "vt_timeout", "goal_tol", "turn_deg")
+
+
+def plan_args(scn, method: str, exp_id: str, resend_ms: int, timeout_ms: int) -> list:
+    """The planner image's command line (pil_main.c mode=plan): the task only (method, the
+    resolved planner keys, start, goal; reals as the bits of their doubles) and the hash of
+    the configuration text the robot plant checks (sil.plants.robot.plan_config_text)."""
+    from sil.plants.robot import plan_config_text
+    from sil.transport.lcm_bus import fnv1a64
+    p = scn.planner
+    hash_ = fnv1a64(plan_config_text(scn.dim, scn.start, scn.goal, exp_id))
+    args = ["mode=plan", f"method={method}", f"dim={scn.dim}", f"J={int(p['J'])}",
+            f"vt_side={p['vt_side']}", f"hash={hash_:016x}", "seq0=1",
+            f"resend_us={resend_ms * 1000}", f"timeout_us={timeout_ms * 1000}"]
+    args += [f"{k}={real_bits(p[k])}" for k in PLAN_REALS]
+    for name, pt in (("start", scn.start), ("goal", scn.goal)):
+        args.append(f"{name}=" + ",".join(real_bits(v) for v in pt[:scn.dim]))
+    return args
+
+
 def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.Path,
               exp_id: str, faults: Optional[dict] = None, timeout_s: Optional[float] = None) -> dict:
     """Boots target's PIL image with exp's tracker options and serves the tracking plant over
@@ -276,30 +317,53 @@ def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.
     wall-time limit (default 120 s + 0.25 s per step: a CMSDK UART under qemu needs 20-30 ms)."""
     from sil.plants.tracking import TrackingPlant
     from sil.plants.tracking_can import CanPlant
-    from sil.transport.lcm_bus import fnv1a64, track_config_text
 
+    K, iters = exp["K"], exp["iterations"]
+    if timeout_s is None:
+        timeout_s = 120.0 + 0.25 * K * iters
+    return serve(target, cross_dir, track_args(exp, exp_id), run_dir,
+                 lambda link: CanPlant(link, cb.Codec(), TrackingPlant(exp["a_k"], exp["plant"]),
+                                       K, iters, exp_id),
+                 faults, timeout_s, 2.0 * exp["timeout_ms"] / 1000.0 + 30.0)
+
+
+def run_plan(scn, method: str, run_dir: pathlib.Path, target: str, cross_dir: pathlib.Path,
+             exp_id: str, sense_radius: float, faults: Optional[dict] = None,
+             resend_ms: int = 200, timeout_ms: int = 5000,
+             timeout_s: Optional[float] = None) -> dict:
+    """Boots target's PIL image in planner mode with scn's task and serves the robot plant
+    (sil.plants.robot_can.RobotCanPlant: the CAN SIL's plant and frames) over its UART; returns
+    what run_track returns. timeout_s: default 120 s + 1 s per allowed pass (J)."""
+    from sil.plants.robot import Robot
+    from sil.plants.robot_can import RobotCanPlant
+
+    if timeout_s is None:
+        timeout_s = 120.0 + 1.0 * min(int(scn.planner["J"]), 100000)
+    return serve(target, cross_dir, plan_args(scn, method, exp_id, resend_ms, timeout_ms), run_dir,
+                 lambda link: RobotCanPlant(link, cb.Codec(), Robot(scn, sense_radius), exp_id),
+                 faults, timeout_s, 2.0 * timeout_ms / 1000.0 + 30.0)
+
+
+def serve(target: str, cross_dir: pathlib.Path, image_args: list, run_dir: pathlib.Path,
+          make_plant, faults: Optional[dict], timeout_s: float, lost_s: float) -> dict:
+    """Boots target's PIL image with image_args (its semihosting command line), serves the
+    plant make_plant(link) builds (a sil.plants.server.Server) over the image's UART until the
+    image exits; run_dir gets qemu.cmd, pil.out (the console) and node.candump. lost_s: wall
+    seconds without a line after which the plant counts the node lost. A stop signal
+    (sil.runner.handle_stop_signals) stops qemu: node exit 5, error "interrupted by SIG..."."""
+    from sil import runner
     run_dir = pathlib.Path(run_dir).resolve()
     t = targets(cross_dir)
     if target not in t:
         raise ValueError(f"unknown PIL target {target!r} (built: {', '.join(sorted(t))})")
     info = t[target]
-    K, iters = exp["K"], exp["iterations"]
-    if timeout_s is None:
-        timeout_s = 120.0 + 0.25 * K * iters
-    hash_ = fnv1a64(track_config_text(K, iters, exp_id))
-    args = [f"law={exp['law']}", f"K={K}", f"iterations={iters}", f"hash={hash_:016x}",
-            "seq0=1", f"resend_us={exp['resend_ms'] * 1000}",
-            f"timeout_us={exp['timeout_ms'] * 1000}"]
-    for key in ("eta", "rho", "lambda", "mu", "alpha", "beta", "phi1", "eps"):
-        args.append(f"{key}={real_bits(exp[key])}")
-    args.append(f"diverge={real_bits(exp['diverge_limit'])}")
     tmp = tempfile.mkdtemp(prefix="navctl-pil-")
     sock_path = os.path.join(tmp, "uart.sock")
     srv = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     srv.bind(sock_path)
     srv.listen(1)
     cmd = shlex.split(info["qemu"]) + ["-serial", f"unix:{sock_path}", "-kernel", info["elf"],
-                                       "-append", " ".join(args)]
+                                       "-append", " ".join(image_args)]
     (run_dir / "qemu.cmd").write_text(shlex.join(cmd) + "\n")
     console = open(run_dir / "pil.out", "w")
     t0 = time.monotonic()
@@ -314,12 +378,14 @@ def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.
         except socket.timeout:
             raise RuntimeError("qemu did not connect to the UART socket within 30 s") from None
         link = SerialLink(conn, run_dir / "node.candump", faults)
-        codec = cb.Codec()
-        plant = CanPlant(link, codec, TrackingPlant(exp["a_k"], exp["plant"]), K, iters, exp_id)
+        plant = make_plant(link)
         plant_code = None
-        lost_s = 2.0 * exp["timeout_ms"] / 1000.0 + 30.0  # wall time; the image runs on icount
         last = time.monotonic()
         while q.poll() is None:
+            if runner.stop_signal():  # INT, TERM, HUP (runner.handle_stop_signals): qemu stopped
+                res["error"] = f"interrupted by {runner.stop_signal()}"
+                q.kill()
+                break
             if time.monotonic() - t0 > timeout_s:
                 res["error"] = f"the PIL run timed out after {timeout_s:.0f} s"
                 break
@@ -338,7 +404,7 @@ def run_track(exp: dict, run_dir: pathlib.Path, target: str, cross_dir: pathlib.
             q.kill()
             rc = q.wait()
             res["error"] = res["error"] or "qemu did not exit after the run"
-        res["node"] = rc
+        res["node"] = 5 if runner.interrupted(res["error"]) else rc
         if plant_code is None:
             plant_code = 6 if plant.mismatch else (0 if plant.stopped else 4)
         res["plant"] = plant_code

@@ -134,3 +134,92 @@ def test_sil_track_target_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "sil", "track", "--target", "z80", "--out",
                           str(tmp_path / "z"), "--bin", str(BIN)], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown PIL target" in bad.stderr
+
+
+# ------------------------------------------------------------------ planning (issue 22, plan)
+from sil import plan, plan_pil  # noqa: E402
+
+PLAN_KEYS = ("status", "iterations", "length", "min_dist", "turns", "turns_by_deg", "Q", "n_vt",
+             "vt_steps", "path")
+# short runs (71-87 passes), one per target: a 2D plan with virtual targets, a 3D plan
+PLAN_RUNS = {"m4f": ("I", "exp_vt"), "m7": ("3D-3", "conv_vt"), "rv32imafc": ("L", "conv_vt")}
+
+
+def plan_reference(real: str, scenario: str, method: str) -> dict:
+    """navctl-plan's JSON, same real type, portable math (the world inside, in C)."""
+    exe = BUILD / ("pmath" if real == "double" else "float-pmath") / "bin" / "navctl-plan"
+    r = subprocess.run([str(exe), str(plan.scenario_path(scenario)), "--method", method,
+                        "--json", "-"], capture_output=True, text=True)
+    assert r.returncode in (0, 1), r.stderr
+    return json.loads(r.stdout)
+
+
+def run_pil_plan(target, scenario, method, run_dir, faults=None):
+    path = plan.scenario_path(scenario)
+    scn = plan.load(path, method)
+    return plan_pil.run_scenario(scn, path, method, run_dir, target, BIN, CROSS, faults=faults,
+                                 resend_ms=50)
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_pil_plan_bit_identical(target, tmp_path):
+    scenario, method = PLAN_RUNS[target]
+    info = pil.targets(CROSS)[target]
+    m = run_pil_plan(target, scenario, method, tmp_path / target)
+    ref = plan_reference(info["real"], scenario, method)
+    assert m["exit_code"] == 0 and m["plant_exit_code"] == 0, m.get("error")
+    assert m["status"] == "reached" and m["node_metrics"] is True
+    for k in PLAN_KEYS:  # JSON floats are exact (repr round trip): equal means the same bits
+        assert m[k] == ref[k], k
+    if info["real"] == "double":
+        assert m["python_metrics_agree"] is True
+    # one cost per planner pass (the final command's pass included), from -icount
+    p = m["pil"]
+    assert p["passes"] == len(p["pass_instructions"]) == m["iterations"] + 1
+    assert all(x > 0 for x in p["pass_instructions"])
+    assert p["worst_pass_instructions"] == max(p["pass_instructions"])
+    assert 0 < p["mean_pass_instructions"] <= p["worst_pass_instructions"]
+    assert 0.0 < p["budget"]["margin"] < 1.0
+    c = p["image_counters"]
+    assert c["rx_errors"] == 0 and c["resends"] == 0 and c["crc_errors"] == 0 and c["stray"] == 0
+    d = tmp_path / target
+    on_disk = json.loads((d / "metrics.json").read_text())
+    assert on_disk["transport"] == "pil" and on_disk["pil"]["worst_pass_instructions"] == p["worst_pass_instructions"]
+    assert (d / "summary.txt").read_text().startswith("status reached")
+    assert (d / "pil.out").is_file() and (d / "qemu.cmd").is_file() and (d / "task.json").is_file()
+
+
+def test_pil_plan_uart_faults_multi_frame_state(tmp_path):
+    # plant -> image lines: 0 ACK(START), then each state: PlanState + PlanSources frames.
+    # A line lost or damaged inside a state leaves it incomplete (or malformed): the image
+    # asks again and the plant re-sends every frame of its stored answer; the plan is unchanged.
+    clean = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "clean")
+    faults = {"drop_lines": [4], "flip_byte": {"20": 40}, "drop_byte": {"33": 50}}
+    m = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "faults", faults)
+    assert m["exit_code"] == 0, m.get("error")
+    assert m["pil"]["link"]["injected"] == 3
+    c = m["pil"]["image_counters"]
+    assert c["resends"] >= 2 and c["rx_errors"] >= 1 and c["crc_errors"] >= 1
+    assert m["plant_counts"]["duplicates"] >= 2
+    for k in PLAN_KEYS:
+        assert m[k] == clean[k], k
+
+
+def test_sil_plan_target_cli(tmp_path):
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "sil", "plan", "3D-3", "--method", "traditional",
+                        "--target", "m7", "--out", str(out), "--quiet", "--bin", str(BIN)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "status reached" in r.stdout and "pil m7 worst_pass" in r.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["transport"] == "pil" and m["pil"]["target"] == "m7" and m["python_metrics_agree"] is True
+    for argv, text in ((["3D-3", "--method", "gnron", "--target", "z80"], "unknown PIL target"),
+                       (["no-such-scenario", "--method", "gnron", "--target", "m4f"], "cannot read"),
+                       (["I", "--method", "sideways", "--target", "m4f"], "unknown method"),
+                       (["I", "--method", "gnron", "--target", "m4f", "--transport", "can"],
+                        "--target runs over the image's UART")):
+        bad = subprocess.run([sys.executable, "-m", "sil", "plan", *argv, "--out",
+                              str(tmp_path / "bad"), "--bin", str(BIN)], capture_output=True,
+                             text=True, timeout=120)
+        assert bad.returncode == 2 and text in bad.stderr, (argv, bad.stderr)
