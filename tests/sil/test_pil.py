@@ -154,11 +154,13 @@ def plan_reference(real: str, scenario: str, method: str) -> dict:
     return json.loads(r.stdout)
 
 
-def run_pil_plan(target, scenario, method, run_dir, faults=None):
+def run_pil_plan(target, scenario, method, run_dir, faults=None, resend_ms=1000):
+    """While the mps2 images sleep (WFI), virtual time follows the host's clock: a clean run
+    gets a re-send period no loaded machine's plant reply reaches."""
     path = plan.scenario_path(scenario)
     scn = plan.load(path, method)
     return plan_pil.run_scenario(scn, path, method, run_dir, target, BIN, CROSS, faults=faults,
-                                 resend_ms=50)
+                                 resend_ms=resend_ms)
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -195,7 +197,7 @@ def test_pil_plan_uart_faults_multi_frame_state(tmp_path):
     # asks again and the plant re-sends every frame of its stored answer; the plan is unchanged.
     clean = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "clean")
     faults = {"drop_lines": [4], "flip_byte": {"20": 40}, "drop_byte": {"33": 50}}
-    m = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "faults", faults)
+    m = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "faults", faults, resend_ms=100)
     assert m["exit_code"] == 0, m.get("error")
     assert m["pil"]["link"]["injected"] == 3
     c = m["pil"]["image_counters"]

@@ -18,14 +18,16 @@
  *
  * Console (semihosting, between steps): "PIL clock instret|ticks HZ", per iteration
  * "PIL iter N steps S max M sum T" (the cost of the steps of that iteration in clock units:
- * from the receive call that returned the state to the end of the command's last UART byte,
- * i.e. SLCAN and frame decoding, node_step with the tracker, frame and SLCAN encoding, the
- * UART writes), and at the end "PIL exit RC ..." with the link's counters. The exit status
- * (semihosting) is the node's exit code. In planner mode, "PIL pass J C" per planner pass (C:
- * the receive calls that returned the state's frames, then from the completed state to the
- * command's last UART byte: SLCAN and frame decoding and assembly, node_plan_step with the APF
- * pass and the path metrics, frame and SLCAN encoding, the UART writes) and "PIL plan passes
- * N max M sum T" before the exit line.
+ * from the moment the UART handed over the state line's terminator to the end of the
+ * command's last UART byte, i.e. SLCAN and frame decoding, node_step with the tracker, frame
+ * and SLCAN encoding, the UART writes; the collection of the line's other bytes, an RX
+ * interrupt's or DMA's work on the part, is outside), and at the end "PIL exit RC ..." with
+ * the link's counters. The exit status (semihosting) is the node's exit code. In planner mode,
+ * "PIL pass J C" per planner pass (C: each of the state's lines from its terminator to its
+ * frame, then from the completed state to the command's last UART byte: SLCAN and frame
+ * decoding and the state's assembly, node_plan_step with the APF pass and the path metrics,
+ * frame and SLCAN encoding, the UART writes) and "PIL plan passes N max M sum T" before the
+ * exit line. While waiting, the mps2 images sleep (WFI; see pil_idle).
  */
 #include <stdbool.h>
 #include <stdint.h>
@@ -80,10 +82,17 @@ static uint64_t clock_now(void)
     return bm_tick_count();
 }
 
+/* The clock right after the UART handed over the latest line terminator ('\r' or '\n'): a
+ * line's window starts there (its decoding is in the window, the collection of its bytes,
+ * an RX interrupt's or DMA's work on the part, is not; how many of them one receive call
+ * takes depends on when the host's bytes arrived, so it would make the figure wall-dependent). */
+static uint64_t g_t_term;
+
 typedef struct {
     const can_if_t *inner;
-    uint64_t t_state;   /* clock before the receive call that returned the latest state */
+    uint64_t t_state;   /* g_t_term of the latest state's line */
     bool have_state;
+    uint8_t last_seq[4]; /* seq bytes of the latest command counted (a re-send is not a step) */
     uint32_t steps;     /* of this iteration */
     uint64_t max, sum;
     uint32_t all_steps;
@@ -100,9 +109,12 @@ static int tm_send(void *ctx, const can_frame_t *f)
 {
     timed_t *t = ctx;
     const int r = t->inner->send(t->inner->ctx, f);
-    if (r == 0 && f->id == ID_TRACK_CMD && t->have_state) {
-        const uint64_t d = clock_now() - t->t_state;
+    const uint64_t now = clock_now();
+    if (r == 0 && f->id == ID_TRACK_CMD && t->have_state &&
+        (t->all_steps == 0u || memcmp(t->last_seq, f->data, sizeof t->last_seq) != 0)) {
+        const uint64_t d = now - t->t_state;
         t->have_state = false;
+        memcpy(t->last_seq, f->data, sizeof t->last_seq);
         t->steps += 1u;
         t->sum += d;
         if (d > t->max) t->max = d;
@@ -115,10 +127,9 @@ static int tm_send(void *ctx, const can_frame_t *f)
 static int tm_receive(void *ctx, can_frame_t *f)
 {
     timed_t *t = ctx;
-    const uint64_t t0 = clock_now();
     const int r = t->inner->receive(t->inner->ctx, f);
     if (r == 1 && f->id == ID_TRACK_STATE) {
-        t->t_state = t0;
+        t->t_state = g_t_term;
         t->have_state = true;
     }
     return r;
@@ -418,7 +429,22 @@ static bool plan_mode(void)
 }
 
 /* ---------------------------------------------------------------- the UART link */
-static bm_uart_t g_uart;
+static bm_uart_t g_uart_dev; /* the driver */
+static bm_uart_t g_uart;     /* the driver with the terminator's time stamp (g_t_term) */
+
+static int tu_put(void *ctx, uint8_t c)
+{
+    (void)ctx;
+    return g_uart_dev.put(g_uart_dev.ctx, c);
+}
+
+static int tu_get(void *ctx, uint8_t *c)
+{
+    (void)ctx;
+    const int r = g_uart_dev.get(g_uart_dev.ctx, c);
+    if (r == 1 && (*c == (uint8_t)'\r' || *c == (uint8_t)'\n')) g_t_term = clock_now();
+    return r;
+}
 #if defined(PIL_UART_CMSDK)
 static uart_cmsdk_t g_dev;
 #else
@@ -426,14 +452,20 @@ static uart_ns16550_t g_dev;
 #endif
 static can_slcan_t g_link;
 
+static void pil_idle_init(void);
+
 static void link_init(can_if_t *slcan)
 {
 #if defined(PIL_UART_CMSDK)
-    uart_cmsdk_init(&g_dev, PIL_UART_BASE, PIL_UART_PCLK, 115200u, &g_uart);
+    uart_cmsdk_init(&g_dev, PIL_UART_BASE, PIL_UART_PCLK, 115200u, &g_uart_dev);
 #else
-    uart_ns16550_init(&g_dev, PIL_UART_BASE, &g_uart);
+    uart_ns16550_init(&g_dev, PIL_UART_BASE, &g_uart_dev);
 #endif
+    g_uart.ctx = NULL;
+    g_uart.put = tu_put;
+    g_uart.get = tu_get;
     can_slcan_if(slcan, &g_link, &g_uart);
+    pil_idle_init();
     bm_puts("PIL clock ");
     bm_puts(g_instret ? "instret 0" : "ticks ");
     if (!g_instret) bm_putu(bm_tick_hz());
@@ -461,6 +493,66 @@ static void print_link_counters(const node_counters_t *c)
     bm_putu(c->timeouts);
 }
 
+/* While the transport waits for the host. On the mps2 boards the core sleeps (WFI) until the
+ * UART has a byte or a 1 ms wake-up timer (CMSDK APB timer 0) expires: both interrupts are
+ * enabled in the UART, the timer and the NVIC only while the core sleeps, with PRIMASK set
+ * (a pending interrupt wakes WFI; none is taken: their pending state is cleared before
+ * PRIMASK is). Under qemu a sleeping vCPU leaves the host's CPU and qemu's I/O lock to the
+ * thread that delivers the host's bytes (the CMSDK UART takes one per main-loop turn), where
+ * polling the status register back to back competes with it for both; under -icount (sleep on)
+ * virtual time follows the host's clock while the core sleeps. The step windows never include
+ * a wait, so this changes the wall time of a step, not its instruction count. */
+#if defined(PIL_UART_CMSDK) && !defined(PIL_POLL_ONLY)
+#define PIL_NVIC_ISER0 (*(volatile uint32_t *)0xE000E100u)
+#define PIL_NVIC_ICPR0 (*(volatile uint32_t *)0xE000E280u)
+#define PIL_UART_RX_IRQ 0u          /* mps2 AN385/AN386/AN500: UART0 RX */
+#define PIL_TIMER_IRQ 8u            /* CMSDK APB timer 0 */
+#define PIL_TIMER_BASE 0x40000000u
+#define PIL_UART_CTRL_RXINT 0x8u
+#define PIL_UART_STATE_RXFULL 0x2u
+#define PIL_UART_INT_RX 0x2u
+
+static volatile uint32_t *pil_reg(uintptr_t base, uint32_t off)
+{
+    return (volatile uint32_t *)(base + off); /* NOLINT(performance-no-int-to-ptr) */
+}
+
+static void pil_idle_init(void)
+{
+    *pil_reg(PIL_TIMER_BASE, 0x0u) = 0u;                         /* CTRL: stopped */
+    *pil_reg(PIL_TIMER_BASE, 0x8u) = PIL_UART_PCLK / 1000u - 1u; /* RELOAD: 1 ms */
+    PIL_NVIC_ISER0 = (1u << PIL_UART_RX_IRQ) | (1u << PIL_TIMER_IRQ);
+}
+
+static void pil_idle(void *ctx)
+{
+    (void)ctx;
+    volatile uint32_t *const uctrl = pil_reg(PIL_UART_BASE, 0x08u);
+    __asm__ volatile("cpsid i" ::: "memory");
+    *uctrl |= PIL_UART_CTRL_RXINT;
+    *pil_reg(PIL_TIMER_BASE, 0x4u) = PIL_UART_PCLK / 1000u - 1u; /* VALUE */
+    *pil_reg(PIL_TIMER_BASE, 0x0u) = 0x9u;                       /* enable, interrupt */
+    if ((*pil_reg(PIL_UART_BASE, 0x04u) & PIL_UART_STATE_RXFULL) == 0u) {
+        __asm__ volatile("wfi" ::: "memory");
+    }
+    *pil_reg(PIL_TIMER_BASE, 0x0u) = 0u;
+    *uctrl &= ~PIL_UART_CTRL_RXINT;
+    *pil_reg(PIL_UART_BASE, 0x0Cu) = PIL_UART_INT_RX;            /* INTCLEAR */
+    *pil_reg(PIL_TIMER_BASE, 0xCu) = 1u;                         /* INTCLEAR */
+    PIL_NVIC_ICPR0 = (1u << PIL_UART_RX_IRQ) | (1u << PIL_TIMER_IRQ);
+    __asm__ volatile("dsb\n\tisb\n\tcpsie i" ::: "memory");
+}
+#else
+static void pil_idle_init(void)
+{
+}
+/* RISC-V virt: polled (its NS16550 hands over up to 14 bytes per main-loop turn). */
+static void pil_idle(void *ctx)
+{
+    (void)ctx;
+}
+#endif
+
 /* ---------------------------------------------------------------- tracking */
 static int run_track(void)
 {
@@ -483,7 +575,7 @@ static int run_track(void)
     const can_if_t can = { &timed, tm_init, tm_send, tm_receive };
 
     node_t *nd = &g_mem.track;
-    const int rc = bm_node_main(nd, &cfg, &can, NULL, NULL, on_event, &timed);
+    const int rc = bm_node_main(nd, &cfg, &can, pil_idle, NULL, on_event, &timed);
     bm_puts("PIL exit ");
     bm_puti(rc);
     bm_puts(" steps ");
@@ -503,6 +595,7 @@ typedef struct {
     uint64_t rx_state;         /* rx_acc when the latest state completed */
     uint64_t t_state;          /* clock when the wait returned it */
     bool have_state;
+    uint32_t last_seq;         /* seq of the latest command counted (a re-send is not a pass) */
     uint32_t passes;
     uint64_t max, sum;
 } plan_timed_t;
@@ -522,9 +615,8 @@ static int ptm_send(void *ctx, const can_frame_t *f)
 static int ptm_receive(void *ctx, can_frame_t *f)
 {
     plan_timed_t *t = ctx;
-    const uint64_t t0 = clock_now();
     const int r = t->inner->receive(t->inner->ctx, f);
-    if (r == 1) t->rx_acc += clock_now() - t0;
+    if (r == 1) t->rx_acc += clock_now() - g_t_term;
     return r;
 }
 
@@ -532,9 +624,12 @@ static int ptp_send(void *ctx, const node_msg_t *m)
 {
     plan_timed_t *t = ctx;
     const int r = t->tp.send(t->tp.ctx, m);
-    if (r == 0 && m->kind == NODE_MSG_PLAN_CMD && t->have_state) {
-        const uint64_t d = t->rx_state + (clock_now() - t->t_state);
+    const uint64_t now = clock_now();
+    if (r == 0 && m->kind == NODE_MSG_PLAN_CMD && t->have_state &&
+        (t->passes == 0u || m->u.plan_cmd.seq != t->last_seq)) {
+        const uint64_t d = t->rx_state + (now - t->t_state);
         t->have_state = false;
+        t->last_seq = m->u.plan_cmd.seq;
         t->passes += 1u;
         t->sum += d;
         if (d > t->max) t->max = d;
@@ -598,7 +693,9 @@ static int run_plan(void)
     memset(&timed, 0, sizeof timed);
     timed.inner = &slcan;
     const can_if_t can = { &timed, ptm_init, ptm_send, ptm_receive };
-    if (pil_plan_link_init(&g_mem.plan.link, &can, &timed.tp) != 0) return NODE_EXIT_TRANSPORT;
+    if (pil_plan_link_init(&g_mem.plan.link, &can, pil_idle, NULL, &timed.tp) != 0) {
+        return NODE_EXIT_TRANSPORT;
+    }
     const node_transport_t tp = { &timed, ptp_send, ptp_wait, ptp_now };
 
     const int rc = node_plan_run(np, &tp, NULL, NULL);

@@ -59,6 +59,7 @@ static int pl_wait(void *ctx, int64_t deadline_us, node_msg_t *in)
             continue;
         }
         if (bm_tick_now_us() >= deadline_us) return 0;
+        if (l->idle != NULL) l->idle(l->idle_ctx);
     }
 }
 
@@ -68,9 +69,12 @@ static int64_t pl_now(void *ctx)
     return bm_tick_now_us();
 }
 
-int pil_plan_link_init(pil_plan_link_t *l, const can_if_t *can, node_transport_t *tp)
+int pil_plan_link_init(pil_plan_link_t *l, const can_if_t *can, bm_idle_fn idle, void *idle_ctx,
+                       node_transport_t *tp)
 {
     l->can = can;
+    l->idle = idle;
+    l->idle_ctx = idle_ctx;
     can_plan_frames_rx_reset(&l->rx);
     l->tx_frames = 0u;
     l->rx_frames = 0u;

@@ -9,6 +9,7 @@
 #ifndef NAVCTL_PIL_PLAN_H
 #define NAVCTL_PIL_PLAN_H
 
+#include "bm_transport.h"
 #include "can_if.h"
 #include "can_plan_frames.h"
 #include "transport.h"
@@ -22,10 +23,14 @@ typedef struct {
     uint32_t malformed;   /* frames that failed another check (length, range) */
     uint32_t unknown_id;  /* frames of ids the planner node does not receive (dropped) */
     uint32_t send_retries; /* polls allowed while the transmitter is full, per frame */
+    bm_idle_fn idle;      /* called while waiting (may be NULL) */
+    void *idle_ctx;
 } pil_plan_link_t;
 
 /* Sets l up over can (already filled) and fills *tp with the node_transport_t calls (time from
- * tick.h). Returns 0, or the negative code of can->init. */
-int pil_plan_link_init(pil_plan_link_t *l, const can_if_t *can, node_transport_t *tp);
+ * tick.h; idle, which may be NULL, is called while waiting, as in bm_transport.h). Returns 0,
+ * or the negative code of can->init. */
+int pil_plan_link_init(pil_plan_link_t *l, const can_if_t *can, bm_idle_fn idle, void *idle_ctx,
+                       node_transport_t *tp);
 
 #endif
