@@ -69,8 +69,8 @@ test-py: pil $(PIL_REFS)
 test-pil: pil $(PIL_REFS) venv
 	$(PY) -m pytest -q tests/sil/test_pil.py
 
-# make sil TARGET=m4f: the reproduction's tracking rows processor in the loop on that target
-# (sil/transports.py: transport pil-<target>; the planner rows run over LCM as usual)
+# make sil TARGET=m4f: the reproduction processor in the loop on that target, its tracking rows
+# and its planner rows (sil/transports.py: transport pil-<target>)
 ifeq ($(origin TARGET),command line)
 TRANSPORT := pil-$(TARGET)
 sil: pil

@@ -100,6 +100,23 @@ def _track_pil(target: str):
     return run
 
 
-# make sil TARGET=m4f: the tracking rows through PIL on that target, the planner rows over LCM
+def _plan_pil(target: str):
+    """The planning runner of transport pil-<target>: the image plans (sil/plan_pil.py) against
+    the host's Python robot plant; the same metrics as plan_lcm (float images: the float
+    build's bits)."""
+
+    def run(scenario: str, method: str, run_dir: pathlib.Path) -> dict:
+        from sil import plan_pil
+        path = plan.scenario_path(scenario)
+        scn = plan.load(path, method)
+        m = plan_pil.run_scenario(scn, path, method, run_dir, target, _bin_dir())
+        m.pop("summary", None)
+        if m.get("exit_code") not in (0, 1):
+            raise RuntimeError(f"node exit {m['exit_code']} ({m.get('status')}): {m.get('error', '')}".strip())
+        return m
+    return run
+
+
+# make sil TARGET=m4f: the tracking rows and the planner rows through PIL on that target
 for _t in ("m4f", "m7", "rv32imafc"):
-    RUNNERS[f"pil-{_t}"] = (_track_pil(_t), plan_lcm)
+    RUNNERS[f"pil-{_t}"] = (_track_pil(_t), _plan_pil(_t))
