@@ -60,10 +60,21 @@ $(BUILD)/test/test_slcan: $(call obj,$(HOST),$(PIL_CODEC_SRC))
 $(ASAN)/test/test_slcan: $(call obj,$(ASAN),$(PIL_CODEC_SRC))
 $(COV)/test/test_slcan: $(call obj,$(COV),$(PIL_CODEC_SRC))
 
+# the float host node (navctl-node of the float-pmath tree): the float images' planner reference,
+# the same real type and math as the image against the same Python robot plant (over LCM); the
+# float navctl-plan is no reference there: its world (sensing, clearances) is in float too
+PIL_FNODE := $(BUILD)/float-pmath/bin/navctl-node
+$(PIL_FNODE): $(call obj,$(BUILD)/float-pmath,$(NODE_SRC) $(PORT_SRC) $(LCM_GEN_SRC) $(LOOP_SRC) \
+              $(CORE_SRC) $(CANPORT_SRC) $(FRAMES_SRC))
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+$(call obj,$(BUILD)/float-pmath,$(NODE_SRC) $(LCM_GEN_SRC)): | $(LCM_STAMP)
+
 # make test: tests/sil/test_pil.py needs the images and the host references of the same real
-# type with the portable math (navctl-track and navctl-plan of the pmath and float-pmath variants)
+# type with the portable math (navctl-track of the pmath and float-pmath variants, navctl-plan of
+# pmath, navctl-node of float-pmath: see PIL_FNODE)
 PIL_REFS := $(BUILD)/pmath/bin/navctl-track $(BUILD)/float-pmath/bin/navctl-track \
-            $(BUILD)/pmath/bin/navctl-plan $(BUILD)/float-pmath/bin/navctl-plan
+            $(BUILD)/pmath/bin/navctl-plan $(BUILD)/float-pmath/bin/navctl-node
 test-py: pil $(PIL_REFS)
 
 test-pil: pil $(PIL_REFS) venv

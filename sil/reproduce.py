@@ -99,7 +99,10 @@ def available_transports() -> dict:
 
 
 # ----------------------------------------------------------------------------- main
-def golden_lines(mse1: dict) -> list:
+def golden_lines(mse1: dict, reference=None) -> list:
+    """SPEC's golden MSEs against the run's (alpha 1). reference (transports.golden_reference:
+    a float PIL target): each value is checked bit for bit against reference(law, n), the
+    float build of the same arithmetic; SPEC's binary64 value is then shown for comparison."""
     out = []
     for law, gold in GOLDEN.items():
         for it, want in gold.items():
@@ -107,6 +110,13 @@ def golden_lines(mse1: dict) -> list:
             if len(series) < it:
                 continue
             got = series[it - 1]
+            if reference is not None:
+                ref = reference(law, it)
+                ok = float(got).hex() == float(ref).hex()
+                out.append((ok, f"golden {law:12s} n={it:<3d} {got:.10e} vs {reference.label} "
+                                f"{ref:.10e}: {'agrees' if ok else 'DISAGREES'} (SPEC, binary64: "
+                                f"{want:.10e}, relative {abs(got - want) / abs(want):.1e})"))
+                continue
             ok = abs(got - want) <= 1e-9 * abs(want) + 1e-15
             out.append((ok, f"golden {law:12s} n={it:<3d} {got:.10e} vs SPEC {want:.10e}: "
                             f"{'agrees' if ok else 'DISAGREES'}"))
@@ -160,6 +170,7 @@ def main(argv: list) -> int:
                "tracking": {}, "plans": {}, "traces": {}}
     done = 0
     errors = []
+    image_mse = {}
 
     def submit(pool, job):
         kind, a, b = job
@@ -197,6 +208,8 @@ def main(argv: list) -> int:
                 continue
             if kind == "track":
                 results["tracking"].setdefault(b, {})[a] = r["mse"]
+                if b == 1.0 and "pil" in r:  # the image's own MSE (its real type), for the check
+                    image_mse[a] = r["pil"]["node_mse"]
                 if b == 1.0:
                     results["traces"][a] = r.get("traces", {})
                 status = f"{r['status']}, {len(r['mse'])} iterations"
@@ -220,7 +233,9 @@ def main(argv: list) -> int:
     except Exception as exc:  # reported, the rest of the report stands
         errors.append(f"navigate: {exc}")
     (out / "report.md").write_text(report)
-    gl = golden_lines(results["tracking"].get(1.0, {}))
+    reference = transports.golden_reference(transport)
+    gl = golden_lines(image_mse if reference is not None else results["tracking"].get(1.0, {}),
+                      reference)
     for _, line in gl:
         print(line)
     for e in errors:

@@ -117,6 +117,42 @@ def _plan_pil(target: str):
     return run
 
 
+def golden_reference(transport: str):
+    """For a float PIL target, the reference of the reproduction's golden check: fn(law, n) ->
+    the MSE of iteration n (alpha 1, K 500) of navctl-track of the float-pmath build (the
+    image's real type and math; SPEC's golden values are binary64 figures). None otherwise."""
+    if not transport.startswith("pil-"):
+        return None
+    from sil import track_pil
+    from sil.transport import pil
+    target = transport[4:]
+    cross = track_pil.default_cross_dir(_bin_dir())
+    try:
+        real = pil.targets(cross)[target]["real"]
+    except (FileNotFoundError, KeyError):
+        return None
+    if real != "float":
+        return None
+    exe = runner.build_dir_of(_bin_dir()) / "float-pmath" / "bin" / "navctl-track"
+    cache = {}
+
+    def ref(law: str, n: int) -> float:
+        if law not in cache:
+            import csv
+            import subprocess
+            import tempfile
+            with tempfile.TemporaryDirectory(prefix="navctl-golden-") as d:
+                out = pathlib.Path(d) / "ref.csv"
+                subprocess.run([str(exe), "--law", law, "--alpha", "1", "--K", "500",
+                                "--iterations", "100", "--quiet", "--csv", str(out)], check=True,
+                               stdout=subprocess.DEVNULL)
+                with open(out) as f:
+                    cache[law] = [float(r["mse"]) for r in csv.DictReader(f)]
+        return cache[law][n - 1]
+    ref.label = f"{target} (float): navctl-track of the float-pmath build, bit for bit"
+    return ref
+
+
 # make sil TARGET=m4f: the tracking rows and the planner rows through PIL on that target
 for _t in ("m4f", "m7", "rv32imafc"):
     RUNNERS[f"pil-{_t}"] = (_track_pil(_t), _plan_pil(_t))

@@ -141,17 +141,27 @@ from sil import plan, plan_pil  # noqa: E402
 
 PLAN_KEYS = ("status", "iterations", "length", "min_dist", "turns", "turns_by_deg", "Q", "n_vt",
              "vt_steps", "path")
-# short runs (71-87 passes), one per target: a 2D plan with virtual targets, a 3D plan
-PLAN_RUNS = {"m4f": ("I", "exp_vt"), "m7": ("3D-3", "conv_vt"), "rv32imafc": ("L", "conv_vt")}
+# short runs (71-87 passes), one per target: 2D plans with virtual targets, a 3D plan
+PLAN_RUNS = {"m4f": ("I", "conv_vt"), "m7": ("3D-3", "conv_vt"), "rv32imafc": ("3D-3", "exp_vt")}
 
 
-def plan_reference(real: str, scenario: str, method: str) -> dict:
-    """navctl-plan's JSON, same real type, portable math (the world inside, in C)."""
-    exe = BUILD / ("pmath" if real == "double" else "float-pmath") / "bin" / "navctl-plan"
-    r = subprocess.run([str(exe), str(plan.scenario_path(scenario)), "--method", method,
-                        "--json", "-"], capture_output=True, text=True)
+def plan_reference(real: str, scenario: str, method: str, tmp: pathlib.Path) -> dict:
+    """The host's plan with the image's real type and the portable math against the same
+    Python world: double, navctl-plan of the pmath build (its C world computes what the Python
+    plant does, bit for bit: tests/sil/test_sil_plan.py); float, the SIL with navctl-node of
+    the float-pmath build over LCM (navctl-plan's float world senses in float: another plant)."""
+    if real == "double":
+        exe = BUILD / "pmath" / "bin" / "navctl-plan"
+        r = subprocess.run([str(exe), str(plan.scenario_path(scenario)), "--method", method,
+                            "--json", "-"], capture_output=True, text=True)
+        assert r.returncode in (0, 1), r.stderr
+        return json.loads(r.stdout)
+    out = tmp / f"ref-{scenario}-{method}"
+    r = subprocess.run([sys.executable, "-m", "sil", "plan", scenario, "--method", method, "--bin",
+                        str(BUILD / "float-pmath" / "bin"), "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode in (0, 1), r.stderr
-    return json.loads(r.stdout)
+    return json.loads((out / "metrics.json").read_text())
 
 
 def run_pil_plan(target, scenario, method, run_dir, faults=None, resend_ms=1000):
@@ -168,7 +178,7 @@ def test_pil_plan_bit_identical(target, tmp_path):
     scenario, method = PLAN_RUNS[target]
     info = pil.targets(CROSS)[target]
     m = run_pil_plan(target, scenario, method, tmp_path / target)
-    ref = plan_reference(info["real"], scenario, method)
+    ref = plan_reference(info["real"], scenario, method, tmp_path)
     assert m["exit_code"] == 0 and m["plant_exit_code"] == 0, m.get("error")
     assert m["status"] == "reached" and m["node_metrics"] is True
     for k in PLAN_KEYS:  # JSON floats are exact (repr round trip): equal means the same bits
