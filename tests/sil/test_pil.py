@@ -235,3 +235,27 @@ def test_sil_plan_target_cli(tmp_path):
                               str(tmp_path / "bad"), "--bin", str(BIN)], capture_output=True,
                              text=True, timeout=120)
         assert bad.returncode == 2 and text in bad.stderr, (argv, bad.stderr)
+
+
+def test_golden_check_of_a_float_target_is_bit_for_bit():
+    # make sil TARGET=m4f: SPEC's golden MSEs are binary64 figures; a float image is checked
+    # bit for bit against the float-pmath build of the same arithmetic instead
+    from sil import reproduce, transports
+    assert transports.golden_reference("pil-m7") is None      # double: SPEC's check
+    assert transports.golden_reference("lcm") is None
+    ref = transports.golden_reference("pil-m4f")
+    exe = BUILD / "float-pmath" / "bin" / "navctl-track"
+    out = BUILD / "float-pmath" / "golden-test.csv"
+    subprocess.run([str(exe), "--law", "exponential", "--K", "500", "--iterations", "10",
+                    "--quiet", "--csv", str(out)], check=True, stdout=subprocess.DEVNULL)
+    with open(out) as f:
+        f32 = [float(r["mse"]) for r in csv.DictReader(f)]
+    out.unlink()
+    assert cb.bits(ref("exponential", 10)) == cb.bits(f32[9])
+    lines = reproduce.golden_lines({"exponential": f32}, ref)
+    assert len(lines) == 1 and lines[0][0] and "agrees" in lines[0][1]
+    # one ulp off is a disagreement; SPEC's binary64 value against the float run is one too
+    import math
+    off = {"exponential": f32[:9] + [math.nextafter(f32[9], 1.0)]}
+    assert not reproduce.golden_lines(off, ref)[0][0]
+    assert not reproduce.golden_lines({"exponential": f32})[0][0]
