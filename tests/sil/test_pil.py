@@ -53,7 +53,9 @@ def test_python_slcan_codec():
 @pytest.mark.parametrize("target", TARGETS)
 def test_pil_track_bit_identical(target, tmp_path):
     info = pil.targets(CROSS)[target]
-    exp = track.effective({}, {"K": K, "iterations": ITER})
+    # (the mps2 images sleep while they wait: their timers then run in host time, as the host
+    # SIL's do; a clean run gets a re-send period no loaded machine's plant reply reaches)
+    exp = track.effective({}, {"K": K, "iterations": ITER, "resend_ms": 1000})
     m = track_pil.run_experiment(exp, tmp_path / target, target, BIN, CROSS)
     assert m["status"] == "done", m.get("error")
     assert m["exit_code"] == 0 and m["plant_exit_code"] == 0
