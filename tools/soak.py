@@ -58,8 +58,9 @@ def find_node(run_dir: pathlib.Path):
 
 
 def sample(run_dir: pathlib.Path, done: threading.Event, every_s: float, out: list) -> None:
-    """(t_s, rss_kB) of the node every every_s seconds while the run goes on."""
-    t0 = time.monotonic()
+    """(t_s, rss_kB) of the node every every_s seconds while the run goes on; t_s from the
+    first sample (the node's start, whenever it comes: other runs may go first in a batch)."""
+    t0 = None
     pid = None
     while not done.is_set():
         if pid is None and (run_dir / "node.pid").is_file():
@@ -72,6 +73,7 @@ def sample(run_dir: pathlib.Path, done: threading.Event, every_s: float, out: li
         if pid is not None:
             r = rss_kb(pid)
             if r is not None:
+                t0 = time.monotonic() if t0 is None else t0
                 out.append((round(time.monotonic() - t0, 3), r))
         done.wait(every_s)
 
@@ -127,7 +129,8 @@ def windows(run_dir: pathlib.Path, bin_dir: pathlib.Path, n_windows: int) -> lis
     return out
 
 
-def main(argv) -> int:
+def parse(argv):
+    """The soak's options (argparse namespace), or an exit status (0 for --help, 2)."""
     ap = argparse.ArgumentParser(prog="python -m tools.soak", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=1000000)
@@ -153,6 +156,37 @@ def main(argv) -> int:
     if args.steps < args.K or args.K < 2:
         sys.stderr.write("soak: --steps must be >= --K >= 2\n")
         return 2
+    return args
+
+
+def experiment(args) -> dict:
+    """The tracking experiment of the soak (raises track.ExperimentError)."""
+    return track.effective({}, {"K": args.K, "iterations": args.steps // args.K,
+                                "plant_impl": args.plant_impl, "period_us": args.period_us})
+
+
+class Sampler:
+    """The node's RSS sampled in a thread while a run goes on: start(), then stop() -> samples."""
+
+    def __init__(self, run_dir: pathlib.Path, every_s: float):
+        self.samples, self.done = [], threading.Event()
+        self.thread = threading.Thread(target=sample, args=(run_dir, self.done, every_s,
+                                                            self.samples), daemon=True)
+
+    def start(self) -> "Sampler":
+        self.thread.start()
+        return self
+
+    def stop(self) -> list:
+        self.done.set()
+        self.thread.join()
+        return self.samples
+
+
+def main(argv) -> int:
+    args = parse(argv)
+    if isinstance(args, int):
+        return args
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
     run_dir = pathlib.Path(args.out or tempfile.mkdtemp(prefix="navctl-soak-")).resolve()
     if args.transport == "can" and not vm.inside_can_vm() and not can_batch.host_has_vcan():
@@ -161,15 +195,12 @@ def main(argv) -> int:
         return 5
     runner.handle_stop_signals()
     try:
-        exp = track.effective({}, {"K": args.K, "iterations": args.steps // args.K,
-                                   "plant_impl": args.plant_impl, "period_us": args.period_us})
+        exp = experiment(args)
     except track.ExperimentError as exc:
         sys.stderr.write(f"soak: {exc}\n")
         return 2
-    samples, done = [], threading.Event()
-    th = threading.Thread(target=sample, args=(run_dir, done, args.sample_s, samples), daemon=True)
     run_dir.mkdir(parents=True, exist_ok=True)
-    th.start()
+    sampler = Sampler(run_dir, args.sample_s).start()
     t0 = time.monotonic()
     try:
         if args.transport == "can":
@@ -177,9 +208,15 @@ def main(argv) -> int:
         else:
             m = track.run_experiment(exp, run_dir, bin_dir)
     finally:
-        done.set()
-        th.join()
-    wall = time.monotonic() - t0
+        samples = sampler.stop()
+    return finish(args, m, run_dir, bin_dir, samples, time.monotonic() - t0)
+
+
+def finish(args, m: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, samples: list,
+           wall: float) -> int:
+    """The checks and figures of a finished soak run (m its metrics): soak.json, the printed
+    table; 0 when the run completed and every check holds, 1 when a check fails, else the
+    run's exit code."""
     wins = windows(run_dir, bin_dir, args.windows)
     first_rss = [r for t, r in samples if t >= min(5.0, wall / args.windows)] or [r for _, r in samples]
     growth = (first_rss[-1] - first_rss[0]) if first_rss else None

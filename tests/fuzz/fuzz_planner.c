@@ -73,13 +73,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
               out.status == APF_MAX_STEPS);
         for (int i = 0; i < 3; ++i) check(isfinite(out.next[i]));
         if (out.status != APF_MOVING) break;
-        /* the move has length step, up to the rounding of the coordinates' magnitude */
-        double d2 = 0.0, mag = 0.0;
+        /* the move has length step, up to the rounding of the coordinates' magnitude; the
+         * length is taken on components scaled by the largest one, so that squaring a tiny
+         * move (a step of 1e-162) does not underflow into subnormals and misjudge it */
+        double big = 0.0, d2 = 0.0, mag = 0.0;
         for (int i = 0; i < c.dim; ++i) {
-            d2 += (out.next[i] - X[i]) * (out.next[i] - X[i]);
+            big = fmax(big, fabs(out.next[i] - X[i]));
             mag = fmax(mag, fmax(fabs(X[i]), fabs(out.next[i])));
         }
-        check(!(sqrt(d2) > step * (1.0 + 1e-9) + mag * 1e-15) || !isfinite(d2));
+        for (int i = 0; i < c.dim && big > 0.0; ++i) {
+            const double r = (out.next[i] - X[i]) / big;
+            d2 += r * r;
+        }
+        const double len = big * sqrt(d2);
+        check(!(len > step * (1.0 + 1e-9) + mag * 1e-15) || !isfinite(len));
         for (int i = 0; i < 3; ++i) X[i] = out.next[i];
     }
     return 0;

@@ -1,8 +1,9 @@
 """Run inside the CAN VM by tests/sil/test_can_host_path.py (one Python process: each one costs
 tens of seconds under emulation): the runner's CAN path on a kernel that has vcan, as on a user's
-host with `modprobe vcan`. A tracking, a planning and a navigation run through runner.run_can in
-one go (the native path: vcan0 in a private namespace, no VM), then a slice of the CAN soak
-(tools.soak --transport can, as make soak SOAK_TRANSPORT=can). Writes WORK/driver.json.
+host with `modprobe vcan`. A tracking, a planning, a navigation run and a slice of the CAN soak
+(tools.soak's experiment, sampler and checks, as make soak SOAK_TRANSPORT=can) through
+runner.run_can in one go (one guest batch; the native path: vcan0 in a private namespace, no
+VM). Writes WORK/driver.json.
 
     python tests/sil/host_path_driver.py WORK BIN_DIR K ITERATIONS LAW SCENARIO METHOD NAV_LAW NAV_LAPS SOAK_STEPS
 """
@@ -32,17 +33,25 @@ def main(argv) -> int:
     raw.update(laps=nav_laps, laws=[nav_law])
     nexp = navigate.effective(raw)
     scn, scn_path = navigate.load_scenario(nexp)
+    soak_dir = work / "soak"
+    soak_args = soak.parse(["--transport", "can", "--steps", str(soak_steps), "--K", "500",
+                            "--windows", "2", "--sample-s", "0.5"])
     runs = [track.can_run(track.effective({}, {"law": law, "K": K, "iterations": iterations}),
                           work / "track", bin_dir),
             plan.can_run(scenario, method, work / "plan", bin_dir),
-            navigate.can_run(nexp, scn, scn_path, nav_law, work / "navigate" / nav_law, bin_dir)]
+            navigate.can_run(nexp, scn, scn_path, nav_law, work / "navigate" / nav_law, bin_dir),
+            track.can_run(soak.experiment(soak_args), soak_dir, bin_dir)]
     say("jobs ready")
-    ms, info = runner.run_can(runs, bin_dir, work_dir=work / "batch")
+    sampler = soak.Sampler(soak_dir, soak_args.sample_s).start()
+    try:
+        ms, info = runner.run_can(runs, bin_dir, work_dir=work / "batch")
+    finally:
+        samples = sampler.stop()
     out = {"vcan": info["vcan"], "status": [m.get("status") for m in ms]}
     say(f"runs done: {out}")
-    out["soak_rc"] = soak.main(["--transport", "can", "--steps", str(soak_steps), "--K", "500",
-                                "--windows", "2", "--sample-s", "0.5", "--out", str(work / "soak"),
-                                "--bin", str(bin_dir)])
+    # the soak's checks and figures, as tools.soak prints them (wall: the node's own)
+    out["soak_rc"] = soak.finish(soak_args, ms[3], soak_dir, bin_dir, samples,
+                                 ms[3].get("wall_time_s") or 0.0)
     say(f"soak done: {out['soak_rc']}")
     (work / "driver.json").write_text(json.dumps(out) + "\n")
     return 0
