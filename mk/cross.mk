@@ -110,7 +110,7 @@ X_SIZE_SRC := $(XTEST)/sizes.c
 # session always; without nav, the navigation task (its loop module and the core's path
 # resampler, which serves only it) is compiled out of the image and of its size figure.
 X_TASKS_DEFAULT := track plan nav
-X_TASK_nav_SRC := firmware/loop/node_nav.c firmware/core/resample.c
+X_TASK_nav_SRC := firmware/loop/node_nav.c firmware/loop/node_nav_family.c firmware/core/resample.c
 x_tasks = $(or $(X_$(1)_TASKS),$(X_TASKS_DEFAULT))
 x_fw = $(filter-out $(if $(filter nav,$(call x_tasks,$(1))),,$(X_TASK_nav_SRC)),$(2))
 X_SCEN_C := $(foreach s,$(X_SCEN),$(XB)/gen/scen_$(subst -,_,$(s)).c)

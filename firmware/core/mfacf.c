@@ -333,18 +333,29 @@ navctl_status_t mfacf_last_metrics(const mfacf_t *t, navctl_real_t *mse, navctl_
     return navctl_mse(&t->e_prev[(size_t)2u * t->m], mk, (navctl_real_t)mk, mse, max_abs_e);
 }
 
-navctl_status_t mfacf_last_channel_mse(const mfacf_t *t, uint32_t i, navctl_real_t *mse)
+navctl_status_t mfacf_last_channel_metrics(const mfacf_t *t, uint32_t i, navctl_real_t *mse,
+                                           navctl_real_t *max_abs_e)
 {
-    if (t == NULL || mse == NULL) { return NAVCTL_E_NULL; }
+    if (t == NULL || mse == NULL || max_abs_e == NULL) { return NAVCTL_E_NULL; }
     if (!t->configured || t->n < 2u) { return NAVCTL_E_STATE; }
     if (i >= t->m) { return NAVCTL_E_RANGE; }
     navctl_real_t s = NV_R(0.0);
+    navctl_real_t mx = NV_R(0.0);
     for (uint32_t k = 2u; k <= t->cfg.K + 1u; ++k) {
         const navctl_real_t e = t->e_prev[k * t->m + i];
         s = s + e * e;
+        const navctl_real_t a = NV_FABS(e);
+        if (a > mx) { mx = a; }
     }
     *mse = s / (navctl_real_t)t->cfg.K;
+    *max_abs_e = mx;
     return NAVCTL_OK;
+}
+
+navctl_status_t mfacf_last_channel_mse(const mfacf_t *t, uint32_t i, navctl_real_t *mse)
+{
+    navctl_real_t mx = NV_R(0.0);
+    return mfacf_last_channel_metrics(t, i, mse, &mx);
 }
 
 uint32_t mfacf_last_resets(const mfacf_t *t)

@@ -144,6 +144,12 @@ navctl_status_t mfacf_last_metrics(const mfacf_t *t, navctl_real_t *mse, navctl_
  * NAVCTL_E_RANGE if i >= channels; NAVCTL_E_STATE before the first end of iteration. */
 navctl_status_t mfacf_last_channel_mse(const mfacf_t *t, uint32_t i, navctl_real_t *mse);
 
+/* MSE (as mfacf_last_channel_mse) and max |e| over k = 2..K+1 of channel i (0-based) of the last
+ * ended iteration; for m = 1 the same bits as mfacf_last_metrics. Errors as
+ * mfacf_last_channel_mse; the outputs are written only on success. */
+navctl_status_t mfacf_last_channel_metrics(const mfacf_t *t, uint32_t i, navctl_real_t *mse,
+                                           navctl_real_t *max_abs_e);
+
 /* Steps with a reset of phi in the last ended iteration (a diagnostic, SPEC 6.11). */
 uint32_t mfacf_last_resets(const mfacf_t *t);
 

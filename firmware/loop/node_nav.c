@@ -1,7 +1,8 @@
 /*
  * node_nav.c - the navigation mode of the node (see node_nav.h). Pure: every effect is a
  * message in node_output_t; time comes in as an argument. One session carries both phases:
- * phase 1 is the planner's task (node_plan.h), phase 2 the two trackers' laps.
+ * phase 1 is the planner's task (node_plan.h), phase 2 the controller's laps (cfg.ctrl: two
+ * section-1 channels here, or node_nav_family.c's).
  */
 #include "node_nav.h"
 
@@ -23,6 +24,62 @@ static node_plan_config_t plan_cfg_of(const node_nav_config_t *cfg)
     return pc;
 }
 
+/* ---------------------------------------------------------------- section 1's controller */
+
+/* Two section-1 channels (firmware/core/mfac), one per axis, with cfg->tracker. */
+static navctl_status_t s1_validate(const node_nav_config_t *cfg, const char **param)
+{
+    const navctl_status_t s = mfac_validate(&cfg->tracker);
+    if (s != NAVCTL_OK) {
+        const char *p = navctl_status_param(s);
+        *param = p != NULL ? p : "tracker";
+    }
+    return s;
+}
+
+static navctl_status_t s1_configure(node_nav_t *nn, const node_nav_config_t *cfg)
+{
+    for (int i = 0; i < 2; i++) {
+        const navctl_status_t s = mfac_configure(&nn->trk[i], &cfg->tracker);
+        if (s != NAVCTL_OK) { return s; }
+    }
+    return NAVCTL_OK;
+}
+
+static navctl_status_t s1_step(node_nav_t *nn, const navctl_real_t y[2],
+                               const navctl_real_t yd_next[2], navctl_real_t u_max,
+                               navctl_real_t u[2], uint8_t *saturated)
+{
+    for (int i = 0; i < 2; i++) {
+        navctl_status_t e = mfac_step(&nn->trk[i], y[i], yd_next[i], &u[i]);
+        if (e == NAVCTL_OK && u_max > NV_R(0.0)) {
+            const navctl_real_t raw = u[i];
+            e = mfac_saturate(&nn->trk[i], u_max, &u[i]);
+            if (u[i] != raw) { *saturated |= (uint8_t)(1u << (unsigned)i); }
+        }
+        if (e != NAVCTL_OK) { return e; }
+    }
+    return NAVCTL_OK;
+}
+
+static navctl_status_t s1_end_lap(node_nav_t *nn, const navctl_real_t y[2], navctl_real_t mse[2],
+                                  navctl_real_t max_abs_e[2])
+{
+    for (int i = 0; i < 2; i++) {
+        navctl_status_t e = mfac_end_iteration(&nn->trk[i], y[i]);
+        if (e == NAVCTL_OK) { e = mfac_last_metrics(&nn->trk[i], &mse[i], &max_abs_e[i]); }
+        if (e != NAVCTL_OK) { return e; }
+    }
+    return NAVCTL_OK;
+}
+
+/* The controller of cfg: cfg->ctrl, or section 1's two channels when it is NULL. */
+static const node_nav_ctrl_ops_t *ctrl_of(const node_nav_config_t *cfg)
+{
+    static const node_nav_ctrl_ops_t s1_ctrl = { s1_validate, s1_configure, s1_step, s1_end_lap };
+    return cfg->ctrl != NULL ? cfg->ctrl : &s1_ctrl;
+}
+
 static bool finite_nonneg(navctl_real_t x) { return NV_ISFINITE(x) && x >= NV_R(0.0); }
 
 navctl_status_t node_nav_validate(const node_nav_config_t *cfg, const char **param)
@@ -39,12 +96,8 @@ navctl_status_t node_nav_validate(const node_nav_config_t *cfg, const char **par
         *pp = "J";
         return NAVCTL_E_P_J;
     }
-    s = mfac_validate(&cfg->tracker);
-    if (s != NAVCTL_OK) {
-        const char *p = navctl_status_param(s);
-        *pp = p != NULL ? p : "tracker";
-        return s;
-    }
+    s = ctrl_of(cfg)->validate(cfg, pp);
+    if (s != NAVCTL_OK) { return s; }
     if (cfg->laps < 1u) { *pp = "laps"; return NAVCTL_E_RANGE; }
     if (cfg->profile != RS_PROFILE_UNIFORM && cfg->profile != RS_PROFILE_SMOOTH) {
         *pp = "profile";
@@ -214,13 +267,10 @@ static navctl_real_t rabs(navctl_real_t x) { return x < NV_R(0.0) ? -x : x; }
 /* The end of a lap: both channels end their iteration, the lap is reported, END_ITERATION. */
 static void end_lap(node_nav_t *nn, const navctl_real_t *y, int64_t now_us, node_output_t *out)
 {
-    for (int i = 0; i < 2; i++) {
-        navctl_status_t e = mfac_end_iteration(&nn->trk[i], y[i]);
-        if (e == NAVCTL_OK) { e = mfac_last_metrics(&nn->trk[i], &nn->cur.mse[i], &nn->cur.max_abs_e[i]); }
-        if (e != NAVCTL_OK) {
-            tracker_error(nn, out, e, now_us);
-            return;
-        }
+    const navctl_status_t e = ctrl_of(&nn->cfg)->end_lap(nn, y, nn->cur.mse, nn->cur.max_abs_e);
+    if (e != NAVCTL_OK) {
+        tracker_error(nn, out, e, now_us);
+        return;
     }
     push_lap(nn, out);
     node_msg_t m = run_msg(nn, NODE_RUN_END_ITERATION);
@@ -238,22 +288,17 @@ static void track_step(node_nav_t *nn, const navctl_real_t *y, int64_t now_us, n
     node_msg_t m = safe_msg(nn, nn->s.seq + 1u, NODE_NAV_CMD_OK);
     node_nav_cmd_t *c = &m.u.nav_cmd;
     const navctl_real_t ref[2] = { nn->ref_x[k], nn->ref_y[k] }; /* sample k+1 */
+    const navctl_real_t yd_next[2] = { ref[0] - nn->start[0], ref[1] - nn->start[1] };
+    navctl_real_t u[2] = { NV_R(0.0), NV_R(0.0) };
+    const navctl_status_t e = ctrl_of(&nn->cfg)->step(nn, y, yd_next, nn->cfg.u_max, u, &c->saturated);
+    if (e != NAVCTL_OK) {
+        tracker_error(nn, out, e, now_us);
+        return;
+    }
     for (int i = 0; i < 2; i++) {
-        const navctl_real_t yd_next = ref[i] - nn->start[i];
-        navctl_real_t u = NV_R(0.0);
-        navctl_status_t e = mfac_step(&nn->trk[i], y[i], yd_next, &u);
-        if (e == NAVCTL_OK && nn->cfg.u_max > NV_R(0.0)) {
-            const navctl_real_t raw = u;
-            e = mfac_saturate(&nn->trk[i], nn->cfg.u_max, &u);
-            if (u != raw) { c->saturated |= (uint8_t)(1u << (unsigned)i); }
-        }
-        if (e != NAVCTL_OK) {
-            tracker_error(nn, out, e, now_us);
-            return;
-        }
-        c->u[i] = u;
+        c->u[i] = u[i];
         c->ref[i] = ref[i];
-        c->setpoint[i] = nn->cfg.ref_feedforward ? ref[i] + u : nn->start[i] + u;
+        c->setpoint[i] = nn->cfg.ref_feedforward ? ref[i] + u[i] : nn->start[i] + u[i];
     }
     if (c->saturated != 0u) { nn->cur.saturated_steps += 1u; }
     node_session_issue(&nn->s, out, &m, NODE_RUNNING, now_us);
@@ -441,10 +486,8 @@ navctl_status_t node_nav_configure(node_nav_t *nn, const node_nav_config_t *cfg)
     const node_plan_config_t pc = plan_cfg_of(cfg);
     s = node_plan_configure(&nn->planner, &pc);
     if (s != NAVCTL_OK) { return s; }
-    for (int i = 0; i < 2; i++) {
-        s = mfac_configure(&nn->trk[i], &cfg->tracker);
-        if (s != NAVCTL_OK) { return s; }
-    }
+    s = ctrl_of(cfg)->configure(nn, cfg);
+    if (s != NAVCTL_OK) { return s; }
     nn->cfg = *cfg;
     nn->stage = STAGE_PLAN;
     nn->n_path = 0u;

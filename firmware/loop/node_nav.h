@@ -1,6 +1,7 @@
 /*
  * node_nav.h - the node's navigation mode: plan with the APF on the map (phase 1), then drive
- * the plan with two ILC-MFAC channels (x, y) over N laps (phase 2). A pure function of
+ * the plan with two ILC-MFAC channels (x, y), or one 2 x 2 MIMO controller, over N laps
+ * (phase 2). A pure function of
  * (state, decoded input, time) -> (state, outputs): no I/O, no heap, no globals.
  *
  * Protocol (one request outstanding; the answer carries the request's seq):
@@ -20,6 +21,12 @@
  * yd = reference - start, so every lap starts at y[1] = 0. The command's setpoint is
  * reference[k+1] + u[k] with reference feed-forward (default), else start + u[k].
  * Actuator limit (u_max > 0): |u| <= u_max per axis through mfac_saturate (no windup).
+ * Controller (cfg.ctrl): NULL, the default, is two section-1 channels (mfac, cfg.tracker);
+ * node_nav_family_ctrl (node_nav_family.h) is a form of the SPEC 6 family (mfacf, cfg.family):
+ * pfdl, ffdl or mimo m = 1 as one controller per axis, mimo m = 2 as one 2 x 2 controller
+ * (inputs u_x, u_y; outputs the x, y errors above), each optionally with the ILC Q-filter. The
+ * controller is reached only through cfg.ctrl, so an image that never names the family's
+ * controller links none of firmware/core/mfacf*.
  * Safety: a state with the collision flag, or a clearance below clearance_margin, sends the
  * safe command (SAFETY: the robot stops and holds), publishes the lap report with its status
  * and STOP(NODE_NAV_EXIT_SAFETY) (event NODE_EV_SAFETY_STOP). Non-finite positions or a refused
@@ -35,6 +42,7 @@
 #include <stdint.h>
 
 #include "mfac.h"
+#include "mfacf.h"
 #include "navctl.h"
 #include "session.h"
 #include "node_plan.h"
@@ -52,10 +60,35 @@
 /* Steps per lap capacity (the tracker's). */
 #define NODE_NAV_K_CAPACITY MFAC_K_CAPACITY
 
+struct node_nav;
+struct node_nav_config;
+
+/* A phase-2 controller: the two axes' tracker(s) behind one interface. Every function returns
+ * NAVCTL_OK or an error code; on error the run ends with the tracker-error stop. */
 typedef struct {
+    /* Checks the controller's part of cfg (tracker, family); *param names a bad parameter. */
+    navctl_status_t (*validate)(const struct node_nav_config *cfg, const char **param);
+    /* Sets the controller state of nn up for lap 1 from cfg (already validated). */
+    navctl_status_t (*configure)(struct node_nav *nn, const struct node_nav_config *cfg);
+    /* Step k of both axes: y[k] and yd[k+1] (x, y) in, u[k] (x, y) out, limited to |u| <= u_max
+     * per axis when u_max > 0 (no windup); bit i of *saturated set when axis i was limited. */
+    navctl_status_t (*step)(struct node_nav *nn, const navctl_real_t y[2],
+                            const navctl_real_t yd_next[2], navctl_real_t u_max,
+                            navctl_real_t u[2], uint8_t *saturated);
+    /* Ends the lap with y[K+1] (x, y): per axis MSE (sum over k = 2..K+1 of e*e, in order, / K)
+     * and max |e|. */
+    navctl_status_t (*end_lap)(struct node_nav *nn, const navctl_real_t y[2],
+                               navctl_real_t mse[2], navctl_real_t max_abs_e[2]);
+} node_nav_ctrl_ops_t;
+
+typedef struct node_nav_config {
     node_plan_config_t plan;      /* planner task (dim 2); its hash, seq0, resend, timeout are
                                      taken from this structure's fields below */
-    mfac_config_t tracker;        /* both channels (K = steps per lap) */
+    mfac_config_t tracker;        /* both channels (K = steps per lap); with the family's
+                                     controller its section-1 parameters, law and K */
+    const node_nav_ctrl_ops_t *ctrl; /* NULL: two section-1 channels; else the controller */
+    mfacf_config_t family;        /* the family's form, structure, vectors and q (used by
+                                     node_nav_family_ctrl; its section-1 fields are tracker's) */
     uint32_t laps;                /* N >= 1 */
     rs_profile_t profile;         /* time law of the reference */
     bool ref_feedforward;         /* setpoint = reference + u (else start + u) */
@@ -68,8 +101,8 @@ typedef struct {
     int64_t timeout_us;           /* > 0 */
 } node_nav_config_t;
 
-/* Navigation node state: caller-owned (about 120 kB: two trackers, the path, the reference). */
-typedef struct {
+/* Navigation node state: caller-owned (about 290 kB: the trackers, the path, the reference). */
+typedef struct node_nav {
     node_nav_config_t cfg;
     int stage;                    /* 0 planning, 1 tracking, 2 over */
     node_plan_t planner;          /* phase 1 */
@@ -92,7 +125,10 @@ typedef struct {
     navctl_status_t tracker_status;
     node_counters_t counters;     /* inputs kept out of the session: those of no planner kind
                                      during phase 1 (malformed ones too), any after the end */
-    mfac_t trk[2];
+    union {                       /* the controller's state (cfg.ctrl): */
+        mfac_t trk[2];            /*   section 1: one channel per axis */
+        mfacf_t fam[2];           /*   the family: one per axis, or fam[0] for both (mimo m = 2) */
+    };
     bool configured;
 } node_nav_t;
 

@@ -17,6 +17,7 @@
 #include "mfac.h"
 #include "node.h"
 #include "node_nav.h"
+#include "node_nav_family.h"
 #include "resample.h"
 #include "geometry.h"
 #include "scenario.h"
@@ -172,6 +173,8 @@ typedef struct {
     uint32_t n_laps;
     int32_t stop_code;
     bool got_stop;
+    uint64_t cmd_hash[64];       /* per lap: FNV-1a of the bits of every command's u and setpoint */
+    double max_abs_u;            /* over every command */
 } plant_t;
 
 static plant_t P;
@@ -294,6 +297,15 @@ static bool plant_answer(plant_t *p, const node_msg_t *m, nav_in_t *in)
         const node_nav_cmd_t *c = &m->u.nav_cmd;
         p->answers++;
         if (c->status == NODE_NAV_CMD_OK) {
+            if (c->lap >= 1u && c->lap <= 64u) {
+                const double v[4] = { c->u[0], c->u[1], c->setpoint[0], c->setpoint[1] };
+                unsigned char b[sizeof v];
+                memcpy(b, v, sizeof v);
+                uint64_t *h = &p->cmd_hash[c->lap - 1u];
+                if (*h == 0u) *h = 1469598103934665603ull;
+                for (size_t j = 0; j < sizeof b; j++) *h = (*h ^ b[j]) * 1099511628211ull;
+            }
+            for (int i = 0; i < 2; i++) p->max_abs_u = fmax(p->max_abs_u, fabs(c->u[i]));
             for (int i = 0; i < 2; i++) {
                 /* first-order robot with a dead zone: it follows 60 % of the step */
                 const navctl_real_t d = c->setpoint[i] - p->x[i];
@@ -673,6 +685,196 @@ static void test_nav_planner_error_event(void **st)
     assert_int_equal(NN.planner.planner_error, NAVCTL_E_CAPACITY);
 }
 
+
+/* ------------------------------------------------------------ the MFAC family's controller */
+
+/* nav_config with the family's controller: form, m (mimo) and q. */
+static void nav_family(node_nav_config_t *c, mfacf_form_t form, uint32_t m, double q)
+{
+    mfacf_config_default(&c->family, form);
+    if (form == MFACF_FORM_MIMO) c->family.m = m;
+    c->family.q = q;
+    c->ctrl = &node_nav_family_ctrl;
+}
+
+/* One run of c against the U plant; the lap reports and command hashes into laps/hash. */
+static int run_laps(const node_nav_config_t *c, node_nav_lap_t *laps, uint64_t *hash)
+{
+    plant_load(&P, "U");
+    assert_int_equal(node_nav_configure(&NN, c), NAVCTL_OK);
+    const int rc = drive(&NN, &P, 200000u);
+    memcpy(laps, P.laps, sizeof P.laps);
+    memcpy(hash, P.cmd_hash, sizeof P.cmd_hash);
+    return rc;
+}
+
+/* One 2 x 2 controller drives both axes to the end of every lap, learns, and gives the same
+ * bits run after run; it is not the two SISO channels (the axes are coupled through Phi and
+ * the denominators). */
+static void test_nav_mimo_runs(void **st)
+{
+    (void)st;
+    static node_nav_lap_t a[64], b[64], s1[64];
+    static uint64_t ha[64], hb[64], hs[64];
+    node_nav_config_t c;
+    plant_load(&P, "U");
+    nav_config(&c, &P, 10u);
+    assert_int_equal(run_laps(&c, s1, hs), NODE_EXIT_DONE);
+    nav_family(&c, MFACF_FORM_MIMO, 2u, 0.0);
+    assert_int_equal(node_nav_family_controllers(&c), 1u);
+    assert_int_equal(run_laps(&c, a, ha), NODE_EXIT_DONE);
+    assert_int_equal(NN.laps_done, 10u);
+    assert_int_equal(P.n_laps, 10u);
+    assert_int_equal(P.safe_cmds, 0u);
+    assert_int_equal(mfacf_channels(&NN.fam[0]), 2u);
+    assert_int_equal(mfacf_iterations_done(&NN.fam[0]), 10u);
+    for (uint32_t n = 0u; n < 10u; n++) {
+        assert_int_equal(a[n].status, NODE_NAV_LAP_OK);
+        assert_int_equal(a[n].steps, 101u);
+    }
+    for (int i = 0; i < 2; i++) {
+        assert_true(a[0].mse[i] > 0.0);
+        assert_true(a[9].mse[i] <= 0.1 * a[0].mse[i]);
+        assert_true(a[0].mse[i] != s1[0].mse[i]); /* coupled: not the SISO channels' bits */
+    }
+    /* the lap's metrics are the controller's per-channel metrics (SPEC 6.10) */
+    for (uint32_t i = 0u; i < 2u; i++) {
+        navctl_real_t mse = 0.0, mx = 0.0;
+        assert_int_equal(mfacf_last_channel_metrics(&NN.fam[0], i, &mse, &mx), NAVCTL_OK);
+        assert_true(mse == a[9].mse[i] && mx == a[9].max_abs_e[i]);
+    }
+    assert_int_equal(run_laps(&c, b, hb), NODE_EXIT_DONE);
+    assert_memory_equal(a, b, 10u * sizeof a[0]);
+    assert_memory_equal(ha, hb, 10u * sizeof ha[0]);
+}
+
+/* SPEC 6.8's reductions on the navigation: pfdl L = 1 per axis (R1), ffdl (0, 1) (R2), mimo
+ * m = 1 per axis (R3), each with q = 0 (R4), drive every lap with section 1's bits: the same
+ * commands and the same lap reports as the default two channels. */
+static void test_nav_family_reductions(void **st)
+{
+    (void)st;
+    static node_nav_lap_t ref[64], got[64];
+    static uint64_t href[64], hgot[64];
+    node_nav_config_t c;
+    for (int law = 0; law < 2; law++) {
+        plant_load(&P, "U");
+        nav_config(&c, &P, 4u);
+        c.tracker.law = law == 0 ? MFAC_LAW_CONVENTIONAL : MFAC_LAW_EXPONENTIAL;
+        c.u_max = law == 0 ? 0.0 : 0.05; /* and the actuator limit (mfac_saturate = mfacf_saturate) */
+        assert_int_equal(run_laps(&c, ref, href), NODE_EXIT_DONE);
+        const mfacf_form_t forms[3] = { MFACF_FORM_PFDL, MFACF_FORM_FFDL, MFACF_FORM_MIMO };
+        for (int f = 0; f < 3; f++) {
+            node_nav_config_t d = c;
+            nav_family(&d, forms[f], 1u, 0.0);
+            assert_int_equal(node_nav_family_controllers(&d), 2u);
+            assert_int_equal(run_laps(&d, got, hgot), NODE_EXIT_DONE);
+            assert_int_equal(P.n_laps, 4u);
+            assert_memory_equal(href, hgot, 4u * sizeof href[0]);
+            for (int n = 0; n < 4; n++) {
+                assert_memory_equal(ref[n].mse, got[n].mse, sizeof ref[n].mse);
+                assert_memory_equal(ref[n].max_abs_e, got[n].max_abs_e, sizeof ref[n].max_abs_e);
+                assert_int_equal(ref[n].saturated_steps, got[n].saturated_steps);
+            }
+        }
+    }
+}
+
+/* The Q-filter acts on the stored feedforward only: laps 1 and 2 are the unfiltered laps bit
+ * for bit, lap 3 differs, the filtered run ends every lap and still learns. */
+static void test_nav_qfilter(void **st)
+{
+    (void)st;
+    static node_nav_lap_t a[64], b[64];
+    static uint64_t ha[64], hb[64];
+    node_nav_config_t c;
+    const mfacf_form_t forms[2] = { MFACF_FORM_PFDL, MFACF_FORM_MIMO };
+    for (int f = 0; f < 2; f++) {
+        plant_load(&P, "U");
+        nav_config(&c, &P, 6u);
+        nav_family(&c, forms[f], 2u, 0.0);
+        assert_int_equal(run_laps(&c, a, ha), NODE_EXIT_DONE);
+        c.family.q = 0.1;
+        assert_int_equal(run_laps(&c, b, hb), NODE_EXIT_DONE);
+        assert_int_equal(P.n_laps, 6u);
+        /* lap 1's feedforward is 0, so lap 2's stored part Q(0) = 0: laps 1 and 2 are the
+         * unfiltered ones, lap 3 is the first to apply a filtered feedforward */
+        for (int n = 0; n < 2; n++) {
+            assert_true(ha[n] == hb[n]);
+            assert_memory_equal(a[n].mse, b[n].mse, sizeof a[n].mse);
+        }
+        assert_true(ha[2] != hb[2]);
+        assert_true(a[2].mse[0] != b[2].mse[0]);
+        for (int n = 0; n < 6; n++) assert_int_equal(b[n].status, NODE_NAV_LAP_OK);
+        /* the filter keeps learning bounded: lap 6 well below lap 1 on both axes */
+        for (int i = 0; i < 2; i++) assert_true(b[5].mse[i] < 0.5 * b[0].mse[i]);
+    }
+}
+
+/* The 2 x 2 controller (with the Q-filter) under the actuator limit: |u| <= u_max on both
+ * axes of every command, saturated steps reported, every lap ends. */
+static void test_nav_mimo_actuator_limit(void **st)
+{
+    (void)st;
+    static node_nav_lap_t a[64];
+    static uint64_t ha[64];
+    node_nav_config_t c;
+    plant_load(&P, "U");
+    nav_config(&c, &P, 4u);
+    c.u_max = 0.02;
+    nav_family(&c, MFACF_FORM_MIMO, 2u, 0.05);
+    assert_int_equal(run_laps(&c, a, ha), NODE_EXIT_DONE);
+    uint32_t sat = 0u;
+    for (int n = 0; n < 4; n++) {
+        assert_int_equal(a[n].status, NODE_NAV_LAP_OK);
+        sat += a[n].saturated_steps;
+    }
+    assert_true(sat > 0u);
+    assert_true(P.max_abs_u <= 0.02);
+    assert_true(P.max_abs_u == 0.02); /* the limit was reached */
+}
+
+/* The family's parameters are checked as SPEC 6.7 spells them; navigation takes m = 1 or 2. */
+static void test_nav_family_validate(void **st)
+{
+    (void)st;
+    plant_load(&P, "U");
+    node_nav_config_t c, base;
+    const char *param = NULL;
+    nav_config(&base, &P, 3u);
+    nav_family(&base, MFACF_FORM_MIMO, 2u, 0.0);
+    assert_int_equal(node_nav_validate(&base, &param), NAVCTL_OK);
+    struct { const char *param; int what; } cases[] = {
+        { "m", 0 }, { "m", 1 }, { "q", 2 }, { "q", 3 }, { "Phi1", 4 }, { "Phi1", 5 },
+        { "phi_max", 6 }, { "L", 7 }, { "rho_vec", 8 }, { "rho", 9 }, { "K", 10 }, { "form", 11 },
+    };
+    for (size_t j = 0; j < sizeof cases / sizeof cases[0]; j++) {
+        c = base;
+        switch (cases[j].what) {
+        case 0: c.family.m = 3u; break;                 /* three channels: navigation has two axes */
+        case 1: c.family.m = 0u; break;
+        case 2: c.family.q = 0.3; break;
+        case 3: c.family.q = NAN; break;
+        case 4: c.family.Phi1_n = 3u; break;            /* not m*m values */
+        case 5: c.family.Phi1_n = 4u; c.family.Phi1[0] = 0.0; c.family.Phi1[3] = 0.4; break;
+        case 6: c.family.phi_max_set = true; c.family.phi_max = 0.005; break; /* <= eps */
+        case 7: c.family.L = 2u; break;                 /* a pfdl field with mimo */
+        case 8: c.family.form = MFACF_FORM_PFDL; c.family.m = 1u; c.family.rho_vec_n = 2u; break;
+        case 9: c.tracker.rho = 0.0; break;             /* section 1's, through the family */
+        case 10: c.tracker.K = MFACF_K_CAPACITY + 1u; break;
+        default: c.family.form = (mfacf_form_t)7; break;
+        }
+        param = NULL;
+        assert_int_not_equal(node_nav_validate(&c, &param), NAVCTL_OK);
+        assert_non_null(param);
+        assert_string_equal(param, cases[j].param);
+        /* refused by configure too, the node as it was */
+        assert_int_equal(node_nav_configure(&NN, &base), NAVCTL_OK);
+        assert_int_not_equal(node_nav_configure(&NN, &c), NAVCTL_OK);
+        assert_true(NN.cfg.ctrl == &node_nav_family_ctrl && NN.cfg.family.m == 2u);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -691,6 +893,11 @@ int main(void)
         cmocka_unit_test(test_nav_actuator_limit),
         cmocka_unit_test(test_nav_hand_over_in_one_session),
         cmocka_unit_test(test_nav_planner_error_event),
+        cmocka_unit_test(test_nav_mimo_runs),
+        cmocka_unit_test(test_nav_family_reductions),
+        cmocka_unit_test(test_nav_qfilter),
+        cmocka_unit_test(test_nav_mimo_actuator_limit),
+        cmocka_unit_test(test_nav_family_validate),
     };
     const int rc = cmocka_run_group_tests(tests, NULL, NULL);
     scenario_free(&P.s);

@@ -28,7 +28,9 @@ BUDGET_TRACK_M4F = 1000
 STEP_FUNCS = ("mfac_step", "node_step", "apf_step", "mfacf_step")
 # The MFAC family (SPEC 6) lives in its own objects: an image with the compact form only links
 # none of them, so the core+loop budget figure leaves them out and the family gets its own table.
-FAMILY_OBJS = ("mfacf.o", "mfacf_siso.o", "mfacf_mimo.o")
+# The navigation's family controller (firmware/loop/node_nav_family.c, reached only through
+# node_nav_config_t.ctrl) is the family's too: without it the navigation task links no mfacf.
+FAMILY_OBJS = ("mfacf.o", "mfacf_siso.o", "mfacf_mimo.o", "node_nav_family.o")
 
 
 def _tool(cc: str, name: str) -> str:
