@@ -1,4 +1,4 @@
-"""python -m sil COMMAND ... : the SIL runner. Commands: track, plan, navigate, sweep, reproduce."""
+"""python -m sil COMMAND ... : the SIL runner. Commands: track, plan, navigate, navigate-compare, sweep, reproduce."""
 import importlib
 import sys
 
@@ -8,6 +8,8 @@ COMMANDS = {
     "track": ("sil.track", "run the tracking experiment through the SIL (node + plant processes)"),
     "plan": ("sil.plan", "run a planner scenario through the SIL"),
     "navigate": ("sil.navigate", "plan on the map, then drive the plan with ILC-MFAC over laps"),
+    "navigate-compare": ("sil.navigate_compare", "navigation: SISO x2 against MIMO 2x2, with and "
+                         "without the Q-filter, over 50 laps"),
     "sweep": ("sil.sweep.cli", "a campaign: a parameter grid / random draw x seeds (SWEEP.json)"),
     "reproduce": ("sil.reproduce", "the whole reproduction of the paper (make sil)"),
 }

@@ -1,5 +1,7 @@
 """python -m sil navigate [EXPERIMENT.json] [--out DIR] [--laws conventional,exponential] [--bin DIR]
-                        [--transport lcm|can [--ifname IF] [--vm]]
+                        [--transport lcm|can [--ifname IF] [--vm]] [--laps N]
+                        [--form cfdl|pfdl|ffdl|mimo] [--q X] [--m 1|2] [--Phi1 a,b,c,d]
+                        [--phi-max X] [--L N] [--Ly N] [--Lu N] [--rho-vec a,..] [--phi-init a,..]
 
 Navigation end to end through the SIL: `navctl-node --mode navigate` plans a path with the APF
 against the mecanum plant's map (sil/plants/mecanum.py answers the sensing queries; the robot
@@ -9,6 +11,13 @@ the start between laps. One node + plant pair per control law, each in its own p
 namespace over LCM, or with --transport can over CAN FD on vcan (sil/plants/mecanum_can.py, the
 laws in a row in one boot of the CAN VM when this kernel has no vcan; node.candump in place of
 node.lcmlog). Default experiment: sil/experiments/navigate-U.json.
+
+Controller (experiment keys of the same names, or the options, which override them; SPEC 6.7):
+form cfdl (default: two section-1 channels, x and y), pfdl or ffdl (one SPEC 6 controller per
+axis), mimo (one 2 x 2 MIMO CFDL controller: inputs u_x, u_y, outputs the x, y tracking errors;
+m = 1 gives one 1 x 1 per axis, section 1 bit for bit); q the ILC Q-filter weight (0..0.25, with
+cfdl it runs pfdl L = 1); Phi1 (m*m values, row-major), phi_max (mimo), L (pfdl), Ly, Lu (ffdl),
+rho_vec, phi_init (pfdl, ffdl). A bad value exits 2 naming the parameter.
 
 Run folder DIR (created; default a new temporary folder): metrics.json (both laws),
 summary.txt, config.json, and one folder per law (DIR/<law>/) with node.lcmlog, plant.lcmlog,
@@ -49,9 +58,16 @@ LAWS = ("conventional", "exponential")
 TRACKER_KEYS = ("alpha", "eta", "rho", "lambda", "mu", "beta", "phi1", "eps")
 TRACKER_DEFAULTS = {"alpha": 1.0, "eta": 1.0, "rho": 0.2, "lambda": 1.0, "mu": 2.0, "beta": 0.4,
                     "phi1": 0.4, "eps": 0.01}
+FORMS = ("cfdl", "pfdl", "ffdl", "mimo")
+# the controller's keys (SPEC 6.7), the forms using each, and the node option of each
+FAMILY_KEYS = {"L": ("pfdl",), "Ly": ("ffdl",), "Lu": ("ffdl",), "m": ("mimo",),
+               "rho_vec": ("pfdl", "ffdl"), "phi_init": ("pfdl", "ffdl"), "Phi1": ("mimo",),
+               "phi_max": ("mimo",), "q": FORMS}
+FAMILY_OPTS = {"L": "--L", "Ly": "--Ly", "Lu": "--Lu", "m": "--m", "rho_vec": "--rho-vec",
+               "phi_init": "--phi-init", "Phi1": "--Phi1", "phi_max": "--phi-max", "q": "--q"}
 EXPERIMENT_KEYS = {"name", "description", "scenario", "method", "set", "laws", "tracker", "K",
                    "laps", "profile", "feedforward", "u_max", "margin", "plant", "sense_radius",
-                   "resend_ms", "timeout_ms", "diverge_limit"}
+                   "resend_ms", "timeout_ms", "diverge_limit", "form"} | set(FAMILY_KEYS)
 STATUS = {0: "done", 1: "plan_not_reached", 2: "bad_configuration", 3: "tracker_error",
           4: "plant_lost", 5: "transport_error", 6: "config_mismatch", 7: "safety_stop"}
 LAP_STATUS = {0: "ok", 1: "safety_stop", 2: "collision", 3: "error"}
@@ -59,6 +75,111 @@ LAP_STATUS = {0: "ok", 1: "safety_stop", 2: "collision", 3: "error"}
 
 class NavError(ValueError):
     """A bad experiment file or option (exit 2)."""
+
+
+def _finite(v, key: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise NavError(f"{key}: invalid parameter {key} (a finite number; SPEC 6.7)")
+    return float(v)
+
+
+def _integer(v, key: str, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) and not (isinstance(v, float) and v.is_integer()):
+        raise NavError(f"{key}: invalid parameter {key} (an integer, {lo} <= {key} <= {hi}; SPEC 6.7)")
+    if not lo <= int(v) <= hi:
+        raise NavError(f"{key}: invalid parameter {key} ({lo} <= {key} <= {hi}; SPEC 6.7)")
+    return int(v)
+
+
+def _vector(v, key: str, n: int, what: str) -> list:
+    if isinstance(v, str):  # "a,b,c" (the command line's form)
+        try:
+            v = [float(x) for x in v.split(",")]
+        except ValueError:
+            raise NavError(f"{key}: invalid parameter {key} (comma-separated finite numbers)") from None
+    if not isinstance(v, list) or len(v) != n:
+        raise NavError(f"{key}: invalid parameter {key} ({n} values: {what}; SPEC 6.7)")
+    return [_finite(x, key) for x in v]
+
+
+def family(raw: dict, tracker: dict) -> Optional[dict]:
+    """The controller of the experiment: None for section 1's two channels (form cfdl without
+    q: the default, whose experiment and files stay as they were), else the SPEC 6 family's
+    keys with their defaults filled in ({"form", "q", and the form's structure and vectors}).
+    NavError naming the parameter (SPEC 6.7) on a bad value or a key of another form."""
+    form = raw.get("form", "cfdl")
+    if form not in FORMS:
+        raise NavError(f"form: invalid parameter form {form!r} (cfdl|pfdl|ffdl|mimo)")
+    for key, forms in FAMILY_KEYS.items():
+        if raw.get(key) is not None and form not in forms:
+            raise NavError(f"{key}: invalid parameter {key}: not used by form {form} (SPEC 6.7)")
+    if form == "cfdl" and raw.get("q") is None:
+        return None
+    q = _finite(raw.get("q", 0.0), "q")
+    if not 0.0 <= q <= 0.25:
+        raise NavError("q: invalid parameter q (0 <= q <= 0.25; SPEC 6.6)")
+    fam = {"form": "pfdl" if form == "cfdl" else form, "q": q}
+    eps = tracker["eps"]
+    if fam["form"] == "mimo":
+        m = _integer(raw.get("m", 2), "m", 1, 2)  # navigation has two axes
+        fam["m"] = m
+        if raw.get("Phi1") is not None:
+            P = _vector(raw["Phi1"], "Phi1", m * m, "m*m, row-major")
+            if any(P[i * m + i] == 0.0 for i in range(m)):
+                raise NavError("Phi1: invalid parameter Phi1 (every diagonal entry non-zero)")
+            fam["Phi1"] = P
+        if raw.get("phi_max") is not None:
+            pm = _finite(raw["phi_max"], "phi_max")
+            if not pm > eps:
+                raise NavError(f"phi_max: invalid parameter phi_max (> eps = {eps!r})")
+            fam["phi_max"] = pm
+        return fam
+    if fam["form"] == "pfdl":
+        fam["L"] = _integer(raw.get("L", 1), "L", 1, 8)
+        n, c = fam["L"], 0
+    else:
+        fam["Ly"] = _integer(raw.get("Ly", 0), "Ly", 0, 4)
+        fam["Lu"] = _integer(raw.get("Lu", 1), "Lu", 1, 4)
+        n, c = fam["Ly"] + fam["Lu"], fam["Ly"]
+    if raw.get("rho_vec") is not None:
+        r = _vector(raw["rho_vec"], "rho_vec", n, "one per entry")
+        if any(x < 0.0 for x in r) or not r[c] > 0.0:
+            raise NavError("rho_vec: invalid parameter rho_vec (values >= 0, the control entry > 0)")
+        fam["rho_vec"] = r
+    if raw.get("phi_init") is not None:
+        v = _vector(raw["phi_init"], "phi_init", n, "one per entry")
+        if v[c] == 0.0:
+            raise NavError("phi_init: invalid parameter phi_init (the control entry non-zero)")
+        fam["phi_init"] = v
+    return fam
+
+
+def family_args(fam: Optional[dict]) -> list:
+    """navctl-node options of the controller (none for section 1's two channels)."""
+    if fam is None:
+        return []
+    out = ["--form", fam["form"]]
+    for key, opt in FAMILY_OPTS.items():
+        v = fam.get(key)
+        if v is None:
+            continue
+        if isinstance(v, list):
+            out += [opt, ",".join(repr(float(x)) for x in v)]
+        elif isinstance(v, int):
+            out += [opt, str(v)]
+        else:
+            out += [opt, repr(float(v))]
+    return out
+
+
+def controller_name(fam: Optional[dict]) -> str:
+    """A short name of the controller: 'SISO x2', 'MIMO 2x2', with q when the filter is on."""
+    if fam is None:
+        return "SISO x2 (cfdl)"
+    f = fam["form"]
+    base = {"pfdl": f"SISO x2 (pfdl L {fam.get('L')})", "ffdl": f"SISO x2 (ffdl {fam.get('Ly')},{fam.get('Lu')})",
+            "mimo": "MIMO 2x2" if fam.get("m") == 2 else "MIMO 1x1 x2"}[f]
+    return base + (f", q {fam['q']:g}" if fam["q"] > 0 else "")
 
 
 def effective(raw: dict) -> dict:
@@ -88,6 +209,9 @@ def effective(raw: dict) -> dict:
             raise NavError(f"tracker.{k}: unknown tracker parameter")
         tr[k] = float(v)
     exp["tracker"] = tr
+    fam = family(raw, tr)
+    if fam is not None:  # only then: the default experiment (and its id and files) unchanged
+        exp["controller"] = fam
     try:
         exp["plant"] = mecanum.plant_params(raw.get("plant") or {})
     except ValueError as exc:
@@ -238,6 +362,7 @@ def law_setup(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib.
             "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]), "--quiet"]
     for k in TRACKER_KEYS:
         node += [f"--{k}", repr(tr[k])]
+    node += family_args(exp.get("controller"))
     for k, v in exp["set"].items():
         node += ["--set", f"{k}={v}"]
     radius = scn.planner["Po"] if exp["sense_radius"] is None else float(exp["sense_radius"])
@@ -316,6 +441,7 @@ def finish_law(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib
         "trajectories": {str(n): laps[n]["trajectory"] for n in sorted(laps)},
         "safe_commands": an.get("safe_commands", []),
         "config_plant": exp["plant"],
+        **({"controller": exp["controller"]} if exp.get("controller") else {}),
         "experiment_id": exp_id, "wall_time_s": wall,
         "lap_wall_s": wall / max(1, len(laps)),
     }
@@ -405,7 +531,8 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: s
         lines.append(f"status {r['status']} law {law} laps {r['laps_done']}/{r['laps_requested']} "
                      f"mse_x lap1 {mx[0] if mx else None!r} last {mx[-1] if mx else None!r} "
                      f"mse_y lap1 {my[0] if my else None!r} last {my[-1] if my else None!r} "
-                     f"min_clearance {r['min_clearance']!r} exit {r['exit_code']} run {run_dir / law}")
+                     f"min_clearance {r['min_clearance']!r} exit {r['exit_code']} run {run_dir / law}"
+                     + (f" controller {controller_name(exp['controller'])}" if exp.get("controller") else ""))
     (run_dir / "summary.txt").write_text("\n".join(lines) + "\n")
     combined["summary"] = lines
     return combined
@@ -427,6 +554,18 @@ def report_lines(out_dir, experiment=DEFAULT_EXPERIMENT, bin_dir=None,
     return build_nav_section(m), m["status"] == "done"
 
 
+def _cli_value(key: str, v: str):
+    """A controller option's text as the experiment key's value (NavError when malformed)."""
+    try:
+        if key in ("L", "Ly", "Lu", "m"):
+            return int(v)
+        if key in ("rho_vec", "phi_init", "Phi1"):
+            return [float(x) for x in v.split(",")]
+        return float(v)
+    except ValueError:
+        raise NavError(f"{key}: invalid parameter {key}: {v!r}") from None
+
+
 def main(argv: list) -> int:
     ap = argparse.ArgumentParser(prog="python -m sil navigate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -441,6 +580,12 @@ def main(argv: list) -> int:
     ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan")
+    ap.add_argument("--form", choices=FORMS, help="controller: cfdl (default: two section-1 "
+                    "channels), pfdl|ffdl (one SPEC 6 controller per axis), mimo (one 2 x 2)")
+    for key, opt in FAMILY_OPTS.items():
+        if key != "form":
+            ap.add_argument(opt, dest=f"fam_{key}", metavar="V",
+                            help=f"SPEC 6.7's {key} (forms: {', '.join(FAMILY_KEYS[key])})")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
     try:
@@ -455,6 +600,12 @@ def main(argv: list) -> int:
             raw["laws"] = args.laws.split(",")
         if args.laps:
             raw["laps"] = args.laps
+        if args.form:
+            raw["form"] = args.form
+        for key in FAMILY_OPTS:
+            v = getattr(args, f"fam_{key}")
+            if v is not None:
+                raw[key] = _cli_value(key, v)
         exp = effective(raw)
     except safeio.InputError as exc:
         sys.stderr.write(f"sil navigate: {exc}\n")

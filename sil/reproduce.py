@@ -21,6 +21,7 @@ import time
 from sil import ROOT, __version__
 from sil import transports
 from sil.navigate import report_lines
+from sil.navigate_compare import report_section as compare_section
 from sil.report import plots
 from sil.report.paper import build_report
 from sil.scenario import load as load_scenario
@@ -219,6 +220,17 @@ def main(argv: list) -> int:
             errors.append("navigate: a law did not complete every lap safely (see report.md)")
     except Exception as exc:  # reported, the rest of the report stands
         errors.append(f"navigate: {exc}")
+    if transport != "can":  # issue 19: SISO x2 against MIMO 2x2, with and without the Q-filter
+        try:  # (over LCM: 8 runs of 50 laps, about a minute; --quick: 20 laps)
+            cmp_lines, cmp_ok = compare_section(out, laps=20 if args.quick else 50)
+            report += "\n" + "\n".join(cmp_lines)
+            if not cmp_ok:
+                errors.append("navigate-compare: a run did not complete every lap (see report.md)")
+        except Exception as exc:  # reported, the rest of the report stands
+            errors.append(f"navigate-compare: {exc}")
+    else:
+        report += ("\n## Navigation: SISO x2 against MIMO 2x2\n\nNot run over CAN here (8 runs of 50 "
+                   "laps in the emulated VM); `python -m sil navigate-compare --transport can` runs it.\n")
     (out / "report.md").write_text(report)
     gl = golden_lines(results["tracking"].get(1.0, {}))
     for _, line in gl:

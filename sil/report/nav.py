@@ -14,6 +14,19 @@ def _f(v, spec=".4g") -> str:
     return "-" if v is None else format(v, spec)
 
 
+def _controller_text(results: dict) -> str:
+    """What drives the axes: section 1's two channels, or the SPEC 6 controller of the run."""
+    fam = (results.get("config") or {}).get("controller")
+    if not fam:
+        return "two ILC-MFAC channels (x, y)"
+    q = f", ILC Q-filter q = {fam['q']:g}" if fam.get("q") else ""
+    if fam["form"] == "mimo" and fam.get("m") == 2:
+        return f"one 2 x 2 MIMO CFDL ILC-MFAC controller (inputs u_x, u_y; SPEC 6.5{q})"
+    if fam["form"] == "mimo":
+        return f"two 1 x 1 MIMO CFDL ILC-MFAC controllers (x, y; SPEC 6.5{q})"
+    return f"two {fam['form']} ILC-MFAC channels (x, y; SPEC 6{q})"
+
+
 def learning_ratio(mse: List[Optional[float]], n: int = 10) -> Optional[float]:
     """MSE of lap n over lap 1 (None when either is missing or lap 1 is 0)."""
     if len(mse) < n or mse[0] in (None, 0) or mse[n - 1] is None:
@@ -45,7 +58,7 @@ def build_nav_section(results: dict) -> List[str]:
                  f"{_f(plan.get('min_dist'))}, {plan.get('iterations')} iterations. The node plans "
                  "against the plant's map (sensing queries; the robot does not move), resamples "
                  f"the path into K = {any_r.get('K')} steps per axis and drives it over "
-                 f"{any_r.get('laps_requested')} laps with two ILC-MFAC channels (x, y) on the "
+                 f"{any_r.get('laps_requested')} laps with {_controller_text(results)} on the "
                  "mecanum plant (sil/plants/mecanum.py: dead zone, saturation, Coulomb + viscous "
                  "friction, axis coupling, payload change). Safety margin "
                  f"{_f(any_r.get('margin'))} m; lap time {_f(any_r.get('lap_time_s'))} s (simulated)."

@@ -72,3 +72,28 @@ def mse_per_lap(law_metrics: Dict[str, dict], path) -> pathlib.Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def compare_per_lap(res: dict, what: str, path) -> pathlib.Path:
+    """The controllers of sil.navigate_compare's result per lap (log scale), one panel per law
+    and axis: what = 'mse' (tracking MSE) or 'max' (max |e|)."""
+    laws = list(res.get("laws", []))
+    fig, axes = plt.subplots(len(laws) or 1, 2, figsize=(11, 3.6 * max(1, len(laws))), squeeze=False)
+    styles = ["-", "--", "-", "--"]
+    colors = ["C0", "C0", "C3", "C3"]
+    for row, law in zip(axes, laws):
+        for ax, axis in zip(row, ("x", "y")):
+            key = f"mse_{axis}" if what == "mse" else f"max_abs_e_{axis}"
+            for j, c in enumerate(res["controllers"].values()):
+                v = np.array([m if m is not None and m > 0 else np.nan
+                              for m in c["laws"][law]["metrics"][key]], dtype=float)
+                ax.semilogy(np.arange(1, len(v) + 1), v, styles[j % 4], color=colors[j % 4],
+                            marker="o" if j % 2 == 0 else "s", ms=2.5, lw=1.0, label=c["name"])
+            if res.get("payload_lap"):
+                ax.axvline(res["payload_lap"] - 0.5, color="0.5", lw=0.8, ls=":", label="payload change")
+            ax.set_title(f"{law} law, {axis} axis")
+            ax.set_xlabel("lap n")
+            ax.set_ylabel("tracking MSE (m^2)" if what == "mse" else "max |e| (m)")
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=7)
+    return _save(fig, path)

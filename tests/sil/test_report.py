@@ -77,6 +77,11 @@ def test_quick_reproduction_writes_every_file(tmp_path, root, bindir, transport)
             assert (out / f"plan-{s}-{m}" / "metrics.json").exists()
     assert "## Summary" in text
     assert f"Produced through: **{transport}" in text
+    # the navigation's controllers compared (issue 19), 20 laps in --quick
+    assert "## Navigation: SISO x2 against MIMO 2x2" in text and "| MIMO 2x2 + Q (q 0.1) |" in text
+    for name in ("nav-compare-mse.png", "nav-compare-max.png"):
+        assert (out / "navigate-compare" / name).stat().st_size > 1000, name
+        assert f"](navigate-compare/{name})" in text, name
     if transport == "lcm":  # run folders of the SIL: the node's own log in each
         assert (out / "track-exponential-alpha1" / "node.lcmlog").stat().st_size > 0
         assert (out / "plan-U-exp_vt" / "node.lcmlog").stat().st_size > 0
