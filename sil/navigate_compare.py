@@ -23,7 +23,7 @@ import math
 import pathlib
 import sys
 import tempfile
-from typing import Dict, List, Optional
+from typing import List, Optional
 
 from sil import navigate
 from sil import runner

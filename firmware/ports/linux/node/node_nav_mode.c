@@ -1,7 +1,8 @@
 /*
  * node_nav_mode.c - `navctl-node --mode navigate`: plan with the APF against the plant's map
  * (firmware/loop/node_plan through firmware/loop/node_nav), then drive the plan with two
- * ILC-MFAC channels over N laps, in lockstep with the mecanum robot plant over LCM
+ * ILC-MFAC channels (or, with --form, a SPEC 6 controller: one 2 x 2 MIMO for both axes, or
+ * one per axis; firmware/loop/node_nav_family) over N laps, in lockstep with the mecanum robot plant over LCM
  * (lcm_port.c: subscriptions, codecs, event log) or, with --transport can, CAN FD frames over
  * SocketCAN (can_plan_port.c bound for navigation: can_plan_frames.h, can_nav_frames.h). Exit: 0 done, 1 plan did not reach the goal, 2 bad option or
  * configuration, 3 tracker error, 4 plant lost, 5 transport error (or interrupted),
