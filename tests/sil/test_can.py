@@ -83,15 +83,19 @@ def test_fast_codec_equals_cantools():
 
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
-        "plan_concave", "c_plant", "navigate", "realtime")
+        "plan_concave", "c_plant", "navigate", "realtime", "navigate_mimo")
 NAV_LAW, NAV_LAPS = "exponential", 2
+# the navigation with one 2 x 2 MIMO controller and the Q-filter (issue 19): 3 laps, so that
+# lap 3 applies a filtered feedforward
+NAV_MIMO = {"form": "mimo", "q": 0.1, "laps": 3, "K": 100}
 RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
 
 
-def _nav_exp():
+def _nav_exp(**changes):
     from sil import navigate
     raw = json.loads(navigate.DEFAULT_EXPERIMENT.read_text())
     raw.update(laps=NAV_LAPS, laws=[NAV_LAW])
+    raw.update(changes)
     return navigate.effective(raw)
 PLAN_SCENARIO, PLAN_METHOD = "concave", "conv_vt"
 
@@ -160,6 +164,9 @@ def vm_run(bindir):
     nscn, npath = navigate.load_scenario(nexp)
     njob, nfinish = navigate.can_run(nexp, nscn, npath, NAV_LAW, runs["navigate"], bindir, IF)
     jobs.append(njob)
+    mexp = _nav_exp(**NAV_MIMO)
+    mjob, mfinish = navigate.can_run(mexp, nscn, npath, NAV_LAW, runs["navigate_mimo"], bindir, IF)
+    jobs.append(mjob)
     jobs.append(track.track_job(_track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c",
                                            period_us=RT_PERIOD_US), runs["realtime"], bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
@@ -186,6 +193,7 @@ def vm_run(bindir):
         exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
     exits["_plan_ctx"] = pctx
     exits["_nav_finish"] = nfinish
+    exits["_nav_mimo_finish"] = mfinish
     return work, res, boot, exits
 
 
@@ -396,6 +404,29 @@ def test_navigation_over_can_bit_identical(vm_run, bindir, tmp_path):
     port, cnt = _can_counters(run_dir)  # (re-sends happen under emulation: not asserted)
     assert port["crc_errors"] == 0 and port["malformed"] == 0 and port["unknown_id"] == 0
     assert cnt["malformed"] == 0 and cnt["unexpected"] == 0
+    assert m["capture"]["complete"], m["capture"]
+
+
+@pytest.mark.usefixtures("need_netns")  # the LCM reference run
+def test_navigation_mimo_over_can_bit_identical(vm_run, bindir, tmp_path):
+    """python -m sil navigate --form mimo --q 0.1 --transport can: one 2 x 2 controller with the
+    Q-filter over the unchanged NavCmd/NavState frames; every lap and trajectory equal to the
+    same run over LCM, bit for bit."""
+    from sil import navigate
+    run_dir, ex = _job(vm_run, "navigate_mimo")
+    assert ex["plant"] == 0, ex
+    m = vm_run[3]["_nav_mimo_finish"](ex, None)
+    assert m["status"] == "done" and m["laps_done"] == NAV_MIMO["laps"], m.get("error")
+    assert m["controller"] == {"form": "mimo", "q": 0.1, "m": 2}
+    assert m["node_mse_agrees"] is True
+    assert "controller form mimo m 2 q 0.10000000000000001 controllers 1" in (run_dir / "node.out").read_text()
+    exp = _nav_exp(**NAV_MIMO)
+    scn, path = navigate.load_scenario(exp)
+    ref = navigate.run_law(exp, scn, path, NAV_LAW, tmp_path / "lcm", bindir)
+    assert ref["status"] == "done", ref.get("error")
+    for key in ("mse_x", "mse_y", "max_abs_e_x", "max_abs_e_y", "min_clearance_per_lap"):
+        assert _hexes(m[key]) == _hexes(ref[key]), key
+    assert m["trajectories"] == ref["trajectories"]
     assert m["capture"]["complete"], m["capture"]
 
 
