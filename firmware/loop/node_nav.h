@@ -101,7 +101,8 @@ typedef struct node_nav_config {
     int64_t timeout_us;           /* > 0 */
 } node_nav_config_t;
 
-/* Navigation node state: caller-owned (about 290 kB: the trackers, the path, the reference). */
+/* Navigation node state: caller-owned (about 300 kB in double: the controllers' state, 265 kB
+ * for two mfacf_t at the default capacities (the two mfac_t share it), the path, the reference). */
 typedef struct node_nav {
     node_nav_config_t cfg;
     int stage;                    /* 0 planning, 1 tracking, 2 over */

@@ -25,7 +25,7 @@
 #include "node_nav_family.h"
 #include "scenario.h"
 
-static node_nav_t g_nav; /* ~290 kB: static storage, owned by this port */
+static node_nav_t g_nav; /* ~300 kB: static storage, owned by this port */
 static can_port_t g_can; /* --transport can */
 static can_plan_port_t g_can_nav; /* its framing (planner phase assembler, NavState) */
 
