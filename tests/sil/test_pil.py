@@ -53,7 +53,9 @@ def test_python_slcan_codec():
 @pytest.mark.parametrize("target", TARGETS)
 def test_pil_track_bit_identical(target, tmp_path):
     info = pil.targets(CROSS)[target]
-    exp = track.effective({}, {"K": K, "iterations": ITER})
+    # (the mps2 images sleep while they wait: their timers then run in host time, as the host
+    # SIL's do; a clean run gets a re-send period no loaded machine's plant reply reaches)
+    exp = track.effective({}, {"K": K, "iterations": ITER, "resend_ms": 1000})
     m = track_pil.run_experiment(exp, tmp_path / target, target, BIN, CROSS)
     assert m["status"] == "done", m.get("error")
     assert m["exit_code"] == 0 and m["plant_exit_code"] == 0
@@ -134,3 +136,128 @@ def test_sil_track_target_cli(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "sil", "track", "--target", "z80", "--out",
                           str(tmp_path / "z"), "--bin", str(BIN)], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown PIL target" in bad.stderr
+
+
+# ------------------------------------------------------------------ planning (issue 22, plan)
+from sil import plan, plan_pil  # noqa: E402
+
+PLAN_KEYS = ("status", "iterations", "length", "min_dist", "turns", "turns_by_deg", "Q", "n_vt",
+             "vt_steps", "path")
+# short runs (71-87 passes), one per target: 2D plans with virtual targets, a 3D plan
+PLAN_RUNS = {"m4f": ("I", "conv_vt"), "m7": ("3D-3", "conv_vt"), "rv32imafc": ("3D-3", "exp_vt")}
+
+
+def plan_reference(real: str, scenario: str, method: str, tmp: pathlib.Path) -> dict:
+    """The host's plan with the image's real type and the portable math against the same
+    Python world: double, navctl-plan of the pmath build (its C world computes what the Python
+    plant does, bit for bit: tests/sil/test_sil_plan.py); float, the SIL with navctl-node of
+    the float-pmath build over LCM (navctl-plan's float world senses in float: another plant)."""
+    if real == "double":
+        exe = BUILD / "pmath" / "bin" / "navctl-plan"
+        r = subprocess.run([str(exe), str(plan.scenario_path(scenario)), "--method", method,
+                            "--json", "-"], capture_output=True, text=True)
+        assert r.returncode in (0, 1), r.stderr
+        return json.loads(r.stdout)
+    out = tmp / f"ref-{scenario}-{method}"
+    r = subprocess.run([sys.executable, "-m", "sil", "plan", scenario, "--method", method, "--bin",
+                        str(BUILD / "float-pmath" / "bin"), "--out", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode in (0, 1), r.stderr
+    return json.loads((out / "metrics.json").read_text())
+
+
+def run_pil_plan(target, scenario, method, run_dir, faults=None, resend_ms=1000):
+    """While the mps2 images sleep (WFI), virtual time follows the host's clock: a clean run
+    gets a re-send period no loaded machine's plant reply reaches."""
+    path = plan.scenario_path(scenario)
+    scn = plan.load(path, method)
+    return plan_pil.run_scenario(scn, path, method, run_dir, target, BIN, CROSS, faults=faults,
+                                 resend_ms=resend_ms)
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_pil_plan_bit_identical(target, tmp_path):
+    scenario, method = PLAN_RUNS[target]
+    info = pil.targets(CROSS)[target]
+    m = run_pil_plan(target, scenario, method, tmp_path / target)
+    ref = plan_reference(info["real"], scenario, method, tmp_path)
+    assert m["exit_code"] == 0 and m["plant_exit_code"] == 0, m.get("error")
+    assert m["status"] == "reached" and m["node_metrics"] is True
+    for k in PLAN_KEYS:  # JSON floats are exact (repr round trip): equal means the same bits
+        assert m[k] == ref[k], k
+    if info["real"] == "double":
+        assert m["python_metrics_agree"] is True
+    # one cost per planner pass (the final command's pass included), from -icount
+    p = m["pil"]
+    assert p["passes"] == len(p["pass_instructions"]) == m["iterations"] + 1
+    assert all(x > 0 for x in p["pass_instructions"])
+    assert p["worst_pass_instructions"] == max(p["pass_instructions"])
+    assert 0 < p["mean_pass_instructions"] <= p["worst_pass_instructions"]
+    assert 0.0 < p["budget"]["margin"] < 1.0
+    c = p["image_counters"]
+    assert c["rx_errors"] == 0 and c["resends"] == 0 and c["crc_errors"] == 0 and c["stray"] == 0
+    d = tmp_path / target
+    on_disk = json.loads((d / "metrics.json").read_text())
+    assert on_disk["transport"] == "pil" and on_disk["pil"]["worst_pass_instructions"] == p["worst_pass_instructions"]
+    assert (d / "summary.txt").read_text().startswith("status reached")
+    assert (d / "pil.out").is_file() and (d / "qemu.cmd").is_file() and (d / "task.json").is_file()
+
+
+def test_pil_plan_uart_faults_multi_frame_state(tmp_path):
+    # plant -> image lines: 0 ACK(START), then each state: PlanState + PlanSources frames.
+    # A line lost or damaged inside a state leaves it incomplete (or malformed): the image
+    # asks again and the plant re-sends every frame of its stored answer; the plan is unchanged.
+    clean = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "clean")
+    faults = {"drop_lines": [4], "flip_byte": {"20": 40}, "drop_byte": {"33": 50}}
+    m = run_pil_plan("m4f", "I", "exp_vt", tmp_path / "faults", faults, resend_ms=100)
+    assert m["exit_code"] == 0, m.get("error")
+    assert m["pil"]["link"]["injected"] == 3
+    c = m["pil"]["image_counters"]
+    assert c["resends"] >= 2 and c["rx_errors"] >= 1 and c["crc_errors"] >= 1
+    assert m["plant_counts"]["duplicates"] >= 2
+    for k in PLAN_KEYS:
+        assert m[k] == clean[k], k
+
+
+def test_sil_plan_target_cli(tmp_path):
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "sil", "plan", "3D-3", "--method", "traditional",
+                        "--target", "m7", "--out", str(out), "--quiet", "--bin", str(BIN)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "status reached" in r.stdout and "pil m7 worst_pass" in r.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["transport"] == "pil" and m["pil"]["target"] == "m7" and m["python_metrics_agree"] is True
+    for argv, text in ((["3D-3", "--method", "gnron", "--target", "z80"], "unknown PIL target"),
+                       (["no-such-scenario", "--method", "gnron", "--target", "m4f"], "cannot read"),
+                       (["I", "--method", "sideways", "--target", "m4f"], "unknown method"),
+                       (["I", "--method", "gnron", "--target", "m4f", "--transport", "can"],
+                        "--target runs over the image's UART")):
+        bad = subprocess.run([sys.executable, "-m", "sil", "plan", *argv, "--out",
+                              str(tmp_path / "bad"), "--bin", str(BIN)], capture_output=True,
+                             text=True, timeout=120)
+        assert bad.returncode == 2 and text in bad.stderr, (argv, bad.stderr)
+
+
+def test_golden_check_of_a_float_target_is_bit_for_bit():
+    # make sil TARGET=m4f: SPEC's golden MSEs are binary64 figures; a float image is checked
+    # bit for bit against the float-pmath build of the same arithmetic instead
+    from sil import reproduce, transports
+    assert transports.golden_reference("pil-m7") is None      # double: SPEC's check
+    assert transports.golden_reference("lcm") is None
+    ref = transports.golden_reference("pil-m4f")
+    exe = BUILD / "float-pmath" / "bin" / "navctl-track"
+    out = BUILD / "float-pmath" / "golden-test.csv"
+    subprocess.run([str(exe), "--law", "exponential", "--K", "500", "--iterations", "10",
+                    "--quiet", "--csv", str(out)], check=True, stdout=subprocess.DEVNULL)
+    with open(out) as f:
+        f32 = [float(r["mse"]) for r in csv.DictReader(f)]
+    out.unlink()
+    assert cb.bits(ref("exponential", 10)) == cb.bits(f32[9])
+    lines = reproduce.golden_lines({"exponential": f32}, ref)
+    assert len(lines) == 1 and lines[0][0] and "agrees" in lines[0][1]
+    # one ulp off is a disagreement; SPEC's binary64 value against the float run is one too
+    import math
+    off = {"exponential": f32[:9] + [math.nextafter(f32[9], 1.0)]}
+    assert not reproduce.golden_lines(off, ref)[0][0]
+    assert not reproduce.golden_lines({"exponential": f32})[0][0]
