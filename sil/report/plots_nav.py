@@ -86,6 +86,7 @@ def compare_per_lap(res: dict, what: str, path) -> pathlib.Path:
     """The controllers of sil.navigate_compare's result per lap (log scale), one panel per law
     and axis: what = 'mse' (tracking MSE) or 'max' (max |e|)."""
     laws = list(res.get("laws", []))
+    plt = _pyplot()
     fig, axes = plt.subplots(len(laws) or 1, 2, figsize=(11, 3.6 * max(1, len(laws))), squeeze=False)
     styles = ["-", "--", "-", "--"]
     colors = ["C0", "C0", "C3", "C3"]
