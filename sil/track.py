@@ -22,7 +22,8 @@ import numpy as np
 
 from sil import runner, safeio, track_pil  # track_pil uses this module's functions at call time only
 from sil.logs import candump
-from sil.logs.metrics import recompute_iterations
+from sil.logs.metrics import recompute_iterations, recompute_iterations_m
+from sil.plants import family
 from sil.plants.tracking import parse_ak
 from sil.transport import lcm_bus
 
@@ -44,6 +45,11 @@ RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms"
 RUN_RANGES = {"period_us": (0, 10000000), "rt_priority": (0, 99), "cpu": (-1, 1023)}
 INFO_KEYS = {"name": str, "description": str}
 ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS}
+# the MFAC family's options (SPEC 6; sil/plants/family.py): in the settings only when given, so
+# that a cfdl run's config.json, metrics.json and experiment id stay those of before the family
+FAMILY_KEYS = {"form": str, "L": int, "Ly": int, "Lu": int, "m": int, "rho_vec": list,
+               "phi_init": list, "Phi1": list, "phi_max": float, "q": float}
+PLANTS = ("paper", "script", "mimo2", "mimo2-book")
 
 STATUS = {0: "done", 1: "unreached", 2: "bad_config", 3: "diverged", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
@@ -66,8 +72,8 @@ def _check_value(key: str, value):
         raise ExperimentError(f"{key} must be a string, not {value!r}")
     if key == "law" and value not in ("conventional", "exponential"):
         raise ExperimentError(f"law must be conventional or exponential, not {value!r}")
-    if key == "plant" and value not in ("paper", "script"):
-        raise ExperimentError(f"plant must be paper or script, not {value!r}")
+    if key == "plant" and value not in PLANTS:
+        raise ExperimentError(f"plant must be paper, script, mimo2 or mimo2-book, not {value!r}")
     if key == "plant_impl" and value not in ("c", "python"):
         raise ExperimentError(f"plant_impl must be c or python, not {value!r}")
     if key == "a_k":
@@ -82,6 +88,23 @@ def _check_value(key: str, value):
     if key in RUN_RANGES and not RUN_RANGES[key][0] <= value <= RUN_RANGES[key][1]:
         raise ExperimentError(f"{key} must be in {RUN_RANGES[key][0]}..{RUN_RANGES[key][1]}")
     return value
+
+
+def _check_family_value(key: str, value):
+    typ = FAMILY_KEYS[key]
+    if typ is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ExperimentError(f"{key} must be an integer, not {value!r}")
+    if typ is float and (isinstance(value, bool) or not isinstance(value, (int, float))
+                         or not math.isfinite(value)):
+        raise ExperimentError(f"{key} must be a finite number, not {value!r}")
+    if typ is str and not isinstance(value, str):
+        raise ExperimentError(f"{key} must be a string, not {value!r}")
+    if typ is list:
+        try:
+            return family.parse_list(value)
+        except (TypeError, ValueError) as exc:
+            raise ExperimentError(f"invalid parameter {key}: {exc}") from None
+    return float(value) if typ is float else value
 
 
 def load_experiment(path) -> dict:
@@ -105,8 +128,12 @@ def check_experiment(data, path="experiment") -> dict:
                 raise ExperimentError(f"{path}: {key} must be a string")
             out[key] = value
             continue
+        if key in FAMILY_KEYS:
+            out[key] = _check_family_value(key, value)
+            continue
         if key not in ALL_KEYS:
-            raise ExperimentError(f"{path}: unknown key {key!r} (known: {', '.join(sorted(ALL_KEYS))}, "
+            raise ExperimentError(f"{path}: unknown key {key!r} (known: "
+                                  f"{', '.join(sorted(list(ALL_KEYS) + list(FAMILY_KEYS)))}, "
                                   "name, description)")
         out[key] = _check_value(key, value)
     return out
@@ -119,7 +146,49 @@ def effective(file_settings: dict, overrides: dict) -> dict:
     exp.update({k: v for k, v in overrides.items() if v is not None})
     for k in ALL_KEYS:
         exp[k] = _check_value(k, exp[k])
+    for k in FAMILY_KEYS:
+        if exp.get(k) is not None:
+            exp[k] = _check_family_value(k, exp[k])
+        else:
+            exp.pop(k, None)
+    if not family.active(fam_of(exp)):  # --form cfdl alone: section 1, settings unchanged
+        if exp["plant"] in ("mimo2", "mimo2-book"):
+            raise ExperimentError("invalid parameter plant: mimo2 is a 2 x 2 plant (--form mimo --m 2)")
+        try:
+            family.check(fam_of(exp))  # an option of another form (--L with cfdl, ...)
+        except ValueError as exc:
+            raise ExperimentError(str(exc)) from None
+        exp.pop("form", None)
+        return exp
+    try:
+        fam = family.check(fam_of(exp))
+    except ValueError as exc:
+        raise ExperimentError(str(exc)) from None
+    m = family.channels(fam)
+    plant_given = "plant" in file_settings or overrides.get("plant") is not None
+    if m == 2 and not plant_given:
+        exp["plant"] = "mimo2"  # the default plant for m = 2 (SPEC 6.7), as navctl-track
+    mimo2 = exp["plant"] in ("mimo2", "mimo2-book")
+    if m >= 3:
+        raise ExperimentError(f"invalid parameter plant: no benchmark plant for m = {m} "
+                              "(tracker: m = 1, mimo2: m = 2; SPEC 6.7)")
+    if m == 2 and not mimo2:
+        raise ExperimentError("invalid parameter plant: the tracker plant is SISO (m = 1)")
+    if mimo2 and m != 2:
+        raise ExperimentError("invalid parameter plant: mimo2 needs --form mimo --m 2")
+    if mimo2 and (exp["a_k"] != "paper" or realism_active(exp)):
+        raise ExperimentError("--a-k and the realism options apply to the tracker plant only")
     return exp
+
+
+def fam_of(exp: dict) -> dict:
+    """The family dict (sil/plants/family.py) of an experiment's settings."""
+    return {k: exp.get(k) for k in family.KEYS}
+
+
+def channels(exp: dict) -> int:
+    """m of an experiment: 2 for the mimo form with m = 2, else 1 (the scalar messages)."""
+    return family.channels(fam_of(exp))
 
 
 def experiment_id(exp: dict) -> str:
@@ -127,6 +196,7 @@ def experiment_id(exp: dict) -> str:
     keys = sorted(list(TRACKER_KEYS) + list(PLANT_KEYS))
     if realism_active(exp):  # without realism: the ids of before issue 21
         keys = sorted(keys + list(REALISM_KEYS))
+    keys = sorted(keys + [k for k in FAMILY_KEYS if k in exp])  # cfdl: none
     canon = json.dumps({k: exp[k] for k in keys}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -153,6 +223,7 @@ def node_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: s
              "--diverge-limit", _num(exp["diverge_limit"]),
              "--resend-ms", str(exp["resend_ms"]), "--timeout-ms", str(exp["timeout_ms"]),
              "--experiment-id", exp_id, *bus, "--quiet"]
+    argv += family.argv(fam_of(exp))  # cfdl: none
     if exp.get("period_us"):
         argv += ["--period-us", str(exp["period_us"]), "--rt-report", str(run_dir / "realtime.json")]
         if exp.get("rt_priority"):
@@ -172,6 +243,7 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
               "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
               "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
               "--ready-file", str(run_dir / "plant.ready")]
+    common += family.argv(fam_of(exp))  # cfdl: none (hashed by the plant as by the node)
     if realism_active(exp):
         common += ["--seed", str(exp["seed"])]
         for k in REALISM_KEYS:
@@ -183,10 +255,11 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
 
 
 # ------------------------------------------------------------------ log analysis
-def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
+def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int, mch: int = 1) -> dict:
     """Metrics of a run from the node's own log: per iteration MSE and max |e| with SPEC's
     sequential formula, recomputed from the states the node received (first copy of each seq),
-    checked against the MSE the node reported; the safe commands; the final counters."""
+    checked against the MSE the node reported; the safe commands; the final counters. mch >= 2:
+    the m-channel states (SPEC 6.10's MSE over all channels, and res["mse_ch"] per channel)."""
     m = lcm_bus.types(bin_dir)
     log = run_dir / "node.lcmlog"
     res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
@@ -197,12 +270,14 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
             lcm_bus.CH_RUN_NODE: len(m.run_control_t().encode()),
             lcm_bus.CH_RUN_PLANT: len(m.run_control_t().encode()),
             lcm_bus.CH_TRACK_CMD: len(m.tracker_command_t().encode()),
-            lcm_bus.CH_NODE_STATUS: len(m.node_status_t().encode())}
+            lcm_bus.CH_NODE_STATUS: len(m.node_status_t().encode()),
+            lcm_bus.CH_TRACK_STATE_M: len(m.tracker_state_m_t().encode()),
+            lcm_bus.CH_TRACK_CMD_M: len(m.tracker_command_m_t().encode())}
     seen = set()
     states: Dict[int, Dict[int, tuple]] = {}
     ended = []  # (n, mse, max_abs_e) reported by the node
     for ch, data, _ in lcm_bus.read_log(log):
-        if ch in (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_RUN_PLANT):
+        if ch in (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_RUN_PLANT, lcm_bus.CH_TRACK_STATE_M):
             res["messages"]["received"] += 1
         else:
             res["messages"]["sent"] += 1
@@ -215,6 +290,18 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
                     continue
                 seen.add((ch, s.seq))
                 states.setdefault(s.iteration, {}).setdefault(s.k, (s.y, s.yd))
+            elif ch == lcm_bus.CH_TRACK_STATE_M:
+                s = m.tracker_state_m_t.decode(data)
+                if (ch, s.seq) in seen or s.m != mch:
+                    continue
+                seen.add((ch, s.seq))
+                states.setdefault(s.iteration, {}).setdefault(s.k, (tuple(s.y[:mch]), tuple(s.yd[:mch])))
+            elif ch == lcm_bus.CH_TRACK_CMD_M:
+                c = m.tracker_command_m_t.decode(data)
+                if c.status != 0 and (ch, c.seq) not in seen:
+                    seen.add((ch, c.seq))
+                    res["safe_commands"].append({"iteration": c.iteration, "k": c.k,
+                                                 "u": list(c.u[:c.m]), "status": c.status})
             elif ch == lcm_bus.CH_RUN_NODE:
                 r = m.run_control_t.decode(data)
                 if (ch, r.seq) in seen:
@@ -237,7 +324,10 @@ def analyse(run_dir: pathlib.Path, bin_dir: pathlib.Path, K: int) -> dict:
                     "timeouts")}
         except Exception:  # noqa: BLE001 - a malformed message in the log (counted by the node)
             continue
-    recompute_iterations(res, states, ended, K)
+    if mch >= 2:
+        recompute_iterations_m(res, states, ended, K, mch)
+    else:
+        recompute_iterations(res, states, ended, K)
     return res
 
 
@@ -296,7 +386,7 @@ def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, e
     """The metrics of a finished run (res: analyse()'s dict, default: analyse the node's LCM
     log), written to metrics.json and summary.txt; returned with the summary line."""
     if res is None:
-        res = analyse(run_dir, bin_dir, exp["K"])
+        res = analyse(run_dir, bin_dir, exp["K"], channels(exp))
     status = "interrupted" if runner.interrupted(error) else STATUS.get(node_rc, "error")
     steps = len(res["mse"]) * exp["K"]
     metrics = {
@@ -311,6 +401,11 @@ def finish_experiment(exp: dict, run_dir: pathlib.Path, bin_dir: pathlib.Path, e
         "plant_impl": exp["plant_impl"], "wall_time_s": wall,
         "steps_per_s": steps / wall if wall > 0 else None, "config": exp,
     }
+    if family.active(fam_of(exp)):  # the family's keys (a cfdl run's metrics are unchanged)
+        metrics["form"] = family.effective(fam_of(exp))["form"]
+        metrics["m"] = channels(exp)
+        for i in range(channels(exp) if channels(exp) >= 2 else 0):
+            metrics[f"mse_{i + 1}"] = [_json_num(row[i]) for row in res.get("mse_ch", [])]
     if (run_dir / "realtime.json").is_file():
         try:
             metrics["realtime"] = json.loads((run_dir / "realtime.json").read_text())
@@ -431,7 +526,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--K", type=int)
     ap.add_argument("--iterations", type=int)
     ap.add_argument("--a-k", dest="a_k", help="paper|hou|zero|const:V")
-    ap.add_argument("--plant", choices=["paper", "script"])
+    ap.add_argument("--plant", choices=list(PLANTS),
+                    help="paper|script: the SPEC 2.3 plant (SISO forms); mimo2|mimo2-book: SPEC 6.9's "
+                    "2 x 2 plant (--form mimo --m 2; its default)")
+    family.add_options(ap)
     ap.add_argument("--diverge-limit", dest="diverge_limit", type=float)
     ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
     ap.add_argument("--seed", type=int, help="seed of the plant's realism options (default 0)")
@@ -473,7 +571,8 @@ def main(argv: list) -> int:
         return 0 if exc.code == 0 else 2
     try:
         settings = load_experiment(args.experiment) if args.experiment else {}
-        overrides = {k: getattr(args, k) for k in ALL_KEYS if getattr(args, k, None) is not None}
+        overrides = {k: getattr(args, k) for k in list(ALL_KEYS) + list(FAMILY_KEYS)
+                     if getattr(args, k, None) is not None}
         exp = effective(settings, overrides)
     except ExperimentError as exc:
         sys.stderr.write(f"sil track: {exc}\n")
@@ -496,6 +595,9 @@ def main(argv: list) -> int:
                    else pathlib.Path(tempfile.mkdtemp(prefix="navctl-track-")))
     except safeio.InputError as exc:
         sys.stderr.write(f"sil track: {exc}\n")
+        return 2
+    if family.active(fam_of(exp)) and args.target != "host":
+        sys.stderr.write("sil track: --target: the MCU images run section 1's tracker (cfdl) only\n")
         return 2
     if args.target != "host":
         try:
@@ -520,17 +622,23 @@ def main(argv: list) -> int:
     node_err = (run_dir / "node.err")
     if m["exit_code"] != 0 and node_err.is_file() and node_err.read_text().strip():
         sys.stderr.write(node_err.read_text())
+    mch = channels(exp)
+    per = [m.get(f"mse_{i + 1}", []) for i in range(mch)] if mch >= 2 else []
     if not args.quiet:
-        print(f"# law {exp['law']} alpha {exp['alpha']!r} K {exp['K']} plant {exp['plant_impl']} (SIL over {args.transport.upper()})")
-        print(f"{'iteration':>9s}  {'mse':24s}  {'max_abs_e':24s}")
+        form = f" form {m['form']}" if "form" in m else ""
+        print(f"# law {exp['law']} alpha {exp['alpha']!r} K {exp['K']}{form} plant {exp['plant_impl']} (SIL over {args.transport.upper()})")
+        print(f"{'iteration':>9s}  {'mse':24s}  {'max_abs_e':24s}"
+              + "".join(f"  {'mse_' + str(i + 1):24s}" for i in range(len(per))))
         for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
-            print(f"{n:9d}  {a!r:24s}  {b!r:24s}")
+            print(f"{n:9d}  {a!r:24s}  {b!r:24s}" + "".join(f"  {c[n - 1]!r:24s}" for c in per))
     if args.csv:
         try:
             with open(args.csv, "w") as f:
-                f.write("iteration,mse,max_abs_e\n")
+                f.write("iteration,mse,max_abs_e" + "".join(f",mse_{i + 1}" for i in range(len(per)))
+                        + "\n")
                 for n, (a, b) in enumerate(zip(m["mse"], m["max_abs_e"]), 1):
-                    f.write(f"{n},{a:.17g},{b:.17g}\n")
+                    f.write(f"{n},{a:.17g},{b:.17g}" + "".join(f",{c[n - 1]:.17g}" for c in per)
+                            + "\n")
         except OSError as exc:  # (checked before the run; a full disk, ...): exit 2
             sys.stderr.write(f"sil track: --csv {args.csv}: cannot write: {exc.strerror or exc}\n")
             print(m["summary"])

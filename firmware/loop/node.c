@@ -49,6 +49,30 @@ static node_msg_t cmd_msg(const node_t *nd, uint32_t seq, navctl_real_t u, node_
     return m;
 }
 
+/* The m-channel command (m >= 2): u NULL = every channel 0 (a safe command). */
+static node_msg_t cmd_msg_m(const node_t *nd, uint32_t seq, const navctl_real_t *u,
+                            node_cmd_status_t st)
+{
+    node_msg_t m;
+    m.kind = NODE_MSG_TRACK_CMD_M;
+    m.u.cmd_m.seq = seq;
+    m.u.cmd_m.t_us = nd->s.t_us;
+    m.u.cmd_m.iteration = nd->iteration;
+    m.u.cmd_m.k = nd->k;
+    m.u.cmd_m.m = nd->m;
+    for (uint32_t i = 0u; i < NODE_M_MAX; ++i) {
+        m.u.cmd_m.u[i] = (u != NULL && i < nd->m) ? u[i] : NV_R(0.0);
+    }
+    m.u.cmd_m.status = st;
+    return m;
+}
+
+/* A safe command (u = 0) in the node's message form. */
+static node_msg_t safe_msg(const node_t *nd, uint32_t seq, node_cmd_status_t st)
+{
+    return nd->m >= 2u ? cmd_msg_m(nd, seq, NULL, st) : cmd_msg(nd, seq, NV_R(0.0), st);
+}
+
 static void begin_iteration(node_t *nd, node_output_t *out, int64_t now_us)
 {
     node_msg_t m = node_session_run_msg(&nd->s, NODE_RUN_BEGIN_ITERATION);
@@ -60,7 +84,7 @@ static void begin_iteration(node_t *nd, node_output_t *out, int64_t now_us)
 /* Diverged (or tracker error): send the safe command for the current step; STOP(3) follows. */
 static void tr_go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
 {
-    const node_msg_t m = cmd_msg(nd, nd->s.seq + 1u, NV_R(0.0), NODE_CMD_SAFE_DIVERGED);
+    const node_msg_t m = safe_msg(nd, nd->s.seq + 1u, NODE_CMD_SAFE_DIVERGED);
     node_session_go_safe(&nd->s, out, &m, NODE_EXIT_DIVERGED, now_us);
     out->event = ev;
 }
@@ -80,8 +104,8 @@ static void tr_first(void *task, node_session_t *s, node_output_t *out, int64_t 
 
 static bool tr_is_answer(const void *task, node_msg_kind_t kind)
 {
-    (void)task;
-    return kind == NODE_MSG_TRACK_STATE;
+    const node_t *nd = task;
+    return kind == (nd->m >= 2u ? NODE_MSG_TRACK_STATE_M : NODE_MSG_TRACK_STATE);
 }
 
 /* The ACK of END_ITERATION: the next iteration or STOP(0). */
@@ -103,12 +127,17 @@ static void tr_on_ack(node_t *nd, const node_run_msg_t *r, int64_t now_us, node_
 }
 
 /* k == K + 1: the iteration is over; END_ITERATION with its metrics. */
-static void end_iteration(node_t *nd, navctl_real_t y, int64_t now_us, node_output_t *out)
+static void end_iteration(node_t *nd, const navctl_real_t *y, int64_t now_us, node_output_t *out)
 {
-    navctl_status_t s = mfac_end_iteration(&nd->tracker, y);
+    navctl_status_t s;
     navctl_real_t mse = NV_R(0.0);
     navctl_real_t mx = NV_R(0.0);
-    if (s == NAVCTL_OK) { s = mfac_last_metrics(&nd->tracker, &mse, &mx); }
+    if (nd->family == NULL) {
+        s = mfac_end_iteration(&nd->tracker, y[0]);
+        if (s == NAVCTL_OK) { s = mfac_last_metrics(&nd->tracker, &mse, &mx); }
+    } else {
+        s = nd->family->end_iteration(nd->family_ctl, y, &mse, &mx, nd->last_mse_ch);
+    }
     if (s != NAVCTL_OK) {
         nd->tracker_status = s;
         tr_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
@@ -126,12 +155,51 @@ static void end_iteration(node_t *nd, navctl_real_t y, int64_t now_us, node_outp
     out->event = NODE_EV_ITERATION_END;
 }
 
+/* The received state as m channels (a TRACK_STATE is channel 0). */
+static void state_view(const node_msg_t *in, node_track_state_m_t *v)
+{
+    if (in->kind == NODE_MSG_TRACK_STATE_M) {
+        *v = in->u.state_m;
+        return;
+    }
+    const node_track_state_t *st = &in->u.state;
+    v->seq = st->seq;
+    v->iteration = st->iteration;
+    v->k = st->k;
+    v->m = 1u;
+    v->t_us = st->t_us;
+    for (uint32_t i = 0u; i < NODE_M_MAX; ++i) {
+        v->y[i] = NV_R(0.0);
+        v->yd[i] = NV_R(0.0);
+    }
+    v->y[0] = st->y;
+    v->yd[0] = st->yd;
+}
+
+/* True if a channel of y left the limits (non-finite or |y_i| > diverge_limit); *bad = it. */
+static bool diverged(const node_t *nd, const navctl_real_t *y, navctl_real_t *bad)
+{
+    for (uint32_t i = 0u; i < nd->m; ++i) {
+        if (!NV_ISFINITE(y[i]) || NV_FABS(y[i]) > nd->cfg.diverge_limit) {
+            *bad = y[i];
+            return true;
+        }
+    }
+    return false;
+}
+
 static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_output_t *out,
                       int64_t now_us)
 {
     node_t *nd = task;
     if (in->kind == NODE_MSG_RUN) { tr_on_ack(nd, &in->u.run, now_us, out); return; }
-    const node_track_state_t *st = &in->u.state;
+    node_track_state_m_t view;
+    state_view(in, &view);
+    const node_track_state_m_t *st = &view;
+    if (st->m != nd->m) { /* another channel count: not an answer of this node */
+        node_session_unexpected(s);
+        return;
+    }
     if (s->request.kind == NODE_MSG_RUN &&
         !(s->phase == NODE_BEGIN && st->iteration == nd->iteration && st->k == 1u)) {
         node_session_unexpected(s);
@@ -146,20 +214,23 @@ static void tr_answer(void *task, node_session_t *s, const node_msg_t *in, node_
         return;
     }
     node_session_accept(s, st->seq, st->t_us);
-    nd->last_y = st->y;
-    if (!NV_ISFINITE(st->y) || NV_FABS(st->y) > nd->cfg.diverge_limit) {
+    nd->last_y = st->y[0];
+    if (diverged(nd, st->y, &nd->last_y)) {
         tr_go_safe(nd, out, NODE_EV_DIVERGED, now_us);
         return;
     }
     if (st->k > nd->cfg.tracker.K) { end_iteration(nd, st->y, now_us, out); return; }
-    navctl_real_t u = NV_R(0.0);
-    const navctl_status_t e = mfac_step(&nd->tracker, st->y, st->yd, &u);
+    navctl_real_t u[NODE_M_MAX] = { NV_R(0.0), NV_R(0.0), NV_R(0.0), NV_R(0.0) };
+    const navctl_status_t e = nd->family == NULL
+        ? mfac_step(&nd->tracker, st->y[0], st->yd[0], &u[0])
+        : nd->family->step(nd->family_ctl, st->y, st->yd, u);
     if (e != NAVCTL_OK) {
         nd->tracker_status = e;
         tr_go_safe(nd, out, NODE_EV_TRACKER_ERROR, now_us);
         return;
     }
-    const node_msg_t m = cmd_msg(nd, s->seq + 1u, u, NODE_CMD_OK);
+    const node_msg_t m = nd->m >= 2u ? cmd_msg_m(nd, s->seq + 1u, u, NODE_CMD_OK)
+                                     : cmd_msg(nd, s->seq + 1u, u[0], NODE_CMD_OK);
     node_session_issue(s, out, &m, NODE_RUNNING, now_us);
     nd->k = st->k + 1u;
 }
@@ -168,8 +239,8 @@ static void tr_safe(const void *task, const node_session_t *s, node_safe_reason_
                     uint32_t seq, node_msg_t *cmd)
 {
     (void)s;
-    *cmd = cmd_msg(task, seq, NV_R(0.0),
-                   why == NODE_SAFE_PLANT_LOST ? NODE_CMD_SAFE_PLANT_LOST : NODE_CMD_SAFE_STOP);
+    *cmd = safe_msg(task, seq,
+                    why == NODE_SAFE_PLANT_LOST ? NODE_CMD_SAFE_PLANT_LOST : NODE_CMD_SAFE_STOP);
 }
 
 static void tr_stop_fields(const void *task, bool abort, node_run_msg_t *stop)
@@ -214,7 +285,27 @@ navctl_status_t node_configure(node_t *nd, const node_config_t *cfg)
     nd->last_max_abs_e = NV_R(0.0);
     nd->iterations_done = 0u;
     nd->tracker_status = NAVCTL_OK;
+    nd->family = NULL;
+    nd->family_ctl = NULL;
+    nd->m = 1u;
+    for (uint32_t i = 0u; i < NODE_M_MAX; ++i) { nd->last_mse_ch[i] = NV_R(0.0); }
     nd->configured = true;
+    return NAVCTL_OK;
+}
+
+navctl_status_t node_configure_controller(node_t *nd, const node_config_t *cfg,
+                                          const node_controller_ops_t *ops, void *ctl, uint32_t m)
+{
+    if (nd == NULL || ops == NULL || ops->step == NULL || ops->end_iteration == NULL ||
+        ctl == NULL) {
+        return NAVCTL_E_NULL;
+    }
+    if (m < 1u || m > NODE_M_MAX) { return NAVCTL_E_RANGE; }
+    const navctl_status_t s = node_configure(nd, cfg);
+    if (s != NAVCTL_OK) { return s; }
+    nd->family = ops;
+    nd->family_ctl = ctl;
+    nd->m = m;
     return NAVCTL_OK;
 }
 

@@ -20,6 +20,7 @@
 #include <stdint.h>
 
 #include "mfac.h"
+#include "mfacf.h"
 #include "navctl.h"
 #include "session.h"
 #include "transport.h"
@@ -38,6 +39,17 @@ typedef struct {
     int64_t timeout_us;           /* plant lost after this long without the answer, > 0, us */
 } node_config_t;
 
+/* A controller of the MFAC family (SPEC 6) run by the tracking task in place of section 1's
+ * tracker (node_configure_family; firmware/loop/node_family.c for mfacf). ctl is caller-owned. */
+typedef struct {
+    /* u[m] from y[m] and yd_next[m] (step k of the iteration) */
+    navctl_status_t (*step)(void *ctl, const navctl_real_t *y, const navctl_real_t *yd_next,
+                            navctl_real_t *u);
+    /* ends the iteration with y[K+1] (m values): the metrics over all channels and per channel */
+    navctl_status_t (*end_iteration)(void *ctl, const navctl_real_t *y_last, navctl_real_t *mse,
+                                     navctl_real_t *max_abs_e, navctl_real_t *mse_ch);
+} node_controller_ops_t;
+
 /* Node state: caller-owned (about 33 kB with the tracker); set up by node_configure. */
 typedef struct {
     node_config_t cfg;
@@ -51,6 +63,11 @@ typedef struct {
     navctl_status_t tracker_status; /* last tracker error (NODE_EV_TRACKER_ERROR) */
     mfac_t tracker;
     bool configured;
+    /* the family (node_configure_family); NULL: section 1's tracker above */
+    const node_controller_ops_t *family;
+    void *family_ctl;
+    uint32_t m;                /* channels: 1 (messages TRACK_STATE/CMD) or 2..4 (*_M) */
+    navctl_real_t last_mse_ch[NODE_M_MAX]; /* per-channel MSE of the latest ended iteration */
 } node_t;
 
 /* Checks cfg; NAVCTL_OK, else an error code and *param = the invalid parameter's name
@@ -59,6 +76,20 @@ navctl_status_t node_validate(const node_config_t *cfg, const char **param);
 
 /* Validates cfg and sets nd up in NODE_IDLE. On error nd is left unchanged. */
 navctl_status_t node_configure(node_t *nd, const node_config_t *cfg);
+
+/* As node_configure, with a controller of the MFAC family (SPEC 6) in place of cfg->tracker:
+ * the task steps fam (m channels: m >= 2 uses the m-channel messages) through ops on ctl, the
+ * caller-owned controller already configured for K = cfg->tracker.K. m: 1..NODE_M_MAX.
+ * NAVCTL_E_RANGE (param "m") for another m; on error nd is left unchanged. */
+navctl_status_t node_configure_controller(node_t *nd, const node_config_t *cfg,
+                                          const node_controller_ops_t *ops, void *ctl, uint32_t m);
+
+/* The family's controller (firmware/core/mfacf) on the tracking task: validates fam (its K,
+ * law and section-1 parameters replace cfg->tracker's), configures *ctl with it and nd as
+ * node_configure_controller. Errors: node_validate's or mfacf_validate's (NAVCTL_E_P_* of the
+ * family: mfacf_status_param names it); nd and ctl unchanged on error. */
+navctl_status_t node_configure_family(node_t *nd, const node_config_t *cfg,
+                                      const mfacf_config_t *fam, mfacf_t *ctl);
 
 /* The state machine. in: NULL or NODE_MSG_NONE = time passed; NODE_MSG_BEGIN = begin the run
  * (sends START); RUN / TRACK_STATE / MALFORMED = a received message. now_us: monotonic time.

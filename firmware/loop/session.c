@@ -224,6 +224,7 @@ static uint32_t seq_of(const node_msg_t *m)
 {
     switch (m->kind) {
     case NODE_MSG_TRACK_STATE: return m->u.state.seq;
+    case NODE_MSG_TRACK_STATE_M: return m->u.state_m.seq;
     case NODE_MSG_PLAN_STATE: return m->u.plan_state != NULL ? m->u.plan_state->seq : 0u;
     case NODE_MSG_NAV_STATE: return m->u.nav_state.seq;
     default: return 0u;

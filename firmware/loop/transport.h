@@ -55,6 +55,32 @@ typedef struct {
     node_cmd_status_t status;
 } node_track_cmd_t;
 
+/* Channels an m-channel tracking message holds (the MFAC family's MIMO form, SPEC 6.7: m <= 4). */
+#define NODE_M_MAX 4u
+
+/* Plant -> node, m >= 2 channels (the MIMO form): y_i[k] and yd_i[k+1] of iteration n, channel
+ * i at [i], answering request `seq` (NODE_MSG_TRACK_STATE carries m = 1). */
+typedef struct {
+    uint32_t seq;
+    uint32_t iteration;  /* n, 1-based */
+    uint32_t k;          /* 1..K+1 */
+    uint32_t m;          /* channels, 2..NODE_M_MAX (must equal the node's) */
+    int64_t t_us;        /* simulated time, microseconds */
+    navctl_real_t y[NODE_M_MAX];  /* entries m.. unused */
+    navctl_real_t yd[NODE_M_MAX];
+} node_track_state_m_t;
+
+/* Node -> plant, m >= 2 channels: u_i[k] of iteration n. */
+typedef struct {
+    uint32_t seq;
+    uint32_t iteration;
+    uint32_t k;
+    uint32_t m;
+    int64_t t_us;        /* simulated time of the state it answers, microseconds */
+    navctl_real_t u[NODE_M_MAX];  /* entries m.. are 0 */
+    node_cmd_status_t status;
+} node_track_cmd_m_t;
+
 /* Run control, both directions. */
 typedef struct {
     uint32_t seq;
@@ -224,7 +250,9 @@ typedef enum {
     NODE_MSG_NAV_STATE,       /* node_nav_state_t (input) */
     NODE_MSG_NAV_CMD,         /* node_nav_cmd_t (output) */
     NODE_MSG_NAV_LAP,         /* node_nav_lap_t (output) */
-    NODE_MSG_TRANSPORT_ERROR  /* input: the transport failed (the run ends with exit code 5) */
+    NODE_MSG_TRANSPORT_ERROR, /* input: the transport failed (the run ends with exit code 5) */
+    NODE_MSG_TRACK_STATE_M,   /* node_track_state_m_t (input; m >= 2 channels) */
+    NODE_MSG_TRACK_CMD_M      /* node_track_cmd_m_t (output; m >= 2 channels) */
 } node_msg_kind_t;
 
 typedef struct {
@@ -240,6 +268,8 @@ typedef struct {
         node_nav_state_t nav_state;
         node_nav_cmd_t nav_cmd;
         node_nav_lap_t nav_lap;
+        node_track_state_m_t state_m;
+        node_track_cmd_m_t cmd_m;
     } u;
 } node_msg_t;
 

@@ -9,6 +9,8 @@
 #define NAVCTL_CH_RUN_PLANT "NAVCTL_RUN_PLANT"     /* run_control_t (ACK), plant -> node */
 #define NAVCTL_CH_TRACK_CMD "NAVCTL_TRACK_CMD"     /* tracker_command_t, node -> plant */
 #define NAVCTL_CH_TRACK_STATE "NAVCTL_TRACK_STATE" /* tracker_state_t, plant -> node */
+#define NAVCTL_CH_TRACK_CMD_M "NAVCTL_TRACK_CMD_M"     /* tracker_command_m_t, node -> plant (m >= 2) */
+#define NAVCTL_CH_TRACK_STATE_M "NAVCTL_TRACK_STATE_M" /* tracker_state_m_t, plant -> node (m >= 2) */
 #define NAVCTL_CH_NODE_STATUS "NAVCTL_NODE_STATUS" /* node_status_t, node -> anyone */
 #define NAVCTL_CH_PLAN_CMD "NAVCTL_PLAN_CMD"       /* planner_command_t, node -> plant */
 #define NAVCTL_CH_PLAN_STATE "NAVCTL_PLAN_STATE"   /* planner_state_t, plant (robot) -> node */

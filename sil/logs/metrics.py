@@ -39,3 +39,24 @@ def recompute_iterations(res: dict, states: dict, ended: list, K: int) -> None:
         res["max_abs_e"].append(mx)
         agrees = agrees and mse == node_mse and mx == node_max
     res["node_mse_agrees"] = agrees if ended else None
+
+
+def recompute_iterations_m(res: dict, states: dict, ended: list, K: int, m: int) -> None:
+    """recompute_iterations for m >= 2 channels (states {n: {k: (y[m], yd[m])}}): SPEC 6.10's
+    MSE over all channels (the sum over k = 2..K+1, within k over the channels, of e^2, over
+    m*K; max |e| over both) into res["mse"], res["max_abs_e"], and each channel's MSE (its sum
+    over k, over K) into res["mse_ch"] (one list of m per iteration), as mfacf computes them."""
+    agrees = True
+    res.setdefault("mse_ch", [])
+    for n, node_mse, node_max in ended:
+        it = states.get(n, {})
+        if not all(k in it for k in range(1, K + 2)):
+            agrees = False
+            continue
+        errors = [it[k - 1][1][i] - it[k][0][i] for k in range(2, K + 2) for i in range(m)]
+        mse, mx = mse_and_max(errors, float(m * K))
+        res["mse"].append(mse)
+        res["max_abs_e"].append(mx)
+        res["mse_ch"].append([mse_and_max(errors[i::m], float(K))[0] for i in range(m)])
+        agrees = agrees and mse == node_mse and mx == node_max
+    res["node_mse_agrees"] = agrees if ended else None

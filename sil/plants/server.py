@@ -146,10 +146,12 @@ class LcmCodec:
     suffix = ""
     IN = {"RunNode": (lb.CH_RUN_NODE, "run_control_t"),
           "TrackCmd": (lb.CH_TRACK_CMD, "tracker_command_t"),
+          "TrackCmdM": (lb.CH_TRACK_CMD_M, "tracker_command_m_t"),
           "PlanCmd": ("NAVCTL_PLAN_CMD", "planner_command_t"),
           "NavCmd": ("NAVCTL_NAV_CMD", "nav_command_t")}
     OUT = {"RunPlant": (lb.CH_RUN_PLANT, "run_control_t"),
            "TrackState": (lb.CH_TRACK_STATE, "tracker_state_t"),
+           "TrackStateM": (lb.CH_TRACK_STATE_M, "tracker_state_m_t"),
            "PlanState": ("NAVCTL_PLAN_STATE", "planner_state_t"),
            "NavState": ("NAVCTL_NAV_STATE", "nav_state_t")}
 

@@ -13,7 +13,8 @@ import math
 import re
 import sys
 
-from sil.plants import rng
+from sil.plants import family, rng
+from sil.plants.mimo2 import Mimo2Physics
 from sil.plants._process import lcm_open, lcm_plant_options, serve_lcm, write_exit
 from sil.plants.server import LcmCodec, Server
 from sil.transport import lcm_bus as lb
@@ -163,11 +164,13 @@ class TrackingPhysics:
               "Stopping.")
 
     def __init__(self, plant: TrackingPlant, K: int, iterations: int, experiment_id: str = "",
-                 step_us: int = 1000, realism: "Realism" = None):
+                 step_us: int = 1000, realism: "Realism" = None, fam: dict = None):
         self.plant, self.K, self.step_us = plant, K, step_us
         self.realism = realism if realism is not None else Realism()
         self.a_offset = 0.0
-        self.text = lb.track_config_text(K, iterations, experiment_id)
+        if fam:  # a SISO form of the MFAC family: the same messages, its part of the hash
+            self.advice = Mimo2Physics.advice
+        self.text = lb.track_config_text(K, iterations, experiment_id, fam)
         self.hash = lb.fnv1a64(self.text)
         self.yd = [0.0] + [yd_next(k) for k in range(1, K + 3)]  # yd[k+1] for k = 1..K+2
         self.n = self.k = 0
@@ -200,10 +203,39 @@ class TrackingPhysics:
 
 
 def PlantProcess(bus, msgs, plant: TrackingPlant, K: int, iterations: int, experiment_id: str,
-                 step_us: int, realism: "Realism" = None) -> Server:
-    """The tracking plant served over LCM (realism: the seeded noise options, off by default)."""
-    return Server(TrackingPhysics(plant, K, iterations, experiment_id, step_us, realism),
+                 step_us: int, realism: "Realism" = None, fam: dict = None) -> Server:
+    """The tracking plant served over LCM (realism: the seeded noise options, off by default;
+    fam: the MFAC family's options, hashed; plant None: the mimo2 plant of fam["variant"])."""
+    return Server(physics(plant, K, iterations, experiment_id, step_us, realism, fam),
                   LcmCodec(bus, msgs), bus)
+
+
+def physics(plant, K: int, iterations: int, experiment_id: str, step_us: int,
+            realism: "Realism" = None, fam: dict = None):
+    """The physics of a tracking run: the SPEC 2.3 plant (TrackingPlant), or mimo2 when plant is
+    "mimo2" or "mimo2-book" (SPEC 6.9, m = 2 channels)."""
+    if isinstance(plant, str):
+        return Mimo2Physics("book" if plant == "mimo2-book" else "adapted", K, iterations,
+                            experiment_id, step_us, fam)
+    return TrackingPhysics(plant, K, iterations, experiment_id, step_us, realism, fam)
+
+
+def plant_and_family(args):
+    """(plant, family text dict) of the tracking plants' options (LCM and CAN processes):
+    plant a TrackingPlant, or "mimo2" / "mimo2-book" (SPEC 6.9) for the mimo form with m = 2;
+    ValueError naming the parameter when they do not fit together (as navctl-track)."""
+    fam = family.from_args(args)
+    m = family.channels(fam)
+    mimo2 = args.plant in ("mimo2", "mimo2-book")
+    if fam["form"] == "mimo" and m >= 3:
+        raise ValueError(f"invalid parameter plant: no benchmark plant for m = {m} (tracker: m = 1, "
+                         "mimo2: m = 2; SPEC 6.7)")
+    if mimo2 and m != 2:
+        raise ValueError("invalid parameter plant: mimo2 needs --form mimo --m 2")
+    if m == 2 and not mimo2:
+        raise ValueError("invalid parameter plant: the tracker plant is SISO (m = 1)")
+    plant = args.plant if mimo2 else TrackingPlant(args.a_k, args.plant)
+    return plant, family.text_of(fam)
 
 
 def main(argv=None) -> int:
@@ -211,9 +243,12 @@ def main(argv=None) -> int:
                                  description="The SPEC 2.3 tracking plant as an LCM process "
                                  "answering navctl-node (run it inside a private network namespace).")
     ap.add_argument("--a-k", default="paper", help="paper|hou|zero|const:V (default paper)")
-    ap.add_argument("--plant", default="paper", choices=["paper", "script"])
+    ap.add_argument("--plant", default="paper", choices=["paper", "script", "mimo2", "mimo2-book"],
+                    help="paper|script (the SPEC 2.3 plant, m = 1) or mimo2|mimo2-book (SPEC 6.9, "
+                    "the 2 x 2 plant: --form mimo --m 2, the m-channel messages)")
     ap.add_argument("--K", type=int, default=500)
     ap.add_argument("--iterations", type=int, default=100)
+    family.add_options(ap)
     lcm_plant_options(ap)
     ap.add_argument("--seed", type=int, default=0, help="seed of the realism options (0..2^64-1)")
     ap.add_argument("--noise-sigma", type=float, default=0.0,
@@ -242,11 +277,13 @@ def main(argv=None) -> int:
                     help="JSON lines: the time, kind and seq of every injected fault")
     try:
         args = ap.parse_args(argv)
-        plant = TrackingPlant(args.a_k, args.plant)
+        plant, fam = plant_and_family(args)
         realism = Realism(args.seed, args.noise_sigma, args.disturbance_sigma, args.y0_sigma,
                           args.ak_sigma)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
+        if isinstance(plant, str) and realism.active():
+            raise ValueError("the realism options apply to the SPEC 2.3 plant only")
         faults = AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
                               parse_corrupt_bytes(args.corrupt_bytes), args.reorder_every,
                               args.fault_log, nan_at=parse_nan_at(args.nan_at), nan_mode="plant")
@@ -264,7 +301,7 @@ def main(argv=None) -> int:
         return opened
     msgs, bus = opened
     proc = PlantProcess(bus, msgs, plant, args.K, args.iterations, args.experiment_id, args.step_us,
-                        realism)
+                        realism, fam)
     proc.faults = faults
     try:
         code = serve_lcm("tracking plant", proc, bus, args,

@@ -27,6 +27,8 @@ CH_RUN_PLANT = "NAVCTL_RUN_PLANT"      # run_control_t (ACK), plant -> node
 CH_TRACK_CMD = "NAVCTL_TRACK_CMD"      # tracker_command_t, node -> plant
 CH_TRACK_STATE = "NAVCTL_TRACK_STATE"  # tracker_state_t, plant -> node
 CH_NODE_STATUS = "NAVCTL_NODE_STATUS"  # node_status_t, node -> anyone
+CH_TRACK_CMD_M = "NAVCTL_TRACK_CMD_M"      # tracker_command_m_t, node -> plant (m >= 2)
+CH_TRACK_STATE_M = "NAVCTL_TRACK_STATE_M"  # tracker_state_m_t, plant -> node (m >= 2)
 DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0"
 TRACK_CONFIG_TAG = "navctl.track/1"
 # URL rules, as firmware/ports/linux/node/lcm_url.h: liblcm's default and providers
@@ -119,9 +121,37 @@ def fnv1a64(text: str) -> int:
     return h
 
 
-def track_config_text(K: int, iterations: int, experiment_id: str) -> str:
-    """The configuration text node and plant hash (the same as navctl-node builds)."""
-    return f"{TRACK_CONFIG_TAG};K={K};iterations={iterations};experiment={experiment_id}"
+def track_config_text(K: int, iterations: int, experiment_id: str, fam: Optional[dict] = None) -> str:
+    """The configuration text node and plant hash (the same as navctl-node builds; fam: the
+    MFAC family's options, track_family_text)."""
+    return (f"{TRACK_CONFIG_TAG};K={K};iterations={iterations};experiment={experiment_id}"
+            + track_family_text(fam))
+
+
+def _bits(x: float) -> str:
+    return f"{struct.unpack('<Q', struct.pack('<d', float(x)))[0]:016x}"
+
+
+def track_family_text(fam: Optional[dict]) -> str:
+    """The MFAC family's part of the tracking configuration text (msgs/navctl/
+    track_family_text.h; "" for section 1's cfdl). fam: form (pfdl|ffdl|mimo, the effective
+    form), L, Ly, Lu, m, and rho_vec, phi_init, Phi1 (lists), phi_max, q (None: not given)."""
+    if not fam:
+        return ""
+    form = fam["form"]
+    out = f";form={form}"
+    if form == "pfdl":
+        out += f";L={fam['L']}"
+    elif form == "ffdl":
+        out += f";Ly={fam['Ly']};Lu={fam['Lu']}"
+    else:
+        out += f";m={fam['m']}"
+    for key in ("rho_vec", "phi_init", "Phi1"):
+        if fam.get(key):
+            out += f";{key}=" + ",".join(_bits(v) for v in fam[key])
+    if fam.get("phi_max") is not None:
+        out += f";phi_max={_bits(fam['phi_max'])}"
+    return out + f";q={_bits(fam.get('q') or 0.0)}"
 
 
 def seq_lt(a: int, b: int) -> bool:

@@ -26,9 +26,10 @@ BUDGET_FLASH_M4F = 16 * 1024
 BUDGET_STACK = 1024
 BUDGET_TRACK_M4F = 1000
 STEP_FUNCS = ("mfac_step", "node_step", "apf_step", "mfacf_step")
-# The MFAC family (SPEC 6) lives in its own objects: an image with the compact form only links
-# none of them, so the core+loop budget figure leaves them out and the family gets its own table.
-FAMILY_OBJS = ("mfacf.o", "mfacf_siso.o", "mfacf_mimo.o")
+# The MFAC family (SPEC 6) lives in its own objects (and the tracking task's glue to it,
+# firmware/loop/node_family.c): an image with the compact form only links none of them, so the
+# core+loop budget figure leaves them out and the family gets its own table.
+FAMILY_OBJS = ("mfacf.o", "mfacf_siso.o", "mfacf_mimo.o", "node_family.o")
 
 
 def _tool(cc: str, name: str) -> str:

@@ -13,7 +13,9 @@
 #include "navctl_planner_command_t.h"
 #include "navctl_planner_result_t.h"
 #include "navctl_run_control_t.h"
+#include "navctl_tracker_command_m_t.h"
 #include "navctl_tracker_command_t.h"
+#include "navctl_tracker_state_m_t.h"
 #include "navctl_tracker_state_t.h"
 
 /* ---------------------------------------------------------------- decoders */
@@ -48,6 +50,26 @@ static bool decode_track_state(const void *data, uint32_t size, node_track_state
     d->k = (uint32_t)s.k;
     d->y = (navctl_real_t)s.y;
     d->yd = (navctl_real_t)s.yd;
+    return true;
+}
+
+/* A tracker_state_m_t of exactly size bytes with 2 <= m <= NODE_M_MAX into *d; false if not. */
+static bool decode_track_state_m(const void *data, uint32_t size, node_track_state_m_t *d)
+{
+    navctl_tracker_state_m_t s;
+    const int n = navctl_tracker_state_m_t_decode(data, 0, (int)size, &s);
+    if (!(n >= 0 && (uint32_t)n == size && s.iteration >= 0 && s.k >= 0 && s.m >= 2 &&
+          s.m <= (int8_t)NODE_M_MAX))
+        return false;
+    d->seq = (uint32_t)s.seq;
+    d->t_us = s.t_us;
+    d->iteration = (uint32_t)s.iteration;
+    d->k = (uint32_t)s.k;
+    d->m = (uint32_t)s.m;
+    for (uint32_t i = 0u; i < NODE_M_MAX; i++) {
+        d->y[i] = (navctl_real_t)s.y[i];
+        d->yd[i] = (navctl_real_t)s.yd[i];
+    }
     return true;
 }
 
@@ -96,6 +118,7 @@ static bool decode_nav_state(const void *data, uint32_t size, node_nav_state_t *
 bool lcm_codec_is_input(const char *channel)
 {
     return strcmp(channel, NAVCTL_CH_RUN_PLANT) == 0 || strcmp(channel, NAVCTL_CH_TRACK_STATE) == 0 ||
+           strcmp(channel, NAVCTL_CH_TRACK_STATE_M) == 0 ||
            strcmp(channel, NAVCTL_CH_PLAN_STATE) == 0 || strcmp(channel, NAVCTL_CH_NAV_STATE) == 0;
 }
 
@@ -107,6 +130,8 @@ void lcm_codec_decode(const char *channel, const void *data, uint32_t size, node
         if (decode_run(data, size, &m->u.run)) m->kind = NODE_MSG_RUN;
     } else if (strcmp(channel, NAVCTL_CH_TRACK_STATE) == 0) {
         if (decode_track_state(data, size, &m->u.state)) m->kind = NODE_MSG_TRACK_STATE;
+    } else if (strcmp(channel, NAVCTL_CH_TRACK_STATE_M) == 0) {
+        if (decode_track_state_m(data, size, &m->u.state_m)) m->kind = NODE_MSG_TRACK_STATE_M;
     } else if (strcmp(channel, NAVCTL_CH_PLAN_STATE) == 0) {
         if (state != NULL && decode_plan_state(data, size, state, &scratch->plan_state)) {
             m->kind = NODE_MSG_PLAN_STATE;
@@ -149,6 +174,19 @@ static int encode_track_cmd(const node_track_cmd_t *m, uint8_t *buf, int cap)
     c.u = (double)m->u;
     c.status = (int8_t)m->status;
     return navctl_tracker_command_t_encode(buf, 0, cap, &c);
+}
+
+static int encode_track_cmd_m(const node_track_cmd_m_t *m, uint8_t *buf, int cap)
+{
+    navctl_tracker_command_m_t c;
+    c.seq = (int32_t)m->seq;
+    c.t_us = m->t_us;
+    c.iteration = (int32_t)m->iteration;
+    c.k = (int32_t)m->k;
+    c.m = (int8_t)m->m;
+    for (uint32_t i = 0u; i < NODE_M_MAX; i++) c.u[i] = (double)m->u[i];
+    c.status = (int8_t)m->status;
+    return navctl_tracker_command_m_t_encode(buf, 0, cap, &c);
 }
 
 static int encode_status(const node_status_msg_t *s, uint8_t *buf, int cap)
@@ -259,6 +297,9 @@ const char *lcm_codec_encode(const node_msg_t *m, uint8_t *buf, int cap, int *le
     case NODE_MSG_TRACK_CMD:
         *len = encode_track_cmd(&m->u.cmd, buf, cap);
         return NAVCTL_CH_TRACK_CMD;
+    case NODE_MSG_TRACK_CMD_M:
+        *len = encode_track_cmd_m(&m->u.cmd_m, buf, cap);
+        return NAVCTL_CH_TRACK_CMD_M;
     case NODE_MSG_STATUS:
         *len = encode_status(&m->u.status, buf, cap);
         return NAVCTL_CH_NODE_STATUS;

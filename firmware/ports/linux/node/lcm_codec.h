@@ -20,7 +20,7 @@ typedef struct {
 /* True if channel carries an input of the node (NAVCTL_CH_RUN_PLANT, the state channels). */
 bool lcm_codec_is_input(const char *channel);
 
-/* Decodes the size bytes at data received on channel into *m: RUN, TRACK_STATE, PLAN_STATE
+/* Decodes the size bytes at data received on channel into *m: RUN, TRACK_STATE, TRACK_STATE_M, PLAN_STATE
  * (into *state, m->u.plan_state = state), NAV_STATE, or MALFORMED when the bytes are not
  * exactly one valid message of the channel's type (or the channel is no input). */
 void lcm_codec_decode(const char *channel, const void *data, uint32_t size, node_msg_t *m,

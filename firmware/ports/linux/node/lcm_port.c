@@ -103,6 +103,8 @@ static bool subscribe(lcm_port_t *p)
     const char *state_ch = p->mode == LCM_PORT_TRACK ? NAVCTL_CH_TRACK_STATE : NAVCTL_CH_PLAN_STATE;
     return lcm_subscribe(p->lcm, NAVCTL_CH_RUN_PLANT, on_input, p) != NULL &&
            lcm_subscribe(p->lcm, state_ch, on_input, p) != NULL &&
+           (p->mode != LCM_PORT_TRACK ||
+            lcm_subscribe(p->lcm, NAVCTL_CH_TRACK_STATE_M, on_input, p) != NULL) &&
            (p->mode != LCM_PORT_NAV || lcm_subscribe(p->lcm, NAVCTL_CH_NAV_STATE, on_input, p) != NULL);
 }
 

@@ -13,6 +13,7 @@
 #include "can_port.h"
 #include "channels.h"
 #include "cli.h"
+#include "family_cli.h"
 #include "lcm_port.h"
 #include "mfac.h"
 #include "node.h"
@@ -24,10 +25,11 @@
 static node_t g_node; /* ~33 kB: static storage, owned by this port */
 static node_ext_t g_ext; /* real-time mode and learned-state options (node_ext.h) */
 static can_port_t g_can; /* --transport can: the SocketCAN port (can_port.h) */
+static mfacf_t g_family; /* --form pfdl|ffdl|mimo (or --q): the family's controller (SPEC 6) */
 
 typedef struct {
     node_cli_t cli;       /* the options the modes share (node_common.h) */
-    char config_text[512];
+    char config_text[1536];
 } node_opts_t;
 
 static void usage(FILE *f)
@@ -45,11 +47,13 @@ static void usage(FILE *f)
         "  --iterations N                   iterations to run (default 100)\n"
         "  --diverge-limit Y                |y| above this ends the run as diverged (default 1e6)\n",
         MFAC_K_CAPACITY);
+    family_cli_usage(f);
     node_usage_protocol(f);
     fprintf(f,
         "  --mode track|plan                what the node runs (default track)\n"
         "  --help, --version\n"
-        "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\".\n"
+        "The configuration hash is FNV-1a 64 of \"%s;K=<K>;iterations=<N>;experiment=<ID>\"\n"
+        "(a form of the family appends its part: msgs/navctl/track_family_text.h).\n"
         "exit status: 0 done, 2 bad option, configuration or output file (checked before the run;\n"
         "             also when --save-state or --rt-report cannot be written at the end),\n"
         "             3 diverged, 4 plant lost,\n"
@@ -73,9 +77,13 @@ static void on_event(void *ctx, const node_t *nd, node_event_t ev)
     const node_opts_t *o = ctx;
     switch (ev) {
     case NODE_EV_ITERATION_END:
-        if (!o->cli.quiet)
-            printf("iteration %u mse %.17g max_abs_e %.17g\n", nd->iteration,
+        if (!o->cli.quiet) {
+            printf("iteration %u mse %.17g max_abs_e %.17g", nd->iteration,
                    (double)nd->last_mse, (double)nd->last_max_abs_e);
+            for (uint32_t i = 0; nd->m >= 2u && i < nd->m; ++i)
+                printf(" mse_%u %.17g", i + 1u, (double)nd->last_mse_ch[i]);
+            printf("\n");
+        }
         break;
     case NODE_EV_DIVERGED:
         fprintf(stderr, "navctl-node: diverged at iteration %u step %u: y = %g (limit %g); "
@@ -84,7 +92,8 @@ static void on_event(void *ctx, const node_t *nd, node_event_t ev)
         break;
     case NODE_EV_TRACKER_ERROR:
         fprintf(stderr, "navctl-node: tracker error at iteration %u step %u: %s; safe command "
-                "u = 0 sent\n", nd->iteration, nd->k, navctl_status_str(nd->tracker_status));
+                "u = 0 sent\n", nd->iteration, nd->k, nd->family != NULL
+                ? mfacf_status_str(nd->tracker_status) : navctl_status_str(nd->tracker_status));
         break;
     case NODE_EV_MISMATCH:
         fprintf(stderr, "navctl-node: configuration mismatch: node hash %016" PRIx64 ", plant hash "
@@ -151,6 +160,8 @@ int main(int argc, char **argv)
     static node_opts_t o;
     node_cli_init(&o.cli, NULL, &cfg.resend_us, &cfg.timeout_us, &cfg.seq0);
     node_ext_init(&g_ext);
+    family_cli_t fam;
+    family_cli_init(&fam);
 
     const node_real_opt_t reals[] = { { "--diverge-limit", &cfg.diverge_limit } };
     for (int i = 1; i < argc; ++i) {
@@ -161,6 +172,7 @@ int main(int argc, char **argv)
         if (strcmp(argv[i], "--quiet") == 0) { o.cli.quiet = 1; continue; }
         if (cli_opt(argc, argv, &i, "--mode", &v) != 0) continue; /* track (checked above) */
         if ((r = node_opt_tracker(argc, argv, &i, NULL, &cfg.tracker, reals, 1u)) == 0 &&
+            (r = family_cli_opt(argc, argv, &i, &fam)) == 0 &&
             (r = node_opt_protocol(argc, argv, &i, &o.cli)) == 0 &&
             (r = node_opt_can(argc, argv, &i, &o.cli)) == 0) {
             long l;
@@ -180,13 +192,29 @@ int main(int argc, char **argv)
     const char *param = NULL;
     navctl_status_t s = node_validate(&cfg, &param);
     if (s != NAVCTL_OK) return node_invalid(s, param);
-    const int tn = snprintf(o.config_text, sizeof o.config_text, "%s;K=%" PRIu32 ";iterations=%"
-                            PRIu32 ";experiment=%s", NAVCTL_TRACK_CONFIG_TAG, cfg.tracker.K,
-                            cfg.iterations, o.cli.experiment_id);
+    const bool family = family_cli_active(&fam);
+    mfacf_config_t fc;
+    if (family) {
+        const int frc = family_cli_config(&fam, &cfg.tracker, &fc);
+        if (frc != 0) return frc;
+        if (g_ext.save_state != NULL || g_ext.load_state != NULL)
+            return bad("--save-state / --load-state hold section 1's learned state: not with "
+                       "--form pfdl|ffdl|mimo or --q", NULL);
+    }
+    int tn = snprintf(o.config_text, sizeof o.config_text, "%s;K=%" PRIu32 ";iterations=%"
+                      PRIu32 ";experiment=%s", NAVCTL_TRACK_CONFIG_TAG, cfg.tracker.K,
+                      cfg.iterations, o.cli.experiment_id);
+    if (family && tn >= 0) tn = family_cli_text(&fam, &fc, o.config_text, sizeof o.config_text, tn);
     if (tn < 0 || (size_t)tn >= sizeof o.config_text) return bad("configuration text too long", NULL);
     cfg.config_hash = node_fnv1a64(o.config_text, (uint32_t)tn);
-    s = node_configure(&g_node, &cfg);
-    if (s != NAVCTL_OK) return node_refused(s);
+    s = family ? node_configure_family(&g_node, &cfg, &fc, &g_family) : node_configure(&g_node, &cfg);
+    if (s != NAVCTL_OK) {
+        if (family) {
+            fprintf(stderr, "navctl-node: %s\n", mfacf_status_str(s));
+            return NODE_EXIT_USAGE;
+        }
+        return node_refused(s);
+    }
     const int ext_rc = node_ext_prepare(&g_ext, &g_node); /* learned state: before the loop */
     if (ext_rc != 0) return ext_rc;
 
