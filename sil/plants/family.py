@@ -83,7 +83,7 @@ def active(fam: Optional[dict]) -> bool:
 def effective(fam: dict) -> dict:
     """The form run and its structure (cfdl with --q: pfdl L = 1), for the hashed text."""
     e = {k: fam.get(k) for k in KEYS}
-    if e["form"] == "cfdl":
+    if (e["form"] or "cfdl") == "cfdl":
         e["form"] = "pfdl"
     for k, d in DEFAULTS.items():
         if e[k] is None:
@@ -106,7 +106,7 @@ def argv(fam: Optional[dict]) -> List[str]:
     """The options of an active family as navctl-node (and the plants) take them; [] for cfdl."""
     if not active(fam):
         return []
-    out = ["--form", fam["form"]]
+    out = ["--form", fam.get("form") or "cfdl"]
     for key in INTS:
         if fam.get(key) is not None:
             out += [f"--{key}", str(fam[key])]

@@ -7,6 +7,10 @@
  * Protocol (plant side): every request from the node is answered once with the request's seq;
  * a request with the seq already answered gets the stored reply again (the plant never steps
  * twice); older seqs are ignored. START is answered with the plant's configuration hash.
+ * With --plant mimo2|mimo2-book (SPEC 6.9, the MFAC family's mimo form with m = 2) it serves the
+ * 2 x 2 plant (sil/plants/mimo2_plant.c) on the m-channel messages (tracker_state_m_t,
+ * tracker_command_m_t); the family's options (--form ...) are hashed as the node hashes them
+ * (msgs/navctl/track_family_text.h).
  * Exit: 0 stopped by the node, 2 bad option, 4 node lost (time-out), 5 transport error,
  * 6 configuration mismatch.
  */
@@ -27,9 +31,13 @@
 #include "channels.h"
 #include "plant_rng.h"
 #include "lcm_url.h"
+#include "mimo2_plant.h"
 #include "navctl_run_control_t.h"
+#include "navctl_tracker_command_m_t.h"
 #include "navctl_tracker_command_t.h"
+#include "navctl_tracker_state_m_t.h"
 #include "navctl_tracker_state_t.h"
+#include "track_family_text.h"
 #include "tracking_plant.h"
 
 #define PROG "navctl-tracking-plant"
@@ -37,11 +45,17 @@
 typedef struct {
     /* configuration */
     tracking_plant_t plant;
+    bool mimo2;                 /* --plant mimo2|mimo2-book: the 2 x 2 plant, m = 2 */
+    mimo2_plant_t mp;
+    double ym[2];               /* its outputs y[k] */
+    navctl_track_family_t fam;  /* the family's options (fam.form NULL: cfdl) */
+    bool fam_q;                 /* --q given */
+    bool fam_given[4];          /* --L --Ly --Lu --m given */
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
     const char *url, *log_path, *experiment_id, *ready_file;
     uint64_t hash;
-    char text[512];
+    char text[1536];
     /* realism options (issue 21; tracking_experiment.h's meaning, sil/plants/tracking.py's draws) */
     uint64_t seed;
     double noise_sigma, disturbance_sigma, y0_sigma, ak_sigma;
@@ -129,6 +143,25 @@ static void reply_state(uint32_t seq)
     g.reply_len = navctl_tracker_state_t_encode(g.reply, 0, (int)sizeof g.reply, &s);
 }
 
+static void reply_state_m(uint32_t seq)
+{
+    navctl_tracker_state_m_t s;
+    memset(&s, 0, sizeof s);
+    s.seq = (int32_t)seq;
+    s.t_us = g.t_us;
+    s.iteration = g.n;
+    s.k = g.k;
+    s.m = 2;
+    double yd[2];
+    mimo2_plant_yd_next((unsigned)g.k, yd);
+    for (int i = 0; i < 2; ++i) {
+        s.y[i] = g.ym[i];
+        s.yd[i] = yd[i];
+    }
+    g.reply_channel = NAVCTL_CH_TRACK_STATE_M;
+    g.reply_len = navctl_tracker_state_m_t_encode(g.reply, 0, (int)sizeof g.reply, &s);
+}
+
 static void advance_clock(void)
 {
     if (g.first_sample) g.first_sample = false;
@@ -190,8 +223,11 @@ static void on_run(const lcm_recv_buf_t *rb, const char *ch, void *user)
         g.y = 0.0; /* y[1] = 0 every iteration (or jittered) */
         if (g.y0_sigma > 0.0) g.y = g.y0_sigma * plant_rng_gauss(&g.r_y0);
         g.a_off = g.ak_sigma > 0.0 ? g.ak_sigma * plant_rng_gauss(&g.r_ak) : 0.0;
+        mimo2_plant_reset(&g.mp); /* x = 0: y[1] = 0 */
+        g.ym[0] = g.ym[1] = 0.0;
         advance_clock();
-        reply_state(seq);
+        if (g.mimo2) reply_state_m(seq);
+        else reply_state(seq);
         break;
     case NAVCTL_RUN_CONTROL_T_END_ITERATION:
         if (!g.started) { g.unexpected += 1u; return; }
@@ -218,7 +254,7 @@ static void on_cmd(const lcm_recv_buf_t *rb, const char *ch, void *user)
     if (n < 0 || (uint32_t)n != rb->data_size) { g.malformed += 1u; return; }
     const uint32_t seq = (uint32_t)c.seq;
     if (!new_request(seq)) return;
-    if (!g.started || c.iteration != g.n || c.k != g.k || c.k < 1) { g.unexpected += 1u; return; }
+    if (g.mimo2 || !g.started || c.iteration != g.n || c.k != g.k || c.k < 1) { g.unexpected += 1u; return; }
     const double ua = g.disturbance_sigma > 0.0 ? c.u + g.disturbance_sigma * plant_rng_gauss(&g.r_dist) : c.u;
     g.y = tracking_plant_step_a(&g.plant, (unsigned)g.k, g.y, ua, g.a_off);
     g.k += 1;
@@ -227,13 +263,103 @@ static void on_cmd(const lcm_recv_buf_t *rb, const char *ch, void *user)
     commit(seq);
 }
 
+static void on_cmd_m(const lcm_recv_buf_t *rb, const char *ch, void *user)
+{
+    (void)user;
+    g.rx += 1u;
+    log_event(ch, rb->data, (int)rb->data_size, rb->recv_utime);
+    navctl_tracker_command_m_t c;
+    const int n = navctl_tracker_command_m_t_decode(rb->data, 0, (int)rb->data_size, &c);
+    if (n < 0 || (uint32_t)n != rb->data_size) { g.malformed += 1u; return; }
+    const uint32_t seq = (uint32_t)c.seq;
+    if (!new_request(seq)) return;
+    if (!g.started || c.iteration != g.n || c.k != g.k || c.k < 1 || c.m != 2) { g.unexpected += 1u; return; }
+    const double u[2] = { c.u[0], c.u[1] };
+    mimo2_plant_step(&g.mp, (unsigned)g.k, u, g.ym);
+    g.k += 1;
+    advance_clock();
+    reply_state_m(seq);
+    commit(seq);
+}
+
+/* The family's options (as navctl-node's; only hashed here). 1 taken, 0 not one, -1 bad value. */
+static int family_opt(const char *a, const char *v)
+{
+    static const char *const ints[4] = { "--L", "--Ly", "--Lu", "--m" };
+    unsigned *const idst[4] = { &g.fam.L, &g.fam.Ly, &g.fam.Lu, &g.fam.m };
+    for (int j = 0; j < 4; ++j) {
+        if (strcmp(a, ints[j]) != 0) continue;
+        char *end = NULL;
+        errno = 0;
+        const long l = strtol(v, &end, 10);
+        if (v[0] == '\0' || *end != '\0' || errno != 0 || l < 0 || l > 1000000L) return -1;
+        *idst[j] = (unsigned)l;
+        g.fam_given[j] = true;
+        return 1;
+    }
+    if (strcmp(a, "--rho-vec") == 0) return navctl_track_family_parse_list(v, g.fam.rho_vec, &g.fam.rho_vec_n) ? 1 : -1;
+    if (strcmp(a, "--phi-init") == 0) return navctl_track_family_parse_list(v, g.fam.phi_init, &g.fam.phi_init_n) ? 1 : -1;
+    if (strcmp(a, "--Phi1") == 0) return navctl_track_family_parse_list(v, g.fam.Phi1, &g.fam.Phi1_n) ? 1 : -1;
+    if (strcmp(a, "--phi-max") == 0 || strcmp(a, "--q") == 0) {
+        char *end = NULL;
+        const double d = strtod(v, &end);
+        if (end == v || *end != '\0' || !isfinite(d)) return -1;
+        if (a[2] == 'q') { g.fam.q = d; g.fam_q = true; }
+        else { g.fam.phi_max = d; g.fam.phi_max_set = 1; }
+        return 1;
+    }
+    if (strcmp(a, "--form") == 0) {
+        if (strcmp(v, "cfdl") == 0) g.fam.form = NULL;
+        else if (strcmp(v, "pfdl") == 0 || strcmp(v, "ffdl") == 0 || strcmp(v, "mimo") == 0) g.fam.form = v;
+        else return -1;
+        return 1;
+    }
+    return 0;
+}
+
+/* The family's options against the form and the plant (as sil/plants/tracking.py); the
+ * family text appended to g.text at w. Returns the new length, -1 too long, -2 refused. */
+static int family_text(int w)
+{
+    const char *form = g.fam.form != NULL ? g.fam.form : "cfdl";
+    const bool pfdl = strcmp(form, "pfdl") == 0, ffdl = strcmp(form, "ffdl") == 0, mimo = strcmp(form, "mimo") == 0;
+    const char *unused = NULL;
+    if (g.fam_given[0] && !pfdl) unused = "L";
+    else if ((g.fam_given[1] || g.fam_given[2]) && !ffdl) unused = g.fam_given[1] ? "Ly" : "Lu";
+    else if (g.fam_given[3] && !mimo) unused = "m";
+    else if ((g.fam.rho_vec_n || g.fam.phi_init_n) && !pfdl && !ffdl) unused = g.fam.rho_vec_n ? "rho_vec" : "phi_init";
+    else if ((g.fam.Phi1_n || g.fam.phi_max_set) && !mimo) unused = g.fam.Phi1_n ? "Phi1" : "phi_max";
+    if (unused != NULL) {
+        fprintf(stderr, PROG ": invalid parameter %s: not used by --form %s (SPEC 6.7)\n", unused, form);
+        return -2;
+    }
+    const unsigned m = mimo ? (g.fam_given[3] ? g.fam.m : 1u) : 1u;
+    if (g.mimo2 != (m == 2u) || m > 2u) {
+        fprintf(stderr, PROG ": invalid parameter plant: %s\n", m > 2u ? "no benchmark plant for m > 2"
+                : (g.mimo2 ? "mimo2 needs --form mimo --m 2" : "the tracker plant is SISO (m = 1)"));
+        return -2;
+    }
+    if (g.fam.form == NULL && !g.fam_q) return w; /* cfdl: section 1's text */
+    navctl_track_family_t t = g.fam;
+    t.form = g.fam.form != NULL ? g.fam.form : "pfdl"; /* cfdl with --q runs pfdl L = 1 */
+    if (!g.fam_given[0]) t.L = 1u;
+    if (!g.fam_given[1]) t.Ly = 0u;
+    if (!g.fam_given[2]) t.Lu = 1u;
+    t.m = m;
+    return navctl_track_family_text(g.text, sizeof g.text, w, &t);
+}
+
 static int usage(FILE *f, int code)
 {
     fprintf(f,
         "usage: " PROG " [options]\n"
         "The SPEC 2.3 tracking plant (C twin) as an LCM process answering navctl-node.\n"
         "  --a-k paper|hou|zero|const:V   plant a(k) (default paper)\n"
-        "  --plant paper|script           second regime (default paper)\n"
+        "  --plant paper|script|mimo2|mimo2-book\n"
+        "                                 second regime (default paper), or SPEC 6.9's 2 x 2 plant\n"
+        "                                 (--form mimo --m 2; the m-channel messages)\n"
+        "  --form cfdl|pfdl|ffdl|mimo --L N --Ly N --Lu N --m N --rho-vec a,.. --phi-init a,..\n"
+        "  --Phi1 a,.. --phi-max X --q X  the MFAC family's options (hashed as navctl-node does)\n"
         "  --K N --iterations N           hashed with --experiment-id (must match the node's)\n"
         "  --experiment-id ID             (default empty)\n"
         "  --step-us N                    simulated time per step, microseconds (default 1000)\n"
@@ -313,7 +439,13 @@ int main(int argc, char **argv)
         long l = 0;
         bool ok = true;
         if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
-        else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);
+        else if (strcmp(a, "--plant") == 0) {
+            g.mimo2 = strncmp(v, "mimo2", 5) == 0;
+            ok = g.mimo2 ? mimo2_plant_parse_variant(&g.mp, strcmp(v, "mimo2") == 0 ? "adapted"
+                                                     : (strcmp(v, "mimo2-book") == 0 ? "book" : ""))
+                         : tracking_plant_parse_model(&g.plant, v);
+        }
+        else if ((l = family_opt(a, v)) != 0) ok = l > 0;
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000000L, &l); g.K = l; }
         else if (strcmp(a, "--iterations") == 0) { ok = parse_long(v, 1, 1000000L, &l); g.iterations = l; }
         else if (strcmp(a, "--step-us") == 0) { ok = parse_long(v, 1, 1000000000L, &l); g.step_us = l; }
@@ -343,8 +475,14 @@ int main(int argc, char **argv)
     plant_rng_seed(&g.r_dist, g.seed, PLANT_RNG_DISTURBANCE);
     plant_rng_seed(&g.r_y0, g.seed, PLANT_RNG_Y0);
     plant_rng_seed(&g.r_ak, g.seed, PLANT_RNG_AK);
-    const int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
-                            NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
+    int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
+                      NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
+    if (tn >= 0 && (size_t)tn < sizeof g.text) tn = family_text(tn);
+    if (tn == -2) return 2;
+    if (g.mimo2 && (g.noise_sigma > 0.0 || g.disturbance_sigma > 0.0 || g.y0_sigma > 0.0 || g.ak_sigma > 0.0)) {
+        fprintf(stderr, PROG ": the realism options apply to the SPEC 2.3 plant only\n");
+        return 2;
+    }
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
     if (!navctl_lcm_url_network_ok(PROG, g.url)) return 5;
@@ -364,7 +502,8 @@ int main(int argc, char **argv)
     }
     g.lcm = lcm_create(g.url);
     if (g.lcm == NULL || lcm_subscribe(g.lcm, NAVCTL_CH_RUN_NODE, on_run, NULL) == NULL ||
-        lcm_subscribe(g.lcm, NAVCTL_CH_TRACK_CMD, on_cmd, NULL) == NULL) {
+        lcm_subscribe(g.lcm, NAVCTL_CH_TRACK_CMD, on_cmd, NULL) == NULL ||
+        (g.mimo2 && lcm_subscribe(g.lcm, NAVCTL_CH_TRACK_CMD_M, on_cmd_m, NULL) == NULL)) {
         fprintf(stderr, PROG ": LCM set-up failed for %s\n", g.url);
         code = 5;
     }
