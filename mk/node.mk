@@ -47,7 +47,8 @@ $(NODE_BIN): $(NODE_OBJ) $(PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
 # The plant links the plant twin and the codecs, never the firmware.
-$(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(HOST)/obj/sil/plants/mimo2_plant.o $(LCM_GEN_OBJ)
+$(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(HOST)/obj/sil/plants/mimo2_plant.o \
+                 $(HOST)/obj/sil/plants/plant_family.o $(LCM_GEN_OBJ)
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 

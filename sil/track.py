@@ -440,17 +440,21 @@ def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
            "node_argv": node, "faults": faults or {}, "inject": inject or [],
            "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
                      "iterations": exp["iterations"], "experiment_id": exp_id}}
+    if family.active(fam_of(exp)):  # the family's options, hashed by the plant (cfdl: none)
+        job["plant"]["family"] = family.text_of(family.check(fam_of(exp)))
     if exp.get("plant_impl") == "c":
         job["plant_argv"] = [str(pathlib.Path(bin_dir) / "navctl-tracking-plant-can"),
                              "--ifname", ifname, "--a-k", exp["a_k"], "--plant", exp["plant"],
                              "--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
                              "--experiment-id", exp_id, "--log", str(run_dir / "plant.candump"),
                              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+        job["plant_argv"] += family.argv(fam_of(exp))
     return job
 
 
-def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
-    """analyse() for a CAN run: from node.candump (first copy of each seq)."""
+def analyse_track_can(run_dir: pathlib.Path, K: int, mch: int = 1) -> dict:
+    """analyse() for a CAN run: from node.candump (first copy of each seq); mch >= 2: the
+    m-channel frames."""
     res = {"mse": [], "max_abs_e": [], "node_mse_agrees": None, "safe_commands": [],
            "counters": None, "config_hash": None, "messages": {"received": 0, "sent": 0}}
     log = pathlib.Path(run_dir) / "node.candump"
@@ -460,7 +464,7 @@ def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
     states: Dict[int, Dict[int, tuple]] = {}
     ended = []
     for ch, msg, _ in candump.messages(log):
-        if ch in (candump.CH_TRACK_STATE, candump.CH_RUN_PLANT):
+        if ch in (candump.CH_TRACK_STATE, candump.CH_RUN_PLANT, candump.CH_TRACK_STATE_M):
             res["messages"]["received"] += 1
         else:
             res["messages"]["sent"] += 1
@@ -475,6 +479,11 @@ def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
             continue
         if ch == candump.CH_TRACK_STATE:
             states.setdefault(msg.iteration, {}).setdefault(msg.k, (msg.y, msg.yd))
+        elif ch == candump.CH_TRACK_STATE_M and msg.m == mch:
+            states.setdefault(msg.iteration, {}).setdefault(msg.k, (msg.y, msg.yd))
+        elif ch == candump.CH_TRACK_CMD_M and msg.status != 0:
+            res["safe_commands"].append({"iteration": msg.iteration, "k": msg.k, "u": list(msg.u),
+                                         "status": msg.status})
         elif ch == candump.CH_RUN_NODE:
             if msg.kind == 4:
                 ended.append((msg.iteration, msg.mse, msg.max_abs_e))
@@ -483,7 +492,10 @@ def analyse_track_can(run_dir: pathlib.Path, K: int) -> dict:
         elif ch == candump.CH_TRACK_CMD and msg.status != 0:
             res["safe_commands"].append({"iteration": msg.iteration, "k": msg.k, "u": msg.u,
                                          "status": msg.status})
-    recompute_iterations(res, states, ended, K)
+    if mch >= 2:
+        recompute_iterations_m(res, states, ended, K, mch)
+    else:
+        recompute_iterations(res, states, ended, K)
     return res
 
 
@@ -491,7 +503,7 @@ def finish_track(exp: dict, run_dir, bin_dir, result: Optional[dict], error: Opt
     """metrics.json of a CAN tracking run from its exit.json (result) and node.candump."""
     run_dir = pathlib.Path(run_dir).resolve()
     node_rc, plant_rc, wall, error = runner.outcome(result, error)
-    res = analyse_track_can(run_dir, exp["K"])
+    res = analyse_track_can(run_dir, exp["K"], channels(exp))
     m = finish_experiment(exp, run_dir, pathlib.Path(bin_dir), experiment_id(exp),
                           node_rc, plant_rc, error, wall, res)
     m["transport"] = "can"

@@ -8,6 +8,10 @@
 /* The generated codecs must describe the frames this file assumes. */
 _Static_assert(NAVCTL_CAN_TRACK_CMD_FRAME_ID == CAN_ID_TRACK_CMD, "dbc: TrackCmd id");
 _Static_assert(NAVCTL_CAN_TRACK_STATE_FRAME_ID == CAN_ID_TRACK_STATE, "dbc: TrackState id");
+_Static_assert(NAVCTL_CAN_TRACK_CMD_M_FRAME_ID == CAN_ID_TRACK_CMD_M, "dbc: TrackCmdM id");
+_Static_assert(NAVCTL_CAN_TRACK_STATE_M_FRAME_ID == CAN_ID_TRACK_STATE_M, "dbc: TrackStateM id");
+_Static_assert(NAVCTL_CAN_TRACK_CMD_M_LENGTH == CAN_FRAME_PAYLOAD, "dbc: TrackCmdM length");
+_Static_assert(NAVCTL_CAN_TRACK_STATE_M_LENGTH == CAN_FRAME_PAYLOAD, "dbc: TrackStateM length");
 _Static_assert(NAVCTL_CAN_RUN_NODE_FRAME_ID == CAN_ID_RUN_NODE, "dbc: RunNode id");
 _Static_assert(NAVCTL_CAN_RUN_PLANT_FRAME_ID == CAN_ID_RUN_PLANT, "dbc: RunPlant id");
 _Static_assert(NAVCTL_CAN_NODE_STATUS_FRAME_ID == CAN_ID_NODE_STATUS, "dbc: NodeStatus id");
@@ -122,6 +126,43 @@ can_frames_status_t can_frames_encode(can_role_t role, const node_msg_t *m, uint
         f.y = (double)m->u.state.y;
         f.yd = (double)m->u.state.yd;
         n = navctl_can_track_state_pack(tmp, &f, CAN_FRAME_PAYLOAD);
+    } else if (m->kind == NODE_MSG_TRACK_CMD_M && role == CAN_ROLE_NODE) {
+        const node_track_cmd_m_t *c = &m->u.cmd_m;
+        if (c->m < 2u || c->m > NODE_M_MAX) {
+            return CAN_FRAMES_E_VALUE;
+        }
+        struct navctl_can_track_cmd_m_t f;
+        (void)navctl_can_track_cmd_m_init(&f);
+        fid = CAN_ID_TRACK_CMD_M;
+        f.seq = c->seq;
+        f.iteration = c->iteration;
+        f.k = c->k;
+        f.status = (uint8_t)c->status;
+        f.m = (uint8_t)c->m;
+        f.t_us = c->t_us;
+        f.u_1 = (double)c->u[0];
+        f.u_2 = (double)c->u[1];
+        f.u_3 = (double)c->u[2];
+        f.u_4 = (double)c->u[3];
+        n = navctl_can_track_cmd_m_pack(tmp, &f, CAN_FRAME_PAYLOAD);
+    } else if (m->kind == NODE_MSG_TRACK_STATE_M && role == CAN_ROLE_PLANT) {
+        const node_track_state_m_t *st = &m->u.state_m;
+        if (st->m != 2u) {
+            return CAN_FRAMES_E_VALUE;
+        }
+        struct navctl_can_track_state_m_t f;
+        (void)navctl_can_track_state_m_init(&f);
+        fid = CAN_ID_TRACK_STATE_M;
+        f.seq = st->seq;
+        f.iteration = st->iteration;
+        f.k = st->k;
+        f.m = (uint8_t)st->m;
+        f.t_us = st->t_us;
+        f.y_1 = (double)st->y[0];
+        f.y_2 = (double)st->y[1];
+        f.yd_1 = (double)st->yd[0];
+        f.yd_2 = (double)st->yd[1];
+        n = navctl_can_track_state_m_pack(tmp, &f, CAN_FRAME_PAYLOAD);
     } else if (m->kind == NODE_MSG_STATUS && role == CAN_ROLE_NODE) {
         const node_status_msg_t *st = &m->u.status;
         struct navctl_can_node_status_t f;
@@ -211,6 +252,49 @@ can_frames_status_t can_frames_decode(uint32_t id, const uint8_t *buf, size_t le
         out->u.cmd.k = f.k;
         out->u.cmd.u = (navctl_real_t)f.u;
         out->u.cmd.status = (node_cmd_status_t)f.status;
+    } else if (id == CAN_ID_TRACK_STATE_M) {
+        struct navctl_can_track_state_m_t f;
+        if (navctl_can_track_state_m_unpack(&f, buf, len) != 0) {
+            return CAN_FRAMES_E_LENGTH;
+        }
+        if (f.m != 2u) {
+            return CAN_FRAMES_E_VALUE;
+        }
+        out->kind = NODE_MSG_TRACK_STATE_M;
+        node_track_state_m_t *st = &out->u.state_m;
+        st->seq = f.seq;
+        st->t_us = f.t_us;
+        st->iteration = f.iteration;
+        st->k = f.k;
+        st->m = f.m;
+        st->y[0] = (navctl_real_t)f.y_1;
+        st->y[1] = (navctl_real_t)f.y_2;
+        st->yd[0] = (navctl_real_t)f.yd_1;
+        st->yd[1] = (navctl_real_t)f.yd_2;
+        for (uint32_t i = 2u; i < NODE_M_MAX; ++i) {
+            st->y[i] = (navctl_real_t)0.0;
+            st->yd[i] = (navctl_real_t)0.0;
+        }
+    } else if (id == CAN_ID_TRACK_CMD_M) {
+        struct navctl_can_track_cmd_m_t f;
+        if (navctl_can_track_cmd_m_unpack(&f, buf, len) != 0) {
+            return CAN_FRAMES_E_LENGTH;
+        }
+        if (f.status > (uint8_t)NODE_CMD_SAFE_STOP || f.m < 2u || f.m > NODE_M_MAX) {
+            return CAN_FRAMES_E_VALUE;
+        }
+        out->kind = NODE_MSG_TRACK_CMD_M;
+        node_track_cmd_m_t *c = &out->u.cmd_m;
+        c->seq = f.seq;
+        c->t_us = f.t_us;
+        c->iteration = f.iteration;
+        c->k = f.k;
+        c->m = f.m;
+        c->u[0] = (navctl_real_t)f.u_1;
+        c->u[1] = (navctl_real_t)f.u_2;
+        c->u[2] = (navctl_real_t)f.u_3;
+        c->u[3] = (navctl_real_t)f.u_4;
+        c->status = (node_cmd_status_t)f.status;
     } else if (id == CAN_ID_RUN_NODE || id == CAN_ID_RUN_PLANT) {
         /* same layout: decode as RunNode, whichever of the two it is */
         struct navctl_can_run_node_t f;
@@ -271,6 +355,8 @@ const char *can_frames_name(uint32_t id)
     switch (id) {
     case CAN_ID_TRACK_CMD: return "TrackCmd";
     case CAN_ID_TRACK_STATE: return "TrackState";
+    case CAN_ID_TRACK_CMD_M: return "TrackCmdM";
+    case CAN_ID_TRACK_STATE_M: return "TrackStateM";
     case CAN_ID_RUN_NODE: return "RunNode";
     case CAN_ID_RUN_PLANT: return "RunPlant";
     case CAN_ID_NODE_STATUS: return "NodeStatus";

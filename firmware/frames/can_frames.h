@@ -15,6 +15,8 @@
 /* Frame IDs (11-bit, CAN FD, 64 bytes); the same values as msgs/navctl.dbc. */
 #define CAN_ID_TRACK_CMD 0x100u    /* Node -> Plant: tracker command u[k] */
 #define CAN_ID_TRACK_STATE 0x101u  /* Plant -> Node: y[k], yd[k+1] */
+#define CAN_ID_TRACK_CMD_M 0x109u  /* Node -> Plant: u_i[k] of m = 2..4 channels (MIMO form) */
+#define CAN_ID_TRACK_STATE_M 0x10Au /* Plant -> Node: y_i[k], yd_i[k+1] of m = 2 channels */
 #define CAN_ID_RUN_NODE 0x110u     /* Node -> Plant: START, BEGIN/END_ITERATION, STOP */
 #define CAN_ID_RUN_PLANT 0x111u    /* Plant -> Node: ACK */
 #define CAN_ID_NODE_STATUS 0x120u  /* Node -> anyone: counters */
@@ -57,8 +59,10 @@ void can_frames_seal(uint8_t *buf);
 bool can_frames_crc_ok(const uint8_t *buf);
 
 /* Encodes m as sent by `role` into buf (CAN_FRAME_PAYLOAD bytes, CRC filled) and *id.
- * Node: RUN -> 0x110, TRACK_CMD -> 0x100, STATUS -> 0x120; plant: RUN -> 0x111,
- * TRACK_STATE -> 0x101. Other kinds: CAN_FRAMES_E_KIND (buf and *id untouched). */
+ * Node: RUN -> 0x110, TRACK_CMD -> 0x100, TRACK_CMD_M -> 0x109, STATUS -> 0x120; plant: RUN ->
+ * 0x111, TRACK_STATE -> 0x101, TRACK_STATE_M -> 0x10A (m = 2 only: a frame holds 4 doubles;
+ * another m, or a command's m outside 2..4: CAN_FRAMES_E_VALUE). Other kinds:
+ * CAN_FRAMES_E_KIND (buf and *id untouched). */
 can_frames_status_t can_frames_encode(can_role_t role, const node_msg_t *m, uint32_t *id,
                                       uint8_t *buf);
 

@@ -21,6 +21,7 @@ from sil.transport import can_bus as cb
 CH_RUN_NODE, CH_RUN_PLANT = "NAVCTL_RUN_NODE", "NAVCTL_RUN_PLANT"
 CH_TRACK_CMD, CH_TRACK_STATE = "NAVCTL_TRACK_CMD", "NAVCTL_TRACK_STATE"
 CH_NODE_STATUS = "NAVCTL_NODE_STATUS"
+CH_TRACK_CMD_M, CH_TRACK_STATE_M = "NAVCTL_TRACK_CMD_M", "NAVCTL_TRACK_STATE_M"
 CH_PLAN_CMD, CH_PLAN_STATE, CH_PLAN_RESULT = "NAVCTL_PLAN_CMD", "NAVCTL_PLAN_STATE", "NAVCTL_PLAN_RESULT"
 CH_NAV_CMD, CH_NAV_STATE, CH_NAV_LAP = "NAVCTL_NAV_CMD", "NAVCTL_NAV_STATE", "NAVCTL_NAV_LAP"
 SOURCE_CAPACITY = 256
@@ -70,6 +71,14 @@ def messages(path, codec: Optional[cb.Codec] = None,
             pending.append(out(CH_TRACK_CMD, SimpleNamespace(
                 seq=s["seq"], t_us=s["t_us"], iteration=s["iteration"], k=s["k"], u=s["u"],
                 status=s["status"]), ts))
+        elif name == "TrackStateM":  # m = 2 on CAN FD
+            pending.append(out(CH_TRACK_STATE_M, SimpleNamespace(
+                seq=s["seq"], t_us=s["t_us"], iteration=s["iteration"], k=s["k"], m=s["m"],
+                y=(s["y_1"], s["y_2"]), yd=(s["yd_1"], s["yd_2"])), ts))
+        elif name == "TrackCmdM":
+            pending.append(out(CH_TRACK_CMD_M, SimpleNamespace(
+                seq=s["seq"], t_us=s["t_us"], iteration=s["iteration"], k=s["k"], m=s["m"],
+                u=tuple(s[f"u_{i}"] for i in range(1, s["m"] + 1)), status=s["status"]), ts))
         elif name in ("RunNode", "RunPlant"):
             pending.append(out(CH_RUN_NODE if name == "RunNode" else CH_RUN_PLANT, _run(s), ts))
         elif name == "NodeStatus":

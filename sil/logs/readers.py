@@ -48,7 +48,8 @@ def decoded(log, bindir, with_ts=False):
     m = lcm_bus.types(bindir)
     dec = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
            lcm_bus.CH_TRACK_CMD: m.tracker_command_t, lcm_bus.CH_TRACK_STATE: m.tracker_state_t,
-           lcm_bus.CH_NODE_STATUS: m.node_status_t}
+           lcm_bus.CH_NODE_STATUS: m.node_status_t,
+           lcm_bus.CH_TRACK_CMD_M: m.tracker_command_m_t, lcm_bus.CH_TRACK_STATE_M: m.tracker_state_m_t}
     out = []
     events = lcm_bus.read_log(log)
     while True:
@@ -75,6 +76,8 @@ def _sizes(m) -> Dict[str, int]:
             lcm_bus.CH_TRACK_STATE: len(m.tracker_state_t().encode()),
             lcm_bus.CH_TRACK_CMD: len(m.tracker_command_t().encode()),
             lcm_bus.CH_NODE_STATUS: len(m.node_status_t().encode()),
+            lcm_bus.CH_TRACK_STATE_M: len(m.tracker_state_m_t().encode()),
+            lcm_bus.CH_TRACK_CMD_M: len(m.tracker_command_m_t().encode()),
             CH_PLAN_STATE: len(m.planner_state_t().encode()),
             CH_PLAN_CMD: len(m.planner_command_t().encode()),
             CH_PLAN_RESULT: len(m.planner_result_t().encode())}
@@ -94,7 +97,9 @@ def _decoded(path, m, channels) -> Iterator[Tuple[str, object, bool]]:
     types = {lcm_bus.CH_RUN_NODE: m.run_control_t, lcm_bus.CH_RUN_PLANT: m.run_control_t,
              lcm_bus.CH_TRACK_STATE: m.tracker_state_t, lcm_bus.CH_TRACK_CMD: m.tracker_command_t,
              lcm_bus.CH_NODE_STATUS: m.node_status_t, CH_PLAN_STATE: m.planner_state_t,
-             CH_PLAN_CMD: m.planner_command_t, CH_PLAN_RESULT: m.planner_result_t}
+             CH_PLAN_CMD: m.planner_command_t, CH_PLAN_RESULT: m.planner_result_t,
+             lcm_bus.CH_TRACK_STATE_M: m.tracker_state_m_t,
+             lcm_bus.CH_TRACK_CMD_M: m.tracker_command_m_t}
     decoders = {ch: lcm_codec.decoder(t) for ch, t in types.items()}  # lcm-gen's values, faster
     seen = set()
     for ch, data, _ in events(path, channels):
@@ -223,23 +228,35 @@ def read_plan_log(path, bin_dir=None, goal=None) -> dict:
 def read_track_log(path, bin_dir=None) -> Dict[int, Dict[str, np.ndarray]]:
     """Per iteration n of a tracking run: {"y": y[1..K+1], "yd": the reference yd[k] for each
     y[k] (yd[1] = nan: the first state carries yd[2]), "yd_next": yd[k+1] as sent with y[k],
-    "u": u[1..K]} from a node's log (first copy of each state and command)."""
+    "u": u[1..K]} from a node's log (first copy of each state and command). A run of the MFAC
+    family's MIMO form (the m-channel messages, m >= 2) gives every array one column per
+    channel (shape (K+1, m) and (K, m))."""
     m = lcm_bus.types(pathlib.Path(bin_dir) if bin_dir else None)
     ys: Dict[int, Dict[int, Tuple[float, float]]] = {}
     us: Dict[int, Dict[int, float]] = {}
-    for ch, msg, first in _decoded(path, m, (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_TRACK_CMD)):
+    chans = (lcm_bus.CH_TRACK_STATE, lcm_bus.CH_TRACK_CMD, lcm_bus.CH_TRACK_STATE_M,
+             lcm_bus.CH_TRACK_CMD_M)
+    mch = None  # channels of the m-channel messages
+    for ch, msg, first in _decoded(path, m, chans):
         if not first:
             continue
         if ch == lcm_bus.CH_TRACK_STATE:
             ys.setdefault(msg.iteration, {}).setdefault(msg.k, (msg.y, msg.yd))
+        elif ch == lcm_bus.CH_TRACK_STATE_M:
+            mch = mch or msg.m
+            if msg.m == mch:
+                ys.setdefault(msg.iteration, {}).setdefault(msg.k, (tuple(msg.y[:mch]),
+                                                                    tuple(msg.yd[:mch])))
         elif msg.status == 0:
-            us.setdefault(msg.iteration, {}).setdefault(msg.k, msg.u)
+            u = tuple(msg.u[:msg.m]) if ch == lcm_bus.CH_TRACK_CMD_M else msg.u
+            us.setdefault(msg.iteration, {}).setdefault(msg.k, u)
     out = {}
     for n in sorted(ys):
         ks = sorted(ys[n])
         y = np.array([ys[n][k][0] for k in ks])
         yd_next = np.array([ys[n][k][1] for k in ks])
-        yd = np.concatenate(([math.nan], yd_next[:-1])) if len(ks) else yd_next
+        nan_row = [[math.nan] * yd_next.shape[1]] if yd_next.ndim == 2 else [math.nan]
+        yd = np.concatenate((nan_row, yd_next[:-1])) if len(ks) else yd_next
         uk = sorted(us.get(n, {}))
         out[n] = {"k": np.array(ks), "y": y, "yd": yd, "yd_next": yd_next,
                   "u": np.array([us[n][k] for k in uk])}

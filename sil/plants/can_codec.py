@@ -25,7 +25,7 @@ class CanCodec:
                         info_key="info"),
     }
     IN = {"RunNode": cb.ID_RUN_NODE, "TrackCmd": cb.ID_TRACK_CMD, "PlanCmd": ID_PLAN_CMD,
-          "NavCmd": ID_NAV_CMD}
+          "NavCmd": ID_NAV_CMD, "TrackCmdM": cb.ID_TRACK_CMD_M}
 
     def __init__(self, bus, codec: cb.Codec):
         self.bus, self.codec = bus, codec
@@ -62,6 +62,8 @@ class CanCodec:
             f["next"] = [f["next_x"], f["next_y"], f["next_z"]]
         elif name == "NavCmd":
             f["setpoint"] = [f["sp_x"], f["sp_y"]]
+        elif name == "TrackCmdM":
+            f["u"] = [f["u_1"], f["u_2"], f["u_3"], f["u_4"]]
         self.server.request(name, f)
 
     def transmit(self, frame_id, data) -> None:
@@ -75,6 +77,10 @@ class CanCodec:
             return [self.codec.encode("NavState", dict(
                 seq=f["seq"], lap=f["lap"], k=f["k"], collision=1 if f["clearance"] < 0 else 0,
                 t_us=f["t_us"], x=p[0], y=p[1], clearance=f["clearance"]))]
+        if name == "TrackStateM":  # the m = 2 channels as y_1, y_2, yd_1, yd_2
+            return [self.codec.encode(name, dict(
+                seq=f["seq"], iteration=f["iteration"], k=f["k"], m=f["m"], t_us=f["t_us"],
+                y_1=f["y"][0], y_2=f["y"][1], yd_1=f["yd"][0], yd_2=f["yd"][1]))]
         return [self.codec.encode(name, f)]
 
     def plan_state_frames(self, f: dict) -> list:

@@ -16,14 +16,17 @@ import sys
 from sil.plants._process import serve_can, write_exit
 from sil.plants.can_codec import CanCodec
 from sil.plants.server import Server
-from sil.plants.tracking import TrackingPhysics, TrackingPlant
+from sil.plants import family
+from sil.plants.tracking import TrackingPlant, physics, plant_and_family
 from sil.transport import can_bus as cb
 
 
 def CanPlant(bus, codec: cb.Codec, plant: TrackingPlant, K: int, iterations: int,
-             experiment_id: str = "", step_us: int = 1000, server=Server) -> Server:
-    """The tracking plant served over CAN FD (a CanBus-like bus: send(id, data), recv(t))."""
-    return server(TrackingPhysics(plant, K, iterations, experiment_id, step_us),
+             experiment_id: str = "", step_us: int = 1000, server=Server, fam: dict = None) -> Server:
+    """The tracking plant served over CAN FD (a CanBus-like bus: send(id, data), recv(t));
+    plant "mimo2" / "mimo2-book": SPEC 6.9's 2 x 2 plant on TrackCmdM / TrackStateM; fam: the
+    MFAC family's options (hashed; sil/plants/family.py)."""
+    return server(physics(plant, K, iterations, experiment_id, step_us, None, fam),
                   CanCodec(bus, codec), bus)
 
 
@@ -33,7 +36,8 @@ def main(argv=None) -> int:
                                  "answering navctl-node over SocketCAN.")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (default vcan0)")
     ap.add_argument("--a-k", default="paper", help="paper|hou|zero|const:V (default paper)")
-    ap.add_argument("--plant", default="paper", choices=["paper", "script"])
+    ap.add_argument("--plant", default="paper", choices=["paper", "script", "mimo2", "mimo2-book"])
+    family.add_options(ap)
     ap.add_argument("--K", type=int, default=500)
     ap.add_argument("--iterations", type=int, default=100)
     ap.add_argument("--experiment-id", default="")
@@ -47,7 +51,7 @@ def main(argv=None) -> int:
                     "afresh with its own START), default 1")
     try:
         args = ap.parse_args(argv)
-        plant = TrackingPlant(args.a_k, args.plant)
+        plant, fam = plant_and_family(args)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1 or args.runs < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1, runs >= 1")
     except SystemExit as exc:
@@ -64,7 +68,7 @@ def main(argv=None) -> int:
 
     def new_run():
         return CanPlant(bus, codec, plant, args.K, args.iterations, args.experiment_id,
-                        args.step_us)
+                        args.step_us, fam=fam)
     code, proc = serve_can("tracking plant (CAN)", bus, new_run, args, args.runs)
     c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()})
     write_exit("tracking plant (CAN)", code, c)

@@ -89,9 +89,11 @@ class FaultBus:
 def _plant(job: dict, bus, codec):
     p = job["plant"]
     if job["kind"] == "track":
-        return CanPlant(bus, codec, TrackingPlant(p.get("a_k", "paper"), p.get("plant", "paper")),
-                        int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
-                        int(p.get("step_us", 1000)))
+        name = p.get("plant", "paper")  # mimo2 / mimo2-book: the family's 2 x 2 plant
+        plant = name if name in ("mimo2", "mimo2-book") else TrackingPlant(p.get("a_k", "paper"), name)
+        return CanPlant(bus, codec, plant, int(p["K"]), int(p["iterations"]),
+                        p.get("experiment_id", ""), int(p.get("step_us", 1000)),
+                        fam=p.get("family"))
     scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
     if job["kind"] == "navigate":
         return MecanumCanPlant(bus, codec, scn, plant_params(p.get("params") or {}),

@@ -26,6 +26,8 @@ ID_TRACK_STATE = 0x101   # Plant -> Node
 ID_RUN_NODE = 0x110      # Node -> Plant
 ID_RUN_PLANT = 0x111     # Plant -> Node
 ID_NODE_STATUS = 0x120   # Node -> anyone
+ID_TRACK_CMD_M = 0x109   # Node -> Plant: m = 2..4 channels (the MFAC family's MIMO form)
+ID_TRACK_STATE_M = 0x10A  # Plant -> Node: m = 2 channels
 ID_BLOCK_BASE, ID_BLOCK_MASK = 0x100, 0x700
 PAYLOAD = 64
 CRC_OFFSET = 62
@@ -143,6 +145,10 @@ class Codec:
             raise FrameError("value", f"{m.name}: kind {sig['kind']}")
         if m.name == "TrackCmd" and sig["status"] > 3:
             raise FrameError("value", f"TrackCmd: status {sig['status']}")
+        if m.name == "TrackCmdM" and (sig["status"] > 3 or not 2 <= sig["m"] <= 4):
+            raise FrameError("value", f"TrackCmdM: status {sig['status']} m {sig['m']}")
+        if m.name == "TrackStateM" and sig["m"] != 2:
+            raise FrameError("value", f"TrackStateM: m {sig['m']}")
         if m.name == "NavCmd" and (sig["status"] > 4 or sig["saturated"] > 3):
             raise FrameError("value", f"NavCmd: status {sig['status']}")
         if m.name == "NavState" and sig["collision"] > 1:

@@ -113,6 +113,75 @@ static void test_track_cmd_roundtrip(void **state)
     }
 }
 
+/* The MFAC family's m-channel frames: TrackCmdM (0x109, m 2..4) and TrackStateM (0x10A, m 2),
+ * bit for bit; another m is refused both ways; TrackStateM's unused channels decode as 0. */
+static void test_m_channel_frames(void **state)
+{
+    (void)state;
+    for (size_t i = 0u; i + 3u < N_DOUBLES; ++i) {
+        node_msg_t m, o;
+        uint8_t buf[CAN_FRAME_PAYLOAD];
+        uint32_t id = 0u;
+        memset(&m, 0, sizeof m);
+        m.kind = NODE_MSG_TRACK_CMD_M;
+        m.u.cmd_m.seq = 0xFFFFFFF0u + (uint32_t)i;
+        m.u.cmd_m.t_us = -77 - (int64_t)i;
+        m.u.cmd_m.iteration = 3u;
+        m.u.cmd_m.k = 500u;
+        m.u.cmd_m.m = 2u + (uint32_t)(i % 3u);
+        for (uint32_t c = 0u; c < NODE_M_MAX; ++c) m.u.cmd_m.u[c] = from_bits(k_doubles[i + c]);
+        m.u.cmd_m.status = (node_cmd_status_t)(i % 4u);
+        assert_int_equal(can_frames_encode(CAN_ROLE_NODE, &m, &id, buf), CAN_FRAMES_OK);
+        assert_int_equal(id, CAN_ID_TRACK_CMD_M);
+        assert_int_equal(can_frames_seq(buf, sizeof buf), m.u.cmd_m.seq);
+        assert_int_equal(can_frames_decode(id, buf, sizeof buf, &o), CAN_FRAMES_OK);
+        assert_int_equal(o.kind, NODE_MSG_TRACK_CMD_M);
+        assert_int_equal(o.u.cmd_m.m, m.u.cmd_m.m);
+        assert_int_equal(o.u.cmd_m.k, 500u);
+        assert_int_equal(o.u.cmd_m.status, m.u.cmd_m.status);
+        assert_true(o.u.cmd_m.t_us == m.u.cmd_m.t_us);
+        for (uint32_t c = 0u; c < NODE_M_MAX; ++c) assert_true(bits(o.u.cmd_m.u[c]) == k_doubles[i + c]);
+
+        memset(&m, 0, sizeof m);
+        m.kind = NODE_MSG_TRACK_STATE_M;
+        m.u.state_m.seq = (uint32_t)i;
+        m.u.state_m.t_us = (int64_t)i * 1000;
+        m.u.state_m.iteration = 1u;
+        m.u.state_m.k = 501u;
+        m.u.state_m.m = 2u;
+        m.u.state_m.y[0] = from_bits(k_doubles[i]);
+        m.u.state_m.y[1] = from_bits(k_doubles[i + 1u]);
+        m.u.state_m.yd[0] = from_bits(k_doubles[i + 2u]);
+        m.u.state_m.yd[1] = from_bits(k_doubles[i + 3u]);
+        assert_int_equal(can_frames_encode(CAN_ROLE_PLANT, &m, &id, buf), CAN_FRAMES_OK);
+        assert_int_equal(id, CAN_ID_TRACK_STATE_M);
+        memset(&o, 0xA5, sizeof o);
+        assert_int_equal(can_frames_decode(id, buf, sizeof buf, &o), CAN_FRAMES_OK);
+        assert_int_equal(o.kind, NODE_MSG_TRACK_STATE_M);
+        assert_int_equal(o.u.state_m.m, 2u);
+        assert_int_equal(o.u.state_m.k, 501u);
+        assert_true(bits(o.u.state_m.y[0]) == k_doubles[i] && bits(o.u.state_m.y[1]) == k_doubles[i + 1u]);
+        assert_true(bits(o.u.state_m.yd[0]) == k_doubles[i + 2u] && bits(o.u.state_m.yd[1]) == k_doubles[i + 3u]);
+        assert_true(o.u.state_m.y[2] == 0.0 && o.u.state_m.yd[3] == 0.0);
+        /* the other role, another m: refused, buf untouched */
+        assert_int_equal(can_frames_encode(CAN_ROLE_NODE, &m, &id, buf), CAN_FRAMES_E_KIND);
+        m.u.state_m.m = 3u;
+        assert_int_equal(can_frames_encode(CAN_ROLE_PLANT, &m, &id, buf), CAN_FRAMES_E_VALUE);
+    }
+    /* a TrackStateM frame carrying m = 3 (CRC right) is malformed */
+    node_msg_t m, o;
+    uint8_t buf[CAN_FRAME_PAYLOAD];
+    uint32_t id = 0u;
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_TRACK_STATE_M;
+    m.u.state_m.m = 2u;
+    assert_int_equal(can_frames_encode(CAN_ROLE_PLANT, &m, &id, buf), CAN_FRAMES_OK);
+    buf[13] = 3u; /* m: bits 104..111 */
+    can_frames_seal(buf);
+    assert_int_equal(can_frames_decode(id, buf, sizeof buf, &o), CAN_FRAMES_E_VALUE);
+    assert_int_equal(o.kind, NODE_MSG_MALFORMED);
+}
+
 static void test_run_roundtrip_both_roles(void **state)
 {
     (void)state;
@@ -524,6 +593,7 @@ int main(void)
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_track_state_roundtrip),
         cmocka_unit_test(test_track_cmd_roundtrip),
+        cmocka_unit_test(test_m_channel_frames),
         cmocka_unit_test(test_run_roundtrip_both_roles),
         cmocka_unit_test(test_status_roundtrip),
         cmocka_unit_test(test_wrong_role_kinds),

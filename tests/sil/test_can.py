@@ -12,7 +12,8 @@ Inside the one boot, in a row:
     cansend injections while the node runs (unknown ID, wrong length, bad CRC, stale seq:
     counted, results unchanged), frame faults (one frame dropped: re-sent, same results; all
     dropped: plant lost, safe command, exit 4; interface down: exit 5), the planner (paths
-    equal to navctl-plan's) and the C plant twin.
+    equal to navctl-plan's), the C plant twin, and the MFAC family's MIMO form (m = 2 on
+    TrackCmdM / TrackStateM, the mimo2 plant in Python and in C: navctl-track's bits).
 Host-side checks (no VM): the Python codec and CRC.
 """
 import json
@@ -72,7 +73,9 @@ def test_fast_codec_equals_cantools():
                     continue
                 lo, hi = ((-(1 << (s.length - 1)), (1 << (s.length - 1)) - 1) if s.is_signed
                           else (0, (1 << s.length) - 1))
-                if s.minimum is not None and s.maximum is not None and s.maximum > s.minimum:
+                # a DBC range [0|0] means none; [2|2] (TrackStateM's m) is one value
+                if s.minimum is not None and s.maximum is not None and \
+                        (s.maximum > s.minimum or s.minimum != 0):
                     lo, hi = int(s.minimum), int(s.maximum)
                 vals[s.name] = rnd.randint(lo, hi)
             a, b = fast.encode(m.name, vals), ref.encode(m.name, vals)
@@ -83,7 +86,11 @@ def test_fast_codec_equals_cantools():
 
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
-        "plan_concave", "c_plant", "navigate", "realtime")
+        "plan_concave", "c_plant", "navigate", "realtime", "family_mimo", "family_mimo_c")
+# the MFAC family over CAN FD (SPEC 6): the MIMO form on mimo2 (m = 2), Python and C plant
+FAMILY_ARGS = ["--form", "mimo", "--m", "2", "--law", "exponential", "--q", "0.1",
+               "--iterations", "2"]
+FAMILY_EXP = {"form": "mimo", "m": 2, "law": "exponential", "q": 0.1, "iterations": 2}
 NAV_LAW, NAV_LAPS = "exponential", 2
 RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
 
@@ -162,6 +169,9 @@ def vm_run(bindir):
     jobs.append(njob)
     jobs.append(track.track_job(_track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c",
                                            period_us=RT_PERIOD_US), runs["realtime"], bindir, IF))
+    for name, impl in (("family_mimo", "python"), ("family_mimo_c", "c")):
+        jobs.append(track.track_job(track.effective({}, {**FAMILY_EXP, "plant_impl": impl}),
+                                    runs[name], bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -174,7 +184,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 12 jobs
+    boot, results = vm.run_many(cmds, work, timeout=1500, rwdirs=sorted(dirs))  # 14 jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
@@ -424,3 +434,47 @@ def test_realtime_over_can(vm_run, bindir, tmp_path):
                    capture_output=True, text=True, check=True)
     rows = [ln.split(",") for ln in csv.read_text().splitlines()[1:] if ln.strip()]
     assert _hexes(m["mse"]) == _hexes(float(r[1]) for r in rows)
+
+
+def test_family_frames_codec():
+    """TrackCmdM / TrackStateM (0x109 / 0x10A): 4 doubles with the header, seq and CRC; m and
+    status range-checked (TrackStateM holds m = 2: y_1, y_2, yd_1, yd_2)."""
+    codec = cb.Codec()
+    fid, data = codec.encode("TrackStateM", dict(seq=5, iteration=1, k=2, m=2, t_us=7, y_1=-0.0,
+                                                 y_2=0.5, yd_1=1e-300, yd_2=-2.0))
+    assert fid == cb.ID_TRACK_STATE_M == 0x10A and len(data) == 64
+    name, s = codec.decode(fid, data)
+    assert name == "TrackStateM" and cb.bits(s["y_1"]) == cb.bits(-0.0) and s["yd_1"] == 1e-300
+    fid, data = codec.encode("TrackCmdM", dict(seq=6, iteration=1, k=2, m=4, status=0, t_us=7,
+                                               u_1=1.0, u_2=2.0, u_3=3.0, u_4=4.0))
+    assert fid == cb.ID_TRACK_CMD_M == 0x109
+    assert [codec.decode(fid, data)[1][f"u_{i}"] for i in range(1, 5)] == [1.0, 2.0, 3.0, 4.0]
+    for name, bad in (("TrackStateM", dict(m=3)), ("TrackCmdM", dict(m=1)),
+                      ("TrackCmdM", dict(m=2, status=4))):
+        fid, data = codec.encode(name, dict(seq=1, **bad))
+        with pytest.raises(cb.FrameError) as e:
+            codec.decode(fid, data)
+        assert e.value.reason == "value"
+
+
+@pytest.mark.parametrize("job", ["family_mimo", "family_mimo_c"])
+def test_family_mimo_over_can_bit_identical(vm_run, bindir, tmp_path, job):
+    """python -m sil track --form mimo --m 2 --transport can (Python and C mimo2 plant): the
+    MSE over both channels and per channel equal navctl-track's bit for bit; the node sent
+    TrackCmdM frames only and received TrackStateM frames only."""
+    from sil import track
+    run_dir, ex = _job(vm_run, job)
+    assert ex["plant"] == 0, ex
+    csv = tmp_path / "track.csv"
+    subprocess.run([str(bindir / "navctl-track"), *FAMILY_ARGS, "--csv", str(csv), "--quiet"],
+                   capture_output=True, text=True, check=True)
+    rows = [ln.split(",") for ln in csv.read_text().splitlines()[1:] if ln.strip()]
+    an = track.analyse_track_can(run_dir, 500, 2)
+    assert an["node_mse_agrees"] is True
+    assert _hexes(an["mse"]) == _hexes(r[1] for r in rows)
+    assert _hexes(an["max_abs_e"]) == _hexes(r[2] for r in rows)
+    assert [_hexes(c) for c in zip(*an["mse_ch"])] == [_hexes(r[3] for r in rows),
+                                                       _hexes(r[4] for r in rows)]
+    ids = {f[2] for f in cb.read_candump(run_dir / "node.candump")}
+    assert cb.ID_TRACK_CMD_M in ids and cb.ID_TRACK_STATE_M in ids
+    assert cb.ID_TRACK_CMD not in ids and cb.ID_TRACK_STATE not in ids

@@ -8,7 +8,9 @@
  * Protocol (plant side, as tracking_plant_lcm.c): every request is answered once with its seq;
  * a repeated seq gets the stored reply again; older seqs are ignored; START is answered with
  * the plant's configuration hash. Exit: 0 stopped by the node, 2 bad option, 4 node lost,
- * 5 transport error, 6 configuration mismatch.
+ * 5 transport error, 6 configuration mismatch. With --plant mimo2|mimo2-book it serves SPEC
+ * 6.9's 2 x 2 plant on TrackCmdM / TrackStateM (m = 2), with the MFAC family's options hashed
+ * as navctl-node hashes them (plant_family.h).
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -19,17 +21,23 @@
 
 #include "can_port.h"
 #include "channels.h"
+#include "mimo2_plant.h"
+#include "plant_family.h"
 #include "tracking_plant.h"
 
 #define PROG "navctl-tracking-plant-can"
 
 typedef struct {
     tracking_plant_t plant;
+    bool mimo2;          /* --plant mimo2|mimo2-book: the 2 x 2 plant, m = 2 */
+    mimo2_plant_t mp;
+    double ym[2];
+    plant_family_t fam;
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
     const char *ifname, *log_path, *experiment_id, *ready_file;
     uint64_t hash;
-    char text[512];
+    char text[1536];
     can_port_t port;
     bool have_last;
     uint32_t last_seq;
@@ -76,6 +84,24 @@ static void set_state(uint32_t seq)
     g.reply.u.state.k = g.k;
     g.reply.u.state.y = (navctl_real_t)g.y;
     g.reply.u.state.yd = (navctl_real_t)tracking_plant_yd_next((unsigned)g.k);
+}
+
+static void set_state_m(uint32_t seq)
+{
+    memset(&g.reply, 0, sizeof g.reply);
+    g.reply.kind = NODE_MSG_TRACK_STATE_M;
+    node_track_state_m_t *st = &g.reply.u.state_m;
+    st->seq = seq;
+    st->t_us = g.t_us;
+    st->iteration = g.n;
+    st->k = g.k;
+    st->m = 2u;
+    double yd[2];
+    mimo2_plant_yd_next((unsigned)g.k, yd);
+    for (int i = 0; i < 2; ++i) {
+        st->y[i] = (navctl_real_t)g.ym[i];
+        st->yd[i] = (navctl_real_t)yd[i];
+    }
 }
 
 static void advance_clock(void)
@@ -126,8 +152,11 @@ static void on_run(const node_run_msg_t *r)
         g.n = r->iteration;
         g.k = 1u;
         g.y = 0.0; /* y[1] = 0 every iteration */
+        mimo2_plant_reset(&g.mp);
+        g.ym[0] = g.ym[1] = 0.0;
         advance_clock();
-        set_state(r->seq);
+        if (g.mimo2) set_state_m(r->seq);
+        else set_state(r->seq);
         break;
     case NODE_RUN_END_ITERATION:
         if (!g.started) { g.unexpected += 1u; return; }
@@ -147,11 +176,26 @@ static void on_run(const node_run_msg_t *r)
 static void on_cmd(const node_track_cmd_t *c)
 {
     if (!new_request(c->seq)) return;
-    if (!g.started || c->iteration != g.n || c->k != g.k || c->k < 1u) { g.unexpected += 1u; return; }
+    if (g.mimo2 || !g.started || c->iteration != g.n || c->k != g.k || c->k < 1u) { g.unexpected += 1u; return; }
     g.y = tracking_plant_step(&g.plant, (unsigned)g.k, g.y, (double)c->u);
     g.k += 1u;
     advance_clock();
     set_state(c->seq);
+    commit(c->seq);
+}
+
+static void on_cmd_m(const node_track_cmd_m_t *c)
+{
+    if (!new_request(c->seq)) return;
+    if (!g.mimo2 || !g.started || c->iteration != g.n || c->k != g.k || c->k < 1u || c->m != 2u) {
+        g.unexpected += 1u;
+        return;
+    }
+    const double u[2] = { (double)c->u[0], (double)c->u[1] };
+    mimo2_plant_step(&g.mp, (unsigned)g.k, u, g.ym);
+    g.k += 1u;
+    advance_clock();
+    set_state_m(c->seq);
     commit(c->seq);
 }
 
@@ -163,7 +207,11 @@ static int usage(FILE *f, int code)
         "--transport can (frames of msgs/navctl.dbc).\n"
         "  --ifname NAME                  CAN FD interface (default vcan0)\n"
         "  --a-k paper|hou|zero|const:V   plant a(k) (default paper)\n"
-        "  --plant paper|script           second regime (default paper)\n"
+        "  --plant paper|script|mimo2|mimo2-book\n"
+        "                                 second regime (default paper), or SPEC 6.9's 2 x 2 plant\n"
+        "                                 (--form mimo --m 2; TrackCmdM / TrackStateM)\n"
+        "  --form cfdl|pfdl|ffdl|mimo --L N --Ly N --Lu N --m N --rho-vec a,.. --phi-init a,..\n"
+        "  --Phi1 a,.. --phi-max X --q X  the MFAC family's options (hashed as navctl-node does)\n"
         "  --K N --iterations N           hashed with --experiment-id (must match the node's)\n"
         "  --experiment-id ID             (default empty)\n"
         "  --step-us N                    simulated time per step, microseconds (default 1000)\n"
@@ -215,7 +263,13 @@ int main(int argc, char **argv)
         bool ok = true;
         if (strcmp(a, "--ifname") == 0) g.ifname = v;
         else if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
-        else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);
+        else if (strcmp(a, "--plant") == 0) {
+            g.mimo2 = strncmp(v, "mimo2", 5) == 0;
+            ok = g.mimo2 ? mimo2_plant_parse_variant(&g.mp, strcmp(v, "mimo2") == 0 ? "adapted"
+                                                     : (strcmp(v, "mimo2-book") == 0 ? "book" : ""))
+                         : tracking_plant_parse_model(&g.plant, v);
+        }
+        else if ((l = plant_family_opt(&g.fam, a, v)) != 0) ok = l > 0;
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000, &l); g.K = l; }
         else if (strcmp(a, "--iterations") == 0) { ok = parse_long(v, 1, 1000000, &l); g.iterations = l; }
         else if (strcmp(a, "--experiment-id") == 0) g.experiment_id = v;
@@ -227,8 +281,10 @@ int main(int argc, char **argv)
         else { fprintf(stderr, PROG ": unknown option: %s\n", a); return usage(stderr, 2); }
         if (!ok) { fprintf(stderr, PROG ": invalid value for %s: %s\n", a, v); return 2; }
     }
-    const int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
-                            NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
+    int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
+                      NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
+    if (tn >= 0 && (size_t)tn < sizeof g.text) tn = plant_family_text(&g.fam, g.mimo2, PROG, g.text, sizeof g.text, tn);
+    if (tn == -2) return 2;
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
     can_port_handle_signals();
@@ -253,6 +309,7 @@ int main(int argc, char **argv)
         g.rx += 1u;
         if (in.kind == NODE_MSG_RUN) on_run(&in.u.run);
         else if (in.kind == NODE_MSG_TRACK_CMD) on_cmd(&in.u.cmd);
+        else if (in.kind == NODE_MSG_TRACK_CMD_M) on_cmd_m(&in.u.cmd_m);
         else if (in.kind == NODE_MSG_MALFORMED) g.malformed += 1u;
         /* NODE_MSG_STATUS: informational */
     }

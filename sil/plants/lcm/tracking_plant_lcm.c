@@ -37,7 +37,7 @@
 #include "navctl_tracker_command_t.h"
 #include "navctl_tracker_state_m_t.h"
 #include "navctl_tracker_state_t.h"
-#include "track_family_text.h"
+#include "plant_family.h"
 #include "tracking_plant.h"
 
 #define PROG "navctl-tracking-plant"
@@ -48,9 +48,7 @@ typedef struct {
     bool mimo2;                 /* --plant mimo2|mimo2-book: the 2 x 2 plant, m = 2 */
     mimo2_plant_t mp;
     double ym[2];               /* its outputs y[k] */
-    navctl_track_family_t fam;  /* the family's options (fam.form NULL: cfdl) */
-    bool fam_q;                 /* --q given */
-    bool fam_given[4];          /* --L --Ly --Lu --m given */
+    plant_family_t fam;         /* the family's options (hashed) */
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
     const char *url, *log_path, *experiment_id, *ready_file;
@@ -282,73 +280,6 @@ static void on_cmd_m(const lcm_recv_buf_t *rb, const char *ch, void *user)
     commit(seq);
 }
 
-/* The family's options (as navctl-node's; only hashed here). 1 taken, 0 not one, -1 bad value. */
-static int family_opt(const char *a, const char *v)
-{
-    static const char *const ints[4] = { "--L", "--Ly", "--Lu", "--m" };
-    unsigned *const idst[4] = { &g.fam.L, &g.fam.Ly, &g.fam.Lu, &g.fam.m };
-    for (int j = 0; j < 4; ++j) {
-        if (strcmp(a, ints[j]) != 0) continue;
-        char *end = NULL;
-        errno = 0;
-        const long l = strtol(v, &end, 10);
-        if (v[0] == '\0' || *end != '\0' || errno != 0 || l < 0 || l > 1000000L) return -1;
-        *idst[j] = (unsigned)l;
-        g.fam_given[j] = true;
-        return 1;
-    }
-    if (strcmp(a, "--rho-vec") == 0) return navctl_track_family_parse_list(v, g.fam.rho_vec, &g.fam.rho_vec_n) ? 1 : -1;
-    if (strcmp(a, "--phi-init") == 0) return navctl_track_family_parse_list(v, g.fam.phi_init, &g.fam.phi_init_n) ? 1 : -1;
-    if (strcmp(a, "--Phi1") == 0) return navctl_track_family_parse_list(v, g.fam.Phi1, &g.fam.Phi1_n) ? 1 : -1;
-    if (strcmp(a, "--phi-max") == 0 || strcmp(a, "--q") == 0) {
-        char *end = NULL;
-        const double d = strtod(v, &end);
-        if (end == v || *end != '\0' || !isfinite(d)) return -1;
-        if (a[2] == 'q') { g.fam.q = d; g.fam_q = true; }
-        else { g.fam.phi_max = d; g.fam.phi_max_set = 1; }
-        return 1;
-    }
-    if (strcmp(a, "--form") == 0) {
-        if (strcmp(v, "cfdl") == 0) g.fam.form = NULL;
-        else if (strcmp(v, "pfdl") == 0 || strcmp(v, "ffdl") == 0 || strcmp(v, "mimo") == 0) g.fam.form = v;
-        else return -1;
-        return 1;
-    }
-    return 0;
-}
-
-/* The family's options against the form and the plant (as sil/plants/tracking.py); the
- * family text appended to g.text at w. Returns the new length, -1 too long, -2 refused. */
-static int family_text(int w)
-{
-    const char *form = g.fam.form != NULL ? g.fam.form : "cfdl";
-    const bool pfdl = strcmp(form, "pfdl") == 0, ffdl = strcmp(form, "ffdl") == 0, mimo = strcmp(form, "mimo") == 0;
-    const char *unused = NULL;
-    if (g.fam_given[0] && !pfdl) unused = "L";
-    else if ((g.fam_given[1] || g.fam_given[2]) && !ffdl) unused = g.fam_given[1] ? "Ly" : "Lu";
-    else if (g.fam_given[3] && !mimo) unused = "m";
-    else if ((g.fam.rho_vec_n || g.fam.phi_init_n) && !pfdl && !ffdl) unused = g.fam.rho_vec_n ? "rho_vec" : "phi_init";
-    else if ((g.fam.Phi1_n || g.fam.phi_max_set) && !mimo) unused = g.fam.Phi1_n ? "Phi1" : "phi_max";
-    if (unused != NULL) {
-        fprintf(stderr, PROG ": invalid parameter %s: not used by --form %s (SPEC 6.7)\n", unused, form);
-        return -2;
-    }
-    const unsigned m = mimo ? (g.fam_given[3] ? g.fam.m : 1u) : 1u;
-    if (g.mimo2 != (m == 2u) || m > 2u) {
-        fprintf(stderr, PROG ": invalid parameter plant: %s\n", m > 2u ? "no benchmark plant for m > 2"
-                : (g.mimo2 ? "mimo2 needs --form mimo --m 2" : "the tracker plant is SISO (m = 1)"));
-        return -2;
-    }
-    if (g.fam.form == NULL && !g.fam_q) return w; /* cfdl: section 1's text */
-    navctl_track_family_t t = g.fam;
-    t.form = g.fam.form != NULL ? g.fam.form : "pfdl"; /* cfdl with --q runs pfdl L = 1 */
-    if (!g.fam_given[0]) t.L = 1u;
-    if (!g.fam_given[1]) t.Ly = 0u;
-    if (!g.fam_given[2]) t.Lu = 1u;
-    t.m = m;
-    return navctl_track_family_text(g.text, sizeof g.text, w, &t);
-}
-
 static int usage(FILE *f, int code)
 {
     fprintf(f,
@@ -445,7 +376,7 @@ int main(int argc, char **argv)
                                                      : (strcmp(v, "mimo2-book") == 0 ? "book" : ""))
                          : tracking_plant_parse_model(&g.plant, v);
         }
-        else if ((l = family_opt(a, v)) != 0) ok = l > 0;
+        else if ((l = plant_family_opt(&g.fam, a, v)) != 0) ok = l > 0;
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000000L, &l); g.K = l; }
         else if (strcmp(a, "--iterations") == 0) { ok = parse_long(v, 1, 1000000L, &l); g.iterations = l; }
         else if (strcmp(a, "--step-us") == 0) { ok = parse_long(v, 1, 1000000000L, &l); g.step_us = l; }
@@ -477,7 +408,7 @@ int main(int argc, char **argv)
     plant_rng_seed(&g.r_ak, g.seed, PLANT_RNG_AK);
     int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
                       NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
-    if (tn >= 0 && (size_t)tn < sizeof g.text) tn = family_text(tn);
+    if (tn >= 0 && (size_t)tn < sizeof g.text) tn = plant_family_text(&g.fam, g.mimo2, PROG, g.text, sizeof g.text, tn);
     if (tn == -2) return 2;
     if (g.mimo2 && (g.noise_sigma > 0.0 || g.disturbance_sigma > 0.0 || g.y0_sigma > 0.0 || g.ak_sigma > 0.0)) {
         fprintf(stderr, PROG ": the realism options apply to the SPEC 2.3 plant only\n");

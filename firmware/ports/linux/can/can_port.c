@@ -362,9 +362,10 @@ int can_port_send_msg(can_port_t *p, const node_msg_t *m)
 static bool is_input(can_role_t role, uint32_t id)
 {
     if (role == CAN_ROLE_NODE) {
-        return id == CAN_ID_TRACK_STATE || id == CAN_ID_RUN_PLANT;
+        return id == CAN_ID_TRACK_STATE || id == CAN_ID_TRACK_STATE_M || id == CAN_ID_RUN_PLANT;
     }
-    return id == CAN_ID_TRACK_CMD || id == CAN_ID_RUN_NODE || id == CAN_ID_NODE_STATUS;
+    return id == CAN_ID_TRACK_CMD || id == CAN_ID_TRACK_CMD_M || id == CAN_ID_RUN_NODE ||
+           id == CAN_ID_NODE_STATUS;
 }
 
 int can_port_wait_msg(can_port_t *p, int64_t deadline_us, node_msg_t *in)
