@@ -16,7 +16,9 @@
 #include "navctl_planner_result_t.h"
 #include "navctl_planner_state_t.h"
 #include "navctl_run_control_t.h"
+#include "navctl_tracker_command_m_t.h"
 #include "navctl_tracker_command_t.h"
+#include "navctl_tracker_state_m_t.h"
 #include "navctl_tracker_state_t.h"
 
 static uint8_t g_out[8192]; /* larger than every encoded message (planner_state_t: ~6 kB) */
@@ -48,13 +50,15 @@ ROUND_TRIP(navctl_planner_result_t)
 ROUND_TRIP(navctl_nav_command_t)
 ROUND_TRIP(navctl_nav_state_t)
 ROUND_TRIP(navctl_nav_lap_t)
+ROUND_TRIP(navctl_tracker_command_m_t)
+ROUND_TRIP(navctl_tracker_state_m_t)
 
 typedef void (*rt_fn)(const uint8_t *, size_t);
 static const rt_fn k_types[] = {
     rt_navctl_run_control_t, rt_navctl_tracker_command_t, rt_navctl_tracker_state_t,
     rt_navctl_node_status_t, rt_navctl_planner_command_t, rt_navctl_planner_state_t,
     rt_navctl_planner_result_t, rt_navctl_nav_command_t, rt_navctl_nav_state_t,
-    rt_navctl_nav_lap_t,
+    rt_navctl_nav_lap_t, rt_navctl_tracker_command_m_t, rt_navctl_tracker_state_m_t,
 };
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

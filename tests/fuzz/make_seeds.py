@@ -105,7 +105,7 @@ def lcm_seeds() -> None:
     import navctl
     names = ["run_control_t", "tracker_command_t", "tracker_state_t", "node_status_t",
              "planner_command_t", "planner_state_t", "planner_result_t", "nav_command_t",
-             "nav_state_t", "nav_lap_t"]
+             "nav_state_t", "nav_lap_t", "tracker_command_m_t", "tracker_state_m_t"]
     for i, name in enumerate(names):
         enc = getattr(navctl, name)().encode()
         k = (len(enc) - 8) // 8

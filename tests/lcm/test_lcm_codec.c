@@ -21,7 +21,9 @@
 #include "navctl_planner_command_t.h"
 #include "navctl_planner_result_t.h"
 #include "navctl_run_control_t.h"
+#include "navctl_tracker_command_m_t.h"
 #include "navctl_tracker_command_t.h"
+#include "navctl_tracker_state_m_t.h"
 #include "navctl_tracker_state_t.h"
 
 static uint8_t BUF[8192];
@@ -132,6 +134,72 @@ static void test_planner_and_nav_state_decode(void **st)
     assert_int_equal(m.kind, NODE_MSG_MALFORMED);
 }
 
+/* The MFAC family's m-channel pair: tracker_state_m_t decodes (m 2..4; another m, a negative k,
+ * a byte short: MALFORMED); a TRACK_CMD_M goes out on NAVCTL_TRACK_CMD_M with its m values. */
+static void test_m_channel_messages(void **st)
+{
+    (void)st;
+    navctl_tracker_state_m_t s;
+    memset(&s, 0, sizeof s);
+    s.seq = -1;
+    s.t_us = 5;
+    s.iteration = 4;
+    s.k = 501;
+    s.m = 2;
+    s.y[0] = -0.0;
+    s.y[1] = 0.5;
+    s.yd[0] = NAN;
+    s.yd[1] = 1e300;
+    int n = navctl_tracker_state_m_t_encode(BUF, 0, (int)sizeof BUF, &s);
+    node_msg_t m;
+    decode(NAVCTL_CH_TRACK_STATE_M, n, &m);
+    assert_int_equal(m.kind, NODE_MSG_TRACK_STATE_M);
+    assert_true(m.u.state_m.seq == 0xFFFFFFFFu && m.u.state_m.t_us == 5 && m.u.state_m.iteration == 4u);
+    assert_true(m.u.state_m.k == 501u && m.u.state_m.m == 2u);
+    assert_true(m.u.state_m.y[0] == 0.0 && signbit(m.u.state_m.y[0]) && m.u.state_m.y[1] == 0.5);
+    assert_true(isnan(m.u.state_m.yd[0]) && m.u.state_m.yd[1] == 1e300 && m.u.state_m.y[3] == 0.0);
+    assert_true(lcm_codec_is_input(NAVCTL_CH_TRACK_STATE_M) && !lcm_codec_is_input(NAVCTL_CH_TRACK_CMD_M));
+    lcm_codec_decode(NAVCTL_CH_TRACK_STATE_M, BUF, (uint32_t)n - 1u, &m, &STATE, &SCRATCH);
+    assert_int_equal(m.kind, NODE_MSG_MALFORMED);
+    const int8_t bad_m[] = { 0, 1, 5, -2 };
+    for (size_t i = 0; i < sizeof bad_m; ++i) {
+        s.m = bad_m[i];
+        n = navctl_tracker_state_m_t_encode(BUF, 0, (int)sizeof BUF, &s);
+        decode(NAVCTL_CH_TRACK_STATE_M, n, &m);
+        assert_int_equal(m.kind, NODE_MSG_MALFORMED);
+    }
+    s.m = 4;
+    s.k = -1;
+    n = navctl_tracker_state_m_t_encode(BUF, 0, (int)sizeof BUF, &s);
+    decode(NAVCTL_CH_TRACK_STATE_M, n, &m);
+    assert_int_equal(m.kind, NODE_MSG_MALFORMED);
+    /* a scalar state on the m channel is the wrong size: MALFORMED */
+    navctl_tracker_state_t s1 = { 0 };
+    n = navctl_tracker_state_t_encode(BUF, 0, (int)sizeof BUF, &s1);
+    decode(NAVCTL_CH_TRACK_STATE_M, n, &m);
+    assert_int_equal(m.kind, NODE_MSG_MALFORMED);
+
+    int len = 0;
+    memset(&m, 0, sizeof m);
+    m.kind = NODE_MSG_TRACK_CMD_M;
+    m.u.cmd_m.seq = 9u;
+    m.u.cmd_m.t_us = -3;
+    m.u.cmd_m.iteration = 2u;
+    m.u.cmd_m.k = 7u;
+    m.u.cmd_m.m = 3u;
+    m.u.cmd_m.u[0] = 1.0;
+    m.u.cmd_m.u[1] = -0.0;
+    m.u.cmd_m.u[2] = 3.5;
+    m.u.cmd_m.status = NODE_CMD_SAFE_DIVERGED;
+    assert_string_equal(lcm_codec_encode(&m, BUF, (int)sizeof BUF, &len), NAVCTL_CH_TRACK_CMD_M);
+    navctl_tracker_command_m_t c;
+    assert_int_equal(navctl_tracker_command_m_t_decode(BUF, 0, len, &c), len);
+    assert_true(c.seq == 9 && c.t_us == -3 && c.iteration == 2 && c.k == 7 && c.m == 3);
+    assert_true(c.u[0] == 1.0 && signbit(c.u[1]) && c.u[2] == 3.5 && c.u[3] == 0.0);
+    assert_int_equal(c.status, NODE_CMD_SAFE_DIVERGED);
+    navctl_tracker_command_m_t_decode_cleanup(&c);
+}
+
 static void test_outputs_encode(void **st)
 {
     (void)st;
@@ -237,6 +305,7 @@ int main(void)
         cmocka_unit_test(test_run_and_tracker_state_decode),
         cmocka_unit_test(test_planner_and_nav_state_decode),
         cmocka_unit_test(test_outputs_encode),
+        cmocka_unit_test(test_m_channel_messages),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

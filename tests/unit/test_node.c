@@ -11,6 +11,8 @@
 #include <cmocka.h>
 
 #include "mfac.h"
+#include "mfacf.h"
+#include "mimo2_plant.h"
 #include "node.h"
 #include "tracking_plant.h"
 
@@ -21,6 +23,8 @@
 static node_t N;   /* large state: off the stack */
 static node_t N2;
 static mfac_t T;
+static mfacf_t F;   /* the family's controller run by the node */
+static mfacf_t F2;  /* the same, run in-process */
 
 static node_config_t config(mfac_law_t law, uint32_t K, uint32_t iterations, uint32_t seq0)
 {
@@ -634,6 +638,194 @@ static void test_run_ends_on_transport_error(void **st)
     assert_int_equal(node_run(&N, &incomplete, NULL, NULL), NODE_EXIT_USAGE);
 }
 
+/* ------------------------------------------------------------ the MFAC family (SPEC 6) */
+
+/* The family's controller on the tracking task against the plant played here (the SPEC 2.3
+ * plant for m = 1 on the scalar messages, mimo2 for m = 2 on the m-channel ones), and the same
+ * experiment in-process (as navctl-track runs it): every iteration's MSE, max |e| and
+ * per-channel MSE equal bit for bit; each request of an m = 2 node is a TRACK_CMD_M. */
+static void check_family_matches_in_process(const mfacf_config_t *fc)
+{
+    node_config_t c = config(MFAC_LAW_CONVENTIONAL, fc->K, 3u, 1u);
+    assert_int_equal(node_configure_family(&N, &c, fc, &F), NAVCTL_OK);
+    const uint32_t m = mfacf_channels(&F);
+    assert_int_equal(N.m, m);
+    assert_int_equal(N.cfg.tracker.K, fc->K);
+    assert_int_equal(N.cfg.tracker.law, fc->law);
+    assert_int_equal(mfacf_configure(&F2, fc), NAVCTL_OK);
+    tracking_plant_t tp = { PLANT_AK_PAPER, 0.0, PLANT_MODEL_PAPER };
+    mimo2_plant_t mp = { MIMO2_ADAPTED, { 0.0, 0.0, 0.0, 0.0 } };
+    mimo2_plant_t mq = mp;
+    double want[3][2 + NODE_M_MAX];
+    for (uint32_t n = 0u; n < 3u; ++n) { /* in-process */
+        double y[2] = { 0.0, 0.0 };
+        mimo2_plant_reset(&mq);
+        for (unsigned k = 1u; k <= fc->K; ++k) {
+            double yd[2];
+            if (m == 1u) { yd[0] = tracking_plant_yd_next(k); } else { mimo2_plant_yd_next(k, yd); }
+            navctl_real_t u[NODE_M_MAX];
+            assert_int_equal(mfacf_step(&F2, y, yd, u), NAVCTL_OK);
+            if (m == 1u) { y[0] = tracking_plant_step(&tp, k, y[0], u[0]); }
+            else { mimo2_plant_step(&mq, k, u, y); }
+        }
+        assert_int_equal(mfacf_end_iteration(&F2, y), NAVCTL_OK);
+        navctl_real_t mse, mx;
+        assert_int_equal(mfacf_last_metrics(&F2, &mse, &mx), NAVCTL_OK);
+        want[n][0] = mse;
+        want[n][1] = mx;
+        for (uint32_t i = 0u; i < m; ++i) {
+            assert_int_equal(mfacf_last_channel_mse(&F2, i, &mse), NAVCTL_OK);
+            want[n][2 + i] = mse;
+        }
+    }
+    /* through the node: the test plays the plant */
+    node_output_t out;
+    node_msg_t in = { .kind = NODE_MSG_BEGIN };
+    int64_t now = 0;
+    uint32_t iters = 0u, n = 0u, k = 0u, cmds = 0u;
+    double y[2] = { 0.0, 0.0 };
+    node_step(&N, &in, now, &out);
+    while (!node_is_done(&N)) {
+        const node_msg_t *req = request_of(&out);
+        assert_non_null(req);
+        memset(&in, 0, sizeof in);
+        if (req->kind == NODE_MSG_RUN && req->u.run.kind == NODE_RUN_BEGIN_ITERATION) {
+            n = req->u.run.iteration;
+            k = 1u;
+            y[0] = y[1] = 0.0;
+            mimo2_plant_reset(&mp);
+        } else if (req->kind == NODE_MSG_RUN) {
+            in = ack(req->u.run.seq, c.config_hash, 0);
+        } else {
+            assert_int_equal(req->kind, m >= 2u ? NODE_MSG_TRACK_CMD_M : NODE_MSG_TRACK_CMD);
+            assert_int_equal(m >= 2u ? req->u.cmd_m.k : req->u.cmd.k, k);
+            if (m >= 2u) {
+                assert_int_equal(req->u.cmd_m.m, m);
+                assert_true(req->u.cmd_m.u[2] == 0.0 && req->u.cmd_m.u[3] == 0.0);
+                const double u[2] = { req->u.cmd_m.u[0], req->u.cmd_m.u[1] };
+                mimo2_plant_step(&mp, k, u, y);
+            } else {
+                y[0] = tracking_plant_step(&tp, k, y[0], req->u.cmd.u);
+            }
+            k += 1u;
+            cmds += 1u;
+        }
+        if (in.kind != NODE_MSG_RUN) { /* a state: k (after BEGIN_ITERATION or a command) */
+            const uint32_t seq = req->kind == NODE_MSG_RUN ? req->u.run.seq
+                               : (m >= 2u ? req->u.cmd_m.seq : req->u.cmd.seq);
+            if (m >= 2u) {
+                double yd[2];
+                mimo2_plant_yd_next(k, yd);
+                in.kind = NODE_MSG_TRACK_STATE_M;
+                in.u.state_m.seq = seq;
+                in.u.state_m.iteration = n;
+                in.u.state_m.k = k;
+                in.u.state_m.m = m;
+                for (uint32_t i = 0u; i < 2u; ++i) {
+                    in.u.state_m.y[i] = y[i];
+                    in.u.state_m.yd[i] = yd[i];
+                }
+            } else {
+                in = state(seq, n, k, y[0], tracking_plant_yd_next(k));
+            }
+        }
+        now += 10;
+        node_step(&N, &in, now, &out);
+        if (out.event == NODE_EV_ITERATION_END) {
+            assert_true(iters < 3u);
+            assert_true((double)N.last_mse == want[iters][0]);
+            assert_true((double)N.last_max_abs_e == want[iters][1]);
+            for (uint32_t i = 0u; m >= 2u && i < m; ++i) {
+                assert_true((double)N.last_mse_ch[i] == want[iters][2 + i]);
+            }
+            iters += 1u;
+        }
+    }
+    assert_int_equal(node_exit_code(&N), NODE_EXIT_DONE);
+    assert_int_equal(iters, 3u);
+    assert_int_equal(cmds, 3u * fc->K);
+}
+
+static void test_family_matches_in_process(void **st)
+{
+    (void)st;
+    mfacf_config_t fc;
+    mfacf_config_default(&fc, MFACF_FORM_PFDL);
+    fc.K = 60u;
+    fc.L = 3u;
+    check_family_matches_in_process(&fc);
+    mfacf_config_default(&fc, MFACF_FORM_FFDL);
+    fc.K = 60u;
+    fc.Ly = 1u;
+    fc.Lu = 2u;
+    fc.q = 0.1;
+    fc.law = MFAC_LAW_EXPONENTIAL;
+    check_family_matches_in_process(&fc);
+    mfacf_config_default(&fc, MFACF_FORM_MIMO);
+    fc.K = 60u;
+    fc.m = 2u;
+    check_family_matches_in_process(&fc);
+    fc.law = MFAC_LAW_EXPONENTIAL;
+    fc.q = 0.2;
+    fc.phi_max_set = true;
+    fc.phi_max = 3.0;
+    check_family_matches_in_process(&fc);
+}
+
+/* An m = 2 node: a scalar state, or an m-channel state of another m, is no answer (unexpected,
+ * nothing sent); a diverged channel gives the m-channel safe command (every u_i = 0), STOP(3);
+ * a configuration the family refuses leaves the node unchanged. */
+static void test_family_m_channel_answers(void **st)
+{
+    (void)st;
+    mfacf_config_t fc;
+    mfacf_config_default(&fc, MFACF_FORM_MIMO);
+    fc.K = 20u;
+    fc.m = 2u;
+    node_config_t c = config(MFAC_LAW_CONVENTIONAL, 20u, 2u, 1u);
+    c.diverge_limit = 10.0;
+    assert_int_equal(node_configure_family(&N, &c, &fc, &F), NAVCTL_OK);
+    test_plant_t p;
+    plant_init(&p, c.config_hash);
+    node_output_t out;
+    start_and_ack(&N, &p, &out);
+    const node_msg_t *begin = request_of(&out);
+    assert_int_equal(begin->u.run.kind, NODE_RUN_BEGIN_ITERATION);
+    const uint32_t seq = begin->u.run.seq;
+    node_msg_t in = state(seq, 1u, 1u, 0.0, 0.5); /* scalar: not this node's answer */
+    node_step(&N, &in, 20, &out);
+    assert_int_equal(out.n_msgs, 0u);
+    assert_int_equal(N.s.counters.unexpected, 1u);
+    memset(&in, 0, sizeof in);
+    in.kind = NODE_MSG_TRACK_STATE_M;
+    in.u.state_m.seq = seq;
+    in.u.state_m.iteration = 1u;
+    in.u.state_m.k = 1u;
+    in.u.state_m.m = 3u; /* another m */
+    node_step(&N, &in, 30, &out);
+    assert_int_equal(out.n_msgs, 0u);
+    assert_int_equal(N.s.counters.unexpected, 2u);
+    in.u.state_m.m = 2u;
+    in.u.state_m.y[1] = 11.0; /* channel 2 beyond the limit */
+    node_step(&N, &in, 40, &out);
+    assert_int_equal(out.event, NODE_EV_DIVERGED);
+    assert_true(N.last_y == 11.0);
+    const node_msg_t *safe = request_of(&out);
+    assert_int_equal(safe->kind, NODE_MSG_TRACK_CMD_M);
+    assert_int_equal(safe->u.cmd_m.status, NODE_CMD_SAFE_DIVERGED);
+    assert_int_equal(safe->u.cmd_m.m, 2u);
+    for (uint32_t i = 0u; i < NODE_M_MAX; ++i) assert_true(safe->u.cmd_m.u[i] == 0.0);
+    /* refused configurations: nd untouched */
+    memcpy(&N2, &N, sizeof N);
+    fc.m = 5u;
+    assert_int_equal(node_configure_family(&N, &c, &fc, &F), NAVCTL_E_P_M);
+    fc.m = 2u;
+    c.iterations = 0u;
+    assert_int_equal(node_configure_family(&N, &c, &fc, &F), NAVCTL_E_RANGE);
+    assert_memory_equal(&N, &N2, sizeof N);
+    assert_int_equal(node_configure_family(NULL, &c, &fc, &F), NAVCTL_E_NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -651,6 +843,8 @@ int main(void)
         cmocka_unit_test(test_status_snapshot),
         cmocka_unit_test(test_transport_error_is_an_input),
         cmocka_unit_test(test_run_ends_on_transport_error),
+        cmocka_unit_test(test_family_matches_in_process),
+        cmocka_unit_test(test_family_m_channel_answers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
