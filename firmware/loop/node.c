@@ -68,7 +68,7 @@ static node_msg_t cmd_msg_m(const node_t *nd, uint32_t seq, const navctl_real_t 
 }
 
 /* A safe command (u = 0) in the node's message form. */
-static node_msg_t safe_msg(const node_t *nd, uint32_t seq, node_cmd_status_t st)
+static node_msg_t tr_safe_cmd(const node_t *nd, uint32_t seq, node_cmd_status_t st)
 {
     return nd->m >= 2u ? cmd_msg_m(nd, seq, NULL, st) : cmd_msg(nd, seq, NV_R(0.0), st);
 }
@@ -84,7 +84,7 @@ static void begin_iteration(node_t *nd, node_output_t *out, int64_t now_us)
 /* Diverged (or tracker error): send the safe command for the current step; STOP(3) follows. */
 static void tr_go_safe(node_t *nd, node_output_t *out, node_event_t ev, int64_t now_us)
 {
-    const node_msg_t m = safe_msg(nd, nd->s.seq + 1u, NODE_CMD_SAFE_DIVERGED);
+    const node_msg_t m = tr_safe_cmd(nd, nd->s.seq + 1u, NODE_CMD_SAFE_DIVERGED);
     node_session_go_safe(&nd->s, out, &m, NODE_EXIT_DIVERGED, now_us);
     out->event = ev;
 }
@@ -105,7 +105,8 @@ static void tr_first(void *task, node_session_t *s, node_output_t *out, int64_t 
 static bool tr_is_answer(const void *task, node_msg_kind_t kind)
 {
     const node_t *nd = task;
-    return kind == (nd->m >= 2u ? NODE_MSG_TRACK_STATE_M : NODE_MSG_TRACK_STATE);
+    const node_msg_kind_t want = (nd->m >= 2u) ? NODE_MSG_TRACK_STATE_M : NODE_MSG_TRACK_STATE;
+    return kind == want;
 }
 
 /* The ACK of END_ITERATION: the next iteration or STOP(0). */
@@ -239,7 +240,7 @@ static void tr_safe(const void *task, const node_session_t *s, node_safe_reason_
                     uint32_t seq, node_msg_t *cmd)
 {
     (void)s;
-    *cmd = safe_msg(task, seq,
+    *cmd = tr_safe_cmd(task, seq,
                     why == NODE_SAFE_PLANT_LOST ? NODE_CMD_SAFE_PLANT_LOST : NODE_CMD_SAFE_STOP);
 }
 
