@@ -217,3 +217,25 @@ def test_family_divergence_sends_the_safe_command(bindir, root, tmp_path):
     k = int(t.stdout.split(" k ")[1].split()[0])
     assert m["safe_commands"] == [{"iteration": 1, "k": k + 1, "u": [0.0, 0.0], "status": 1}]
     assert "diverged" in p.stderr
+
+
+@pytest.mark.parametrize("impl", ["python", "c"])
+def test_mimo2_book_variant_and_experiment_file(bindir, root, tmp_path, impl):
+    """--plant mimo2-book (SPEC 6.9's book outputs), and the family's keys in an experiment
+    file (a vector as a list or as text): navctl-track's bits."""
+    out = tmp_path / "book"
+    sil(bindir, root, out, "--form", "mimo", "--m", "2", "--plant", "mimo2-book", "--iterations",
+        "2", "--plant-impl", impl, check_rc=0)
+    rows = track_rows(bindir, tmp_path, "--form", "mimo", "--m", "2", "--plant", "mimo2-book",
+                      "--iterations", "2")
+    assert metrics(out)["mse_1"] == [r["mse_1"] for r in rows]
+    assert metrics(out)["config"]["plant"] == "mimo2-book"
+    exp = tmp_path / "exp.json"
+    exp.write_text(json.dumps({"form": "pfdl", "L": 2, "rho_vec": [0.2, 0.1], "phi_init": "0.4,0.05",
+                               "iterations": 2, "law": "exponential", "plant_impl": impl}))
+    out = tmp_path / "file"
+    sil(bindir, root, out, str(exp), check_rc=0)
+    rows = track_rows(bindir, tmp_path, "--form", "pfdl", "--L", "2", "--rho-vec", "0.2,0.1",
+                      "--phi-init", "0.4,0.05", "--iterations", "2", "--law", "exponential")
+    assert metrics(out)["mse"] == [r["mse"] for r in rows]
+    assert metrics(out)["config"]["rho_vec"] == [0.2, 0.1]
