@@ -7,6 +7,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+bool plant_family_parse_plant(const char *v, bool *mimo2, mimo2_plant_t *mp, tracking_plant_t *tp)
+{
+    *mimo2 = strcmp(v, "mimo2") == 0 || strcmp(v, "mimo2-book") == 0;
+    if (*mimo2) return mimo2_plant_parse_variant(mp, strcmp(v, "mimo2") == 0 ? "adapted" : "book");
+    return tracking_plant_parse_model(tp, v);
+}
+
 int plant_family_opt(plant_family_t *pf, const char *a, const char *v)
 {
     static const char *const ints[4] = { "--L", "--Ly", "--Lu", "--m" };

@@ -10,13 +10,19 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "mimo2_plant.h"
 #include "track_family_text.h"
+#include "tracking_plant.h"
 
 typedef struct {
     navctl_track_family_t fam; /* fam.form NULL: cfdl */
     bool q_given;
     bool given[4];             /* --L --Ly --Lu --m */
 } plant_family_t;
+
+/* --plant V: paper|script (the SPEC 2.3 plant's second regime into *tp, *mimo2 false) or
+ * mimo2|mimo2-book (SPEC 6.9's variant into *mp, *mimo2 true); false if V is none of them. */
+bool plant_family_parse_plant(const char *v, bool *mimo2, mimo2_plant_t *mp, tracking_plant_t *tp);
 
 /* One family option (a, its value v) into pf: 1 taken, 0 not a family option, -1 bad value. */
 int plant_family_opt(plant_family_t *pf, const char *a, const char *v);

@@ -370,12 +370,7 @@ int main(int argc, char **argv)
         long l = 0;
         bool ok = true;
         if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
-        else if (strcmp(a, "--plant") == 0) {
-            g.mimo2 = strncmp(v, "mimo2", 5) == 0;
-            ok = g.mimo2 ? mimo2_plant_parse_variant(&g.mp, strcmp(v, "mimo2") == 0 ? "adapted"
-                                                     : (strcmp(v, "mimo2-book") == 0 ? "book" : ""))
-                         : tracking_plant_parse_model(&g.plant, v);
-        }
+        else if (strcmp(a, "--plant") == 0) ok = plant_family_parse_plant(v, &g.mimo2, &g.mp, &g.plant);
         else if ((l = plant_family_opt(&g.fam, a, v)) != 0) ok = l > 0;
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000000L, &l); g.K = l; }
         else if (strcmp(a, "--iterations") == 0) { ok = parse_long(v, 1, 1000000L, &l); g.iterations = l; }
