@@ -42,7 +42,7 @@ LINT_GEN_CAN = -Ifirmware/ports/linux/can -Ifirmware/frames -I$(BUILD)/gen/can
 LINT_DEFS := -DNAVCTL_VERSION_STR='"lint"' -DTT_TARGET='"lint"'
 # Flags of each group, for both tools (cppcheck takes -I/-D only; LCM's own headers are
 # third-party: -isystem for clang-tidy, left out of cppcheck's include path).
-LINT_F_host = $(LINUX_DEFS) $(LINT_INC)
+LINT_F_host = $(LINUX_DEFS) $(LINT_INC) -Imsgs/navctl
 LINT_F_lcm = $(LINUX_DEFS) $(LINT_INC) -isystem $(LCM_GEN_C) -Imsgs/navctl -Ifirmware/ports/linux/node $(LINT_GEN_CAN)
 LINT_F_can = $(LINUX_DEFS) $(LINT_INC) $(LINT_GEN_CAN)
 LINT_F_bm = $(LINT_XINC) $(LINT_GEN_CAN)
