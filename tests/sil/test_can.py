@@ -184,7 +184,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1500, rwdirs=sorted(dirs))  # 14 jobs
+    boot, results = vm.run_many(cmds, work, timeout=1500, rwdirs=sorted(dirs))  # 12 SIL jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
