@@ -32,17 +32,20 @@ CAN_OBJ = $(CAN_FRAMES_ALL) $(CAN_PORT_OBJ)
 CAN_UNIT_BIN := $(BUILD)/test/test_can_frames
 CAN_ASAN_BIN := $(BUILD)/asan/test/test_can_frames
 CAN_CHECK_BIN := $(BUILD)/test/can/can_port_check
+# the classic-CAN segmentation layer (firmware/frames/can_seg.c): its own cmocka test
+CAN_SEG_UNIT_BIN := $(BUILD)/test/test_can_seg
+CAN_SEG_ASAN_BIN := $(BUILD)/asan/test/test_can_seg
 
 # the cmocka frame test runs with the unit tests (valgrind) and the sanitizer tests
-UNIT_BINS += $(CAN_UNIT_BIN)
-ASAN_BINS += $(CAN_ASAN_BIN)
-test-unit: $(CAN_UNIT_BIN)
-test-asan: $(CAN_ASAN_BIN)
+UNIT_BINS += $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN)
+ASAN_BINS += $(CAN_ASAN_BIN) $(CAN_SEG_ASAN_BIN)
+test-unit: $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN)
+test-asan: $(CAN_ASAN_BIN) $(CAN_SEG_ASAN_BIN)
 # the VM's programs are built with everything else (make test builds `all` before pytest)
 all: $(CAN_CHECK_BIN)
 
 .PHONY: can can-gen can-vm test-can
-can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_PLANT_BIN)
+can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_PLANT_BIN)
 can-gen: $(CAN_GEN_C)
 
 $(CAN_GEN_C): $(CAN_DBC) | $(VENV)/.stamp
@@ -61,6 +64,14 @@ $(CAN_UNIT_BIN): $(HOST)/obj/tests/can/test_can_frames.o $(CAN_FRAMES_ALL) $(COR
 
 # its sanitizer build
 $(CAN_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/can/test_can_frames.c $(FRAMES_SRC) $(CORE_SRC))
+	$(LINK)
+	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+
+$(CAN_SEG_UNIT_BIN): $(HOST)/obj/tests/can/test_can_seg.o $(CAN_FRAMES_ALL) $(CORE_OBJ)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lcmocka -lm -o $@
+
+$(CAN_SEG_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/can/test_can_seg.c $(FRAMES_SRC) $(CORE_SRC))
 	$(LINK)
 	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
 

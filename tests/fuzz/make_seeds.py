@@ -51,6 +51,22 @@ def main() -> None:
     write("tracker", "defaults-long", bytes([0, 1, 20]) + bytes([2, 170, 0, 16] * 300))
     write("planner", "defaults-moving", bytes([3, 0, 0, 30]) + bytes([170, 0, 4] * 6) + bytes([1] * 60))
     family_seeds()
+    can_seg_seeds()
+
+
+def can_seg_seeds() -> None:
+    """fuzz_can_seg: random frames, and whole messages of every size with each harm (none,
+    a part lost, a part repeated, two parts swapped; fuzz_can_seg.c's op 128..191)."""
+    rng = random.Random(20261218)
+    for i in range(8):
+        write("can_seg", f"random-{i:02d}", bytes(rng.randrange(256) for _ in range(rng.randrange(8, 900))))
+    for harm in range(4):
+        ops = b""
+        for n in (0, 1, 7, 8, 13, 14, 62, 63, 64):
+            ops += bytes([130, n % 6, n]) + bytes(rng.randrange(256) for _ in range(n))
+            ops += bytes([(rng.randrange(64) << 2) | harm])
+        write("can_seg", f"whole-harm{harm}", ops)
+    write("can_seg", "flush-whole", bytes([195, 1, 64]) + bytes(range(64)) + bytes([195, 2, 0]))
 
 
 def family_seeds() -> None:
@@ -116,4 +132,8 @@ def lcm_seeds() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    import sys as _sys
+    if _sys.argv[1:] == ["can_seg"]:  # only the segmentation seeds
+        can_seg_seeds()
+    else:
+        main()

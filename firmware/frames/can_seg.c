@@ -1,0 +1,233 @@
+/* can_seg.c - CAN FD payloads <-> classic CAN parts (see can_seg.h). */
+#include "can_seg.h"
+
+#include <string.h>
+
+_Static_assert(CAN_SEG_MAX_PARTS * CAN_SEG_PART_DATA >= CAN_SEG_MAX_PAYLOAD, "parts hold 64 bytes");
+_Static_assert(CAN_SEG_MAX_PARTS <= CAN_SEG_INDEX_MASK + 1u, "the index fits its 4 bits");
+_Static_assert(CAN_SEG_RX_SLOTS >= 1u, "at least one slot");
+
+/* Slot states (can_seg_slot_t.busy / .next): a busy slot gathers a message; a slot that just
+ * completed one keeps id, tag, next and last_dlc (busy false, next > 0) so that a repeat of its
+ * last part is recognised; a free slot has next 0 and busy false. */
+
+uint32_t can_seg_parts(size_t len)
+{
+    if (len > CAN_SEG_MAX_PAYLOAD) {
+        return 0u;
+    }
+    return len == 0u ? 1u : (uint32_t)((len + CAN_SEG_PART_DATA - 1u) / CAN_SEG_PART_DATA);
+}
+
+void can_seg_tx_init(can_seg_tx_t *tx)
+{
+    if (tx != NULL) {
+        tx->messages = 0u;
+    }
+}
+
+uint8_t can_seg_tx_next(can_seg_tx_t *tx)
+{
+    if (tx == NULL) {
+        return 0u;
+    }
+    const uint8_t tag = (uint8_t)(tx->messages & CAN_SEG_TAG_MASK);
+    tx->messages += 1u;
+    return tag;
+}
+
+int can_seg_part(const uint8_t *p, size_t len, uint8_t tag, uint32_t i, uint8_t *frame,
+                 uint8_t *dlc)
+{
+    const uint32_t parts = can_seg_parts(len);
+    if (frame == NULL || dlc == NULL || (p == NULL && len > 0u) || i >= parts) {
+        return -1;
+    }
+    const size_t off = (size_t)i * CAN_SEG_PART_DATA;
+    const size_t rest = len - off;
+    const size_t n = rest < CAN_SEG_PART_DATA ? rest : CAN_SEG_PART_DATA;
+    const bool last = (i + 1u == parts);
+    frame[0] = (uint8_t)((i & CAN_SEG_INDEX_MASK) | (last ? CAN_SEG_LAST : 0u) |
+                         (uint8_t)((tag & CAN_SEG_TAG_MASK) << CAN_SEG_TAG_SHIFT));
+    if (n > 0u) {
+        memcpy(&frame[1], &p[off], n);
+    }
+    *dlc = (uint8_t)(1u + n);
+    return 0;
+}
+
+static void slot_free(can_seg_slot_t *s)
+{
+    s->busy = false;
+    s->next = 0u;
+    s->len = 0u;
+}
+
+void can_seg_rx_init(can_seg_rx_t *rx)
+{
+    if (rx == NULL) {
+        return;
+    }
+    for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
+        slot_free(&rx->slot[i]);
+        rx->slot[i].id = 0u;
+        rx->slot[i].age = 0u;
+        rx->slot[i].tag = 0u;
+        rx->slot[i].last_dlc = 0u;
+    }
+    rx->clock = 0u;
+    memset(&rx->stats, 0, sizeof rx->stats);
+}
+
+/* The busy or just-completed slot of id, or NULL. */
+static can_seg_slot_t *slot_of(can_seg_rx_t *rx, uint32_t id)
+{
+    for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
+        can_seg_slot_t *s = &rx->slot[i];
+        if ((s->busy || s->next > 0u) && s->id == id) {
+            return s;
+        }
+    }
+    return NULL;
+}
+
+/* A slot for a new message of another ID: a free one, else the oldest completed one, else the
+ * oldest busy one (its message lost). */
+static can_seg_slot_t *slot_new(can_seg_rx_t *rx)
+{
+    can_seg_slot_t *best = NULL;
+    int best_rank = 3;
+    for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
+        can_seg_slot_t *s = &rx->slot[i];
+        const int rank = s->busy ? 2 : (s->next > 0u ? 1 : 0);
+        if (rank < best_rank || (rank == best_rank && best != NULL &&
+                                 (uint32_t)(rx->clock - s->age) > (uint32_t)(rx->clock - best->age))) {
+            best = s;
+            best_rank = rank;
+        }
+    }
+    if (best != NULL && best->busy) {
+        rx->stats.lost += 1u;
+    }
+    return best;
+}
+
+/* Drops the message in progress of s (if any). */
+static void give_up(can_seg_rx_t *rx, can_seg_slot_t *s)
+{
+    if (s != NULL && s->busy) {
+        rx->stats.lost += 1u;
+    }
+    if (s != NULL) {
+        slot_free(s);
+    }
+}
+
+static bool is_repeat(const can_seg_slot_t *s, uint32_t clock, uint8_t idx, uint8_t tag,
+                      const uint8_t *data, size_t dlc)
+{
+    /* double reception repeats the frame at once: nothing fed in between */
+    if (s == NULL || s->next == 0u || idx + 1u != s->next || tag != s->tag ||
+        dlc != s->last_dlc || s->age + 1u != clock) {
+        return false;
+    }
+    const size_t n = dlc - 1u;
+    return n == 0u || memcmp(&s->buf[(size_t)idx * CAN_SEG_PART_DATA], &data[1], n) == 0;
+}
+
+can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *data,
+                                 size_t dlc, can_seg_msg_t *out)
+{
+    if (rx == NULL || out == NULL || (data == NULL && dlc > 0u)) {
+        return CAN_SEG_E_NULL;
+    }
+    rx->stats.parts += 1u;
+    rx->clock += 1u;
+    can_seg_slot_t *s = slot_of(rx, id);
+    if (dlc < 1u || dlc > CAN_SEG_FRAME) {
+        give_up(rx, s);
+        rx->stats.format += 1u;
+        return CAN_SEG_E_FORMAT;
+    }
+    const uint8_t hdr = data[0];
+    const uint8_t idx = (uint8_t)(hdr & CAN_SEG_INDEX_MASK);
+    const bool last = (hdr & CAN_SEG_LAST) != 0u;
+    const uint8_t tag = (uint8_t)((hdr >> CAN_SEG_TAG_SHIFT) & CAN_SEG_TAG_MASK);
+    const size_t n = dlc - 1u;
+    const size_t off = (size_t)idx * CAN_SEG_PART_DATA;
+    const bool bad = idx >= CAN_SEG_MAX_PARTS || off + n > CAN_SEG_MAX_PAYLOAD ||
+                     (!last && dlc != CAN_SEG_FRAME) || (last && idx > 0u && n == 0u);
+    if (bad) {
+        give_up(rx, s);
+        rx->stats.format += 1u;
+        return CAN_SEG_E_FORMAT;
+    }
+    if (is_repeat(s, rx->clock, idx, tag, data, dlc)) {
+        s->age = rx->clock;
+        rx->stats.repeats += 1u;
+        return CAN_SEG_REPEAT;
+    }
+    if (idx == 0u) {
+        if (s != NULL) {
+            give_up(rx, s); /* an incomplete message of this ID is lost */
+        } else {
+            s = slot_new(rx);
+        }
+        s->id = id;
+        s->busy = true;
+        s->tag = tag;
+        s->next = 0u;
+        s->len = 0u;
+    } else if (s == NULL || !s->busy) {
+        rx->stats.stray += 1u;
+        return CAN_SEG_E_STRAY;
+    } else if (tag != s->tag) {
+        give_up(rx, s);
+        rx->stats.stray += 1u;
+        return CAN_SEG_E_STRAY;
+    } else if (idx != s->next) {
+        give_up(rx, s);
+        rx->stats.gaps += 1u;
+        return CAN_SEG_E_GAP;
+    }
+    if (n > 0u) {
+        memcpy(&s->buf[off], &data[1], n);
+    }
+    s->len = (uint8_t)(off + n);
+    s->next = (uint8_t)(idx + 1u);
+    s->last_dlc = (uint8_t)dlc;
+    s->age = rx->clock;
+    if (!last) {
+        return CAN_SEG_PENDING;
+    }
+    s->busy = false; /* completed: id, tag, next, last_dlc kept for is_repeat */
+    out->id = id;
+    out->len = s->len;
+    memcpy(out->data, s->buf, s->len);
+    rx->stats.messages += 1u;
+    return CAN_SEG_DONE;
+}
+
+void can_seg_rx_flush(can_seg_rx_t *rx)
+{
+    if (rx == NULL) {
+        return;
+    }
+    for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
+        give_up(rx, &rx->slot[i]);
+    }
+}
+
+const char *can_seg_status_str(can_seg_status_t s)
+{
+    switch (s) {
+    case CAN_SEG_PENDING: return "part taken";
+    case CAN_SEG_DONE: return "message complete";
+    case CAN_SEG_REPEAT: return "repeated part ignored";
+    case CAN_SEG_E_NULL: return "NULL argument";
+    case CAN_SEG_E_FORMAT: return "bad part (length or index)";
+    case CAN_SEG_E_STRAY: return "stray part (no message in progress, or another tag)";
+    case CAN_SEG_E_GAP: return "part missing";
+    default: return "unknown status";
+    }
+}
