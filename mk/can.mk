@@ -35,6 +35,7 @@ CAN_CHECK_BIN := $(BUILD)/test/can/can_port_check
 # the classic-CAN segmentation layer (firmware/frames/can_seg.c): its own cmocka test
 CAN_SEG_UNIT_BIN := $(BUILD)/test/test_can_seg
 CAN_SEG_ASAN_BIN := $(BUILD)/asan/test/test_can_seg
+CAN_SEG_TRACE_BIN := $(BUILD)/test/can/can_seg_trace
 
 # the cmocka frame test runs with the unit tests (valgrind) and the sanitizer tests
 UNIT_BINS += $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN)
@@ -42,7 +43,7 @@ ASAN_BINS += $(CAN_ASAN_BIN) $(CAN_SEG_ASAN_BIN)
 test-unit: $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN)
 test-asan: $(CAN_ASAN_BIN) $(CAN_SEG_ASAN_BIN)
 # the VM's programs are built with everything else (make test builds `all` before pytest)
-all: $(CAN_CHECK_BIN)
+all: $(CAN_CHECK_BIN) $(CAN_SEG_TRACE_BIN)
 
 .PHONY: can can-gen can-vm test-can
 can: $(CAN_OBJ) $(CAN_UNIT_BIN) $(CAN_SEG_UNIT_BIN) $(CAN_CHECK_BIN) $(CAN_PLANT_BIN)
@@ -74,6 +75,11 @@ $(CAN_SEG_UNIT_BIN): $(HOST)/obj/tests/can/test_can_seg.o $(CAN_FRAMES_ALL) $(CO
 $(CAN_SEG_ASAN_BIN): $(call obj,$(BUILD)/asan,tests/can/test_can_seg.c $(FRAMES_SRC) $(CORE_SRC))
 	$(LINK)
 	$(Q)$(CC) $(ASAN_CFLAGS) $^ -lcmocka -lm -o $@
+
+# can_seg driven from stdin: the Python twin's test compares the two (tests/sil/test_can_classic_py.py)
+$(CAN_SEG_TRACE_BIN): $(HOST)/obj/tests/can/can_seg_trace.o $(HOST)/obj/firmware/frames/can_seg.o
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -o $@
 
 # programs run inside the VM on vcan0 (tests/sil/test_can.py)
 $(CAN_CHECK_BIN): $(HOST)/obj/tests/can/can_port_check.o $(CAN_OBJ) $(CORE_OBJ)

@@ -54,7 +54,7 @@ def messages(path, codec: Optional[cb.Codec] = None,
         return (ch, msg, ts) if want is None or ch in want else None
 
     pending = []
-    for ts, _if, fid, data, _fd in cb.read_candump(path):
+    for ts, _if, fid, data, _fd in cb.read_messages(path):
         try:
             name, s = codec.decode(fid, data)
         except cb.FrameError:
@@ -178,10 +178,11 @@ def messages(path, codec: Optional[cb.Codec] = None,
 
 def frame_counts(path) -> dict:
     """Frames per navctl frame name in a candump log (all of them, failed checks included
-    under '_rejected'), and '_total'."""
+    under '_rejected'), and '_total'; the classic profile's parts counted as the messages they
+    make up."""
     codec = cb.Codec()
     counts = {"_total": 0, "_rejected": 0}
-    for _ts, _if, fid, data, _fd in cb.read_candump(path):
+    for _ts, _if, fid, data, _fd in cb.read_messages(path):
         counts["_total"] += 1
         try:
             name, _ = codec.decode(fid, data)

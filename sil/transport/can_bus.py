@@ -1,4 +1,5 @@
-"""The SIL's CAN FD bus, Python side: the frames of msgs/navctl.dbc (cantools), their CRC, a
+"""The SIL's CAN bus, Python side (CAN FD, or the classic-CAN profile through
+sil/transport/can_classic.py): the frames of msgs/navctl.dbc (cantools), their CRC, a
 python-can SocketCAN bus with its own candump log, and a candump log reader.
 
 Frames (see msgs/navctl.dbc and firmware/frames/can_frames.h): 64-byte CAN FD payloads,
@@ -182,12 +183,19 @@ def read_candump(path) -> Iterator[Tuple[float, str, int, bytes, bool]]:
                 yield ts, parts[1], frame_id, bytes.fromhex(rest), False
 
 
+def read_messages(path) -> Iterator[Tuple[float, str, int, bytes, bool]]:
+    """read_candump with the classic-CAN profile's parts put back together (each completed
+    message once, as (ts, interface, id, 64-byte payload, False)); a CAN FD log unchanged."""
+    from sil.transport.can_classic import reassemble_log
+    return reassemble_log(read_candump(path))
+
+
 def decode_candump(path, codec: Optional[Codec] = None) -> Dict[str, Dict[str, list]]:
     """Every valid navctl frame of a candump log, per frame name: {signal: [values in order]}
     plus "_t" (timestamps); frames failing their checks are counted under "_rejected"."""
     codec = codec or Codec()
     out: Dict[str, Dict[str, list]] = {"_rejected": {"count": [0]}}
-    for ts, _if, fid, data, _fd in read_candump(path):
+    for ts, _if, fid, data, _fd in read_messages(path):
         try:
             name, sig = codec.decode(fid, data)
         except FrameError:
@@ -216,26 +224,42 @@ def candump_arrays(path, codec: Optional[Codec] = None):
 
 
 class CanBus:
-    """A python-can SocketCAN bus (CAN FD) on one interface, receiving the navctl ID block,
-    with a candump -L log of every frame read and written. ENOBUFS on send is retried with
-    back-off (counted in .stats['enobufs'])."""
+    """A python-can SocketCAN bus on one interface, receiving the navctl ID block, with a
+    candump -L log of every frame read and written. ENOBUFS on send is retried with back-off
+    (counted in .stats['enobufs']).
+
+    profile "fd" (default): each message one CAN FD frame (BRS). profile "classic": each
+    64-byte payload goes out as classic parts of at most 8 bytes (sil/transport/can_classic.py,
+    the twin of firmware/frames/can_seg), and recv gives back whole payloads; a message that
+    failed its reassembly (a lost, stray or bad part) comes back as (id, b"") so the frame
+    codec rejects it (length) and the caller counts it as malformed. .part_fault, when set, is
+    called as part_fault(index, id, part) -> the parts to write instead (fault injection)."""
 
     def __init__(self, ifname: str, log_path: Optional[str] = None,
-                 enobufs_budget_s: float = 1.0):
+                 enobufs_budget_s: float = 1.0, profile: str = "fd"):
+        from sil.transport import can_classic
+        if profile not in can_classic.PROFILES:
+            raise ValueError(f"CAN profile {profile!r}: fd or classic")
         self._can = can
         self.ifname = ifname
-        self.bus = can.Bus(interface="socketcan", channel=ifname, fd=True,
+        self.profile = profile
+        self.fd = profile == "fd"
+        self.bus = can.Bus(interface="socketcan", channel=ifname, fd=self.fd,
                            receive_own_messages=False,
                            can_filters=[{"can_id": ID_BLOCK_BASE, "can_mask": ID_BLOCK_MASK,
                                          "extended": False}])
         self.log = open(log_path, "w", buffering=1 << 16) if log_path else None
         self.budget = enobufs_budget_s
         self.stats = dict(rx_frames=0, tx_frames=0, error_frames=0, enobufs=0)
+        self.part_fault = None
+        if not self.fd:
+            self.seg = can_classic.Segmenter()
+            self.rx = can_classic.Reassembler()
+            self.parts_sent = 0
 
-    def send(self, frame_id: int, data: bytes) -> None:
-        """Writes one CAN FD frame (BRS); raises OSError when the queue stays full."""
+    def _write(self, frame_id: int, data: bytes) -> None:
         msg = self._can.Message(arbitration_id=frame_id, data=data, is_extended_id=False,
-                                is_fd=True, bitrate_switch=True)
+                                is_fd=self.fd, bitrate_switch=self.fd)
         waited, backoff = 0.0, 50e-6
         while True:
             try:
@@ -251,12 +275,21 @@ class CanBus:
                 backoff = min(backoff * 2, 5e-3)
         self.stats["tx_frames"] += 1
         if self.log is not None:
-            self.log.write(candump_line(time.time(), self.ifname, frame_id, data))
+            self.log.write(candump_line(time.time(), self.ifname, frame_id, data, fd=self.fd))
 
-    def recv(self, timeout: float):
-        """(id, data) of the next data frame within timeout seconds, or None. Error frames are
-        counted and skipped."""
-        deadline = time.monotonic() + max(0.0, timeout)
+    def send(self, frame_id: int, data: bytes) -> None:
+        """Writes one message: a CAN FD frame (BRS), or its classic parts; raises OSError when
+        the queue stays full."""
+        if self.fd:
+            self._write(frame_id, data)
+            return
+        for part in self.seg.parts(data):
+            i = self.parts_sent
+            self.parts_sent += 1
+            for p in (self.part_fault(i, frame_id, part) if self.part_fault else (part,)):
+                self._write(frame_id, p)
+
+    def _recv_frame(self, deadline: float):
         while True:
             msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
             if msg is None:
@@ -272,7 +305,29 @@ class CanBus:
             if self.log is not None:
                 self.log.write(candump_line(msg.timestamp, self.ifname, msg.arbitration_id, data,
                                             fd=msg.is_fd, flags=1 if msg.bitrate_switch else 0))
-            return msg.arbitration_id, data
+            return msg.arbitration_id, data, msg.is_fd
+
+    def recv(self, timeout: float):
+        """(id, data) of the next message within timeout seconds, or None. Error frames are
+        counted and skipped. Classic: (id, payload) once its last part is in; (id, b"") for a
+        message that failed its reassembly."""
+        deadline = time.monotonic() + max(0.0, timeout)
+        while True:
+            fr = self._recv_frame(deadline)
+            if fr is None:
+                return None
+            fid, data, is_fd = fr
+            if self.fd or is_fd:
+                return fid, data
+            res, payload = self.rx.feed(fid, data)
+            if res == 1:
+                return fid, payload
+            if res < 0:
+                return fid, b""
+
+    def seg_stats(self) -> dict:
+        """The reassembler's counters (classic), prefixed seg_; {} for CAN FD."""
+        return {} if self.fd else {f"seg_{k}": v for k, v in self.rx.stats.items()}
 
     def close(self) -> None:
         self.bus.shutdown()
@@ -286,5 +341,5 @@ def bits(x: float) -> int:
     return struct.unpack("<Q", struct.pack("<d", x))[0]
 
 
-__all__ = ["Codec", "CanBus", "FrameError", "crc16_ccitt_false", "read_candump",
+__all__ = ["Codec", "CanBus", "FrameError", "crc16_ccitt_false", "read_candump", "read_messages",
            "decode_candump", "candump_arrays", "candump_line", "bits"]
