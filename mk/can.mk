@@ -104,6 +104,7 @@ $(HOST)/bin/navctl-node: $(CAN_OBJ)
 CAN_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant-can
 all: $(CAN_PLANT_BIN)
 $(CAN_PLANT_BIN): $(call obj,$(HOST),sil/plants/can/tracking_plant_can.c sil/plants/tracking_plant.c \
-                  $(CAN_GEN_C) firmware/frames/can_frames.c firmware/ports/linux/can/can_port.c)
+                  $(CAN_GEN_C) firmware/frames/can_frames.c firmware/frames/can_seg.c \
+                  firmware/ports/linux/can/can_port.c)
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@

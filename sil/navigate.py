@@ -369,7 +369,7 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
 
 
 def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: str = "lcm",
-                   ifname: str = runner.IFNAME, use_vm=None) -> dict:
+                   ifname: str = runner.IFNAME, use_vm=None, can_profile: str = "fd") -> dict:
     """Every law of exp (validated by effective()) into run_dir/<law>/ over transport (lcm: in
     private namespaces; can: CAN FD on vcan, on this host or in one boot of the CAN VM, which
     raises runner.VmError when it is not ready); returns the combined metrics written to
@@ -384,7 +384,8 @@ def run_experiment(exp: dict, run_dir, bin_dir=None, jobs: int = 2, transport: s
     results = {}
     if transport == "can":
         ms, _info = runner.run_can([can_run(exp, scn, scen_path, law, run_dir / law, bin_dir, ifname)
-                                    for law in exp["laws"]], bin_dir, ifname=ifname, use_vm=use_vm)
+                                    for law in exp["laws"]], bin_dir, ifname=ifname, use_vm=use_vm,
+                                   can_profile=can_profile)
         results = dict(zip(exp["laws"], ms))
     else:
         with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
@@ -439,6 +440,10 @@ def main(argv: list) -> int:
                     help="lcm (default: private network namespaces) or can: CAN FD frames on a "
                          "vcan interface (this host's, or the CAN VM's)")
     ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
+    ap.add_argument("--can-profile", dest="can_profile", choices=["fd", "classic"], default="fd",
+                    help="--transport can: fd (default: CAN FD frames) or classic (ISO 11898-1 "
+                         "frames of at most 8 bytes: each message cut into parts, "
+                         "firmware/frames/can_seg.h)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan")
     ap.add_argument("--quiet", action="store_true")
@@ -477,7 +482,7 @@ def main(argv: list) -> int:
         return 2
     try:
         m = run_experiment(exp, run_dir, bin_dir, transport=args.transport, ifname=args.ifname,
-                           use_vm=True if args.vm else None)
+                           use_vm=True if args.vm else None, can_profile=args.can_profile)
     except NavError as exc:
         sys.stderr.write(f"sil navigate: {exc}\n")
         return 2

@@ -35,6 +35,32 @@ def can_bus_args(ifname: str, run_dir: pathlib.Path) -> list:
     """The node's options for CAN FD on ifname, with its frame log run_dir/node.candump."""
     return ["--transport", "can", "--ifname", ifname, "--log", str(run_dir / "node.candump")]
 
+
+CAN_PROFILES = ("fd", "classic")
+
+
+def apply_can_profile(job: dict, profile: str) -> dict:
+    """Puts a can_batch job on the CAN profile `profile` (fd: the job as it is; classic: every
+    message as classic-CAN parts, firmware/frames/can_seg.h): the node's and the C plant's
+    --can-profile, the Python plant's bus (job["can_profile"]), and the run's config.json."""
+    if profile not in CAN_PROFILES:
+        raise ValueError(f"CAN profile {profile!r}: fd or classic")
+    if profile == "fd":
+        return job
+    job["can_profile"] = profile
+    job["node_argv"] = list(job["node_argv"]) + ["--can-profile", profile]
+    if job.get("plant_argv"):
+        job["plant_argv"] = list(job["plant_argv"]) + ["--can-profile", profile]
+    cfg = pathlib.Path(job["run_dir"]) / "config.json"
+    if cfg.is_file():
+        try:
+            d = json.loads(cfg.read_text())
+            d["can_profile"] = profile
+            cfg.write_text(json.dumps(d, indent=1, default=str) + "\n")
+        except (OSError, ValueError):
+            pass
+    return job
+
 # SIGINT, SIGTERM and SIGHUP (a closed terminal) all stop a run the same way: forwarded to the
 # launchers (which forward them to the node, which sends the safe command, and the plant), no
 # new launch once one has come, the run folder written, exit 5.
@@ -241,7 +267,8 @@ def write_metrics(run_dir: pathlib.Path, m: dict) -> None:
 
 
 def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
-            timeout: float = 7200.0, use_vm: Optional[bool] = None) -> tuple:
+            timeout: float = 7200.0, use_vm: Optional[bool] = None,
+            can_profile: str = "fd") -> tuple:
     """Every run on vcan in one go: on this host when its kernel has vcan, else (or with use_vm
     True) in one VM boot. runs: [(job, finish)], job a kind's can_batch job dict, finish(result,
     error) its metrics from the job's exit.json (None: it did not finish). Returns ([metrics],
@@ -249,7 +276,7 @@ def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
     bin_dir = pathlib.Path(bin_dir).resolve()
     if not runs:
         return [], {"boot_s": 0.0, "output": ""}
-    jobs = [job for job, _ in runs]
+    jobs = [apply_can_profile(job, can_profile) for job, _ in runs]
     work = pathlib.Path(work_dir or pathlib.Path(jobs[0]["run_dir"])).resolve()
     if stop_signal():  # interrupted before: no boot, every run folder says so
         return [finish(None, f"interrupted by {stop_signal()} before the run started")

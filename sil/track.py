@@ -452,6 +452,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="lcm (default: a private network namespace) or can: CAN FD frames on a "
                     "SocketCAN interface inside the CAN VM (sil/runner.py)")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (--transport can; default vcan0)")
+    ap.add_argument("--can-profile", dest="can_profile", choices=["fd", "classic"], default="fd",
+                    help="--transport can: fd (default: CAN FD frames) or classic (ISO 11898-1 "
+                         "frames of at most 8 bytes: each message cut into parts, "
+                         "firmware/frames/can_seg.h)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
                          "(default: on this host in a private namespace when it can, else the VM)")
@@ -506,7 +510,7 @@ def main(argv: list) -> int:
     elif args.transport == "can":
         try:
             m = run_track_can([(exp, run_dir)], bin_dir, ifname=args.ifname,
-                              use_vm=True if args.vm else None)[0]
+                              use_vm=True if args.vm else None, can_profile=args.can_profile)[0]
         except runner.VmError as exc:
             sys.stderr.write(f"sil track: {exc}\n")
             return 5

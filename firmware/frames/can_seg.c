@@ -59,6 +59,7 @@ int can_seg_part(const uint8_t *p, size_t len, uint8_t tag, uint32_t i, uint8_t 
 static void slot_free(can_seg_slot_t *s)
 {
     s->busy = false;
+    s->dead = false;
     s->next = 0u;
     s->len = 0u;
 }
@@ -84,7 +85,7 @@ static can_seg_slot_t *slot_of(can_seg_rx_t *rx, uint32_t id)
 {
     for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
         can_seg_slot_t *s = &rx->slot[i];
-        if ((s->busy || s->next > 0u) && s->id == id) {
+        if ((s->busy || s->dead || s->next > 0u) && s->id == id) {
             return s;
         }
     }
@@ -99,7 +100,7 @@ static can_seg_slot_t *slot_new(can_seg_rx_t *rx)
     int best_rank = 3;
     for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
         can_seg_slot_t *s = &rx->slot[i];
-        const int rank = s->busy ? 2 : (s->next > 0u ? 1 : 0);
+        const int rank = s->busy ? 2 : ((s->next > 0u || s->dead) ? 1 : 0);
         if (rank < best_rank || (rank == best_rank && best != NULL &&
                                  (uint32_t)(rx->clock - s->age) > (uint32_t)(rx->clock - best->age))) {
             best = s;
@@ -121,6 +122,41 @@ static void give_up(can_seg_rx_t *rx, can_seg_slot_t *s)
     if (s != NULL) {
         slot_free(s);
     }
+}
+
+/* Drops the message in progress of s on an error: its later parts are then skipped. */
+static void kill(can_seg_rx_t *rx, can_seg_slot_t *s)
+{
+    if (s != NULL && s->busy) {
+        const uint8_t tag = s->tag;
+        give_up(rx, s);
+        s->dead = true;
+        s->tag = tag;
+        s->age = rx->clock;
+    }
+}
+
+/* A stray part (id, tag) with no message in progress: a slot not in use (if one is free or
+ * only remembers a completed message) remembers it as dropped, so the stray's later parts are
+ * skipped rather than each reported. */
+static void mark_dead(can_seg_rx_t *rx, can_seg_slot_t *s, uint32_t id, uint8_t tag)
+{
+    if (s == NULL) {
+        for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
+            can_seg_slot_t *c = &rx->slot[i];
+            if (!c->busy && (s == NULL || (uint32_t)(rx->clock - c->age) > (uint32_t)(rx->clock - s->age))) {
+                s = c;
+            }
+        }
+    }
+    if (s == NULL || s->busy) {
+        return;
+    }
+    slot_free(s);
+    s->id = id;
+    s->dead = true;
+    s->tag = tag;
+    s->age = rx->clock;
 }
 
 static bool is_repeat(const can_seg_slot_t *s, uint32_t clock, uint8_t idx, uint8_t tag,
@@ -145,7 +181,7 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
     rx->clock += 1u;
     can_seg_slot_t *s = slot_of(rx, id);
     if (dlc < 1u || dlc > CAN_SEG_FRAME) {
-        give_up(rx, s);
+        kill(rx, s);
         rx->stats.format += 1u;
         return CAN_SEG_E_FORMAT;
     }
@@ -158,7 +194,7 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
     const bool bad = idx >= CAN_SEG_MAX_PARTS || off + n > CAN_SEG_MAX_PAYLOAD ||
                      (!last && dlc != CAN_SEG_FRAME) || (last && idx > 0u && n == 0u);
     if (bad) {
-        give_up(rx, s);
+        kill(rx, s);
         rx->stats.format += 1u;
         return CAN_SEG_E_FORMAT;
     }
@@ -166,6 +202,11 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
         s->age = rx->clock;
         rx->stats.repeats += 1u;
         return CAN_SEG_REPEAT;
+    }
+    if (s != NULL && s->dead && idx > 0u && tag == s->tag) {
+        s->age = rx->clock;
+        rx->stats.skipped += 1u;
+        return CAN_SEG_SKIP;
     }
     if (idx == 0u) {
         if (s != NULL) {
@@ -179,14 +220,15 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
         s->next = 0u;
         s->len = 0u;
     } else if (s == NULL || !s->busy) {
+        mark_dead(rx, s, id, tag);
         rx->stats.stray += 1u;
         return CAN_SEG_E_STRAY;
     } else if (tag != s->tag) {
-        give_up(rx, s);
+        kill(rx, s);
         rx->stats.stray += 1u;
         return CAN_SEG_E_STRAY;
     } else if (idx != s->next) {
-        give_up(rx, s);
+        kill(rx, s);
         rx->stats.gaps += 1u;
         return CAN_SEG_E_GAP;
     }
@@ -218,12 +260,34 @@ void can_seg_rx_flush(can_seg_rx_t *rx)
     }
 }
 
+bool can_profile_parse(const char *name, can_profile_t *out)
+{
+    if (name == NULL || out == NULL) {
+        return false;
+    }
+    if (strcmp(name, "fd") == 0) {
+        *out = CAN_PROFILE_FD;
+        return true;
+    }
+    if (strcmp(name, "classic") == 0) {
+        *out = CAN_PROFILE_CLASSIC;
+        return true;
+    }
+    return false;
+}
+
+const char *can_profile_name(can_profile_t p)
+{
+    return p == CAN_PROFILE_CLASSIC ? "classic" : "fd";
+}
+
 const char *can_seg_status_str(can_seg_status_t s)
 {
     switch (s) {
     case CAN_SEG_PENDING: return "part taken";
     case CAN_SEG_DONE: return "message complete";
     case CAN_SEG_REPEAT: return "repeated part ignored";
+    case CAN_SEG_SKIP: return "part of a dropped message ignored";
     case CAN_SEG_E_NULL: return "NULL argument";
     case CAN_SEG_E_FORMAT: return "bad part (length or index)";
     case CAN_SEG_E_STRAY: return "stray part (no message in progress, or another tag)";

@@ -16,7 +16,8 @@
  * incomplete for that ID is lost); the next index with the same tag continues it; a repeat of
  * the part just taken (same bytes) is ignored (classic CAN's double reception); anything else
  * (a gap, another tag, a part with nothing started, a bad DLC or index) drops the part and the
- * message in progress. The frame layer's CRC then checks the reassembled payload.
+ * message in progress, reported once: the later parts of that message are skipped. The frame
+ * layer's CRC then checks the reassembled payload.
  * Pure C11: no OS header, no heap, no globals; caller-owned state of fixed size.
  */
 #ifndef NAVCTL_CAN_SEG_H
@@ -38,11 +39,16 @@
 #define CAN_SEG_RX_SLOTS 4u       /* messages of different IDs reassembled at the same time */
 #endif
 
+/* The CAN profile of a port: CAN FD frames, or classic frames through this layer. */
+typedef enum { CAN_PROFILE_FD = 0, CAN_PROFILE_CLASSIC = 1 } can_profile_t;
+
 /* Outcome of can_seg_rx_feed. */
 typedef enum {
     CAN_SEG_PENDING = 0,     /* part taken, the message is not complete yet */
     CAN_SEG_DONE = 1,        /* part taken and the message is complete (*out filled) */
     CAN_SEG_REPEAT = 2,      /* the part just taken once more: ignored */
+    CAN_SEG_SKIP = 3,        /* a later part of a message already dropped (same ID and tag):
+                                ignored, so one broken message is reported once */
     CAN_SEG_E_NULL = -1,     /* a NULL argument */
     CAN_SEG_E_FORMAT = -2,   /* DLC 0 or > 8, an index > 9, a non-last part shorter than 8,
                                 a last part beyond 64 bytes: the part and its message dropped */
@@ -61,6 +67,7 @@ typedef struct {
     uint32_t id;
     uint32_t age;            /* rx->clock when last fed (the oldest slot is reused first) */
     bool busy;
+    bool dead;               /* its message was dropped: later parts with its tag are skipped */
     uint8_t tag;
     uint8_t next;            /* index of the part expected next */
     uint8_t last_dlc;        /* DLC of the part taken last (for REPEAT) */
@@ -73,6 +80,7 @@ typedef struct {
     uint32_t parts;          /* parts fed */
     uint32_t messages;       /* messages completed */
     uint32_t repeats;        /* repeated parts ignored */
+    uint32_t skipped;        /* later parts of dropped messages ignored */
     uint32_t format;         /* CAN_SEG_E_FORMAT */
     uint32_t stray;          /* CAN_SEG_E_STRAY */
     uint32_t gaps;           /* CAN_SEG_E_GAP */
@@ -118,6 +126,12 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
 
 /* Gives up every message in progress (counted as lost); e.g. after a time-out. */
 void can_seg_rx_flush(can_seg_rx_t *rx);
+
+/* The profile named "fd" or "classic" into *out: true, or false for any other text (or NULL). */
+bool can_profile_parse(const char *name, can_profile_t *out);
+
+/* "fd" or "classic". */
+const char *can_profile_name(can_profile_t p);
 
 /* Text of a can_seg_status_t. */
 const char *can_seg_status_str(can_seg_status_t s);

@@ -36,6 +36,9 @@ def main(argv=None) -> int:
                                  "answering navctl-node --mode plan --transport can.")
     ap.add_argument("scenario", help="scenario JSON file (the world)")
     ap.add_argument("--ifname", default="vcan0")
+    ap.add_argument("--can-profile", dest="can_profile", choices=["fd", "classic"], default="fd",
+                    help="fd (default: CAN FD frames) or classic (8-byte parts, "
+                         "sil/transport/can_classic.py)")
     ap.add_argument("--set", action="append", default=[], type=set_pair, metavar="NAME=VALUE")
     ap.add_argument("--sense-radius", type=float, default=None)
     ap.add_argument("--experiment-id", default="")
@@ -53,7 +56,7 @@ def main(argv=None) -> int:
         sys.stderr.write(f"robot plant (CAN): {exc}\n")
         return 2
     try:
-        bus = cb.CanBus(args.ifname, args.log)
+        bus = cb.CanBus(args.ifname, args.log, profile=args.can_profile)
     except Exception as exc:  # noqa: BLE001 - python-can raises several types
         sys.stderr.write(f"robot plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5

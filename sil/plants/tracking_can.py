@@ -32,6 +32,9 @@ def main(argv=None) -> int:
                                  description="The SPEC 2.3 tracking plant as a CAN FD process "
                                  "answering navctl-node over SocketCAN.")
     ap.add_argument("--ifname", default="vcan0", help="CAN FD interface (default vcan0)")
+    ap.add_argument("--can-profile", dest="can_profile", choices=["fd", "classic"], default="fd",
+                    help="fd (default: CAN FD frames) or classic (8-byte parts, "
+                         "sil/transport/can_classic.py)")
     ap.add_argument("--a-k", default="paper", help="paper|hou|zero|const:V (default paper)")
     ap.add_argument("--plant", default="paper", choices=["paper", "script"])
     ap.add_argument("--K", type=int, default=500)
@@ -56,7 +59,7 @@ def main(argv=None) -> int:
         sys.stderr.write(f"tracking plant (CAN): {exc}\n")
         return 2
     try:
-        bus = cb.CanBus(args.ifname, args.log)
+        bus = cb.CanBus(args.ifname, args.log, profile=args.can_profile)
     except Exception as exc:  # python-can raises several types for a missing interface
         sys.stderr.write(f"tracking plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5
@@ -66,7 +69,7 @@ def main(argv=None) -> int:
         return CanPlant(bus, codec, plant, args.K, args.iterations, args.experiment_id,
                         args.step_us)
     code, proc = serve_can("tracking plant (CAN)", bus, new_run, args, args.runs)
-    c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()})
+    c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()}, **bus.seg_stats())
     write_exit("tracking plant (CAN)", code, c)
     return code
 

@@ -14,7 +14,12 @@ Job (a dict, JSON):
                "experiment_id"},
      "faults": {"drop_frames": [i, ...],   # drop the plant's i-th sent frame (0-based)
                 "drop_after": N,           # drop every frame the plant sends after N frames
-                "ifdown_after": N},        # after N sent frames: ip link set IF down
+                "ifdown_after": N,         # after N sent frames: ip link set IF down
+                # classic profile only, by the index of the plant's sent part (0-based):
+                "drop_parts": [i, ...],    # the part lost
+                "flip_parts": [i, ...],    # one payload bit of the part flipped (bad CRC)
+                "dup_parts": [i, ...]},    # the part sent twice in a row (double reception)
+     "can_profile": "fd" | "classic",      # default fd (sil/runner.apply_can_profile)
      "inject": [{"after_rx": N, "cmd": "cansend vcan0 ..."}],   # shell commands while it runs
      "plant_argv": [...],     # instead of the Python plant: a plant program (the C twin
                               # navctl-tracking-plant-can), started first, waited for
@@ -65,6 +70,25 @@ class FaultBus:
         self.sent = 0
         self.dropped = 0
         self.ifdown = False
+        self.part_drop = set(faults.get("drop_parts", ()))
+        self.part_flip = set(faults.get("flip_parts", ()))
+        self.part_dup = set(faults.get("dup_parts", ()))
+        self.part_faults = 0
+        if self.part_drop or self.part_flip or self.part_dup:
+            bus.part_fault = self._part_fault
+
+    def _part_fault(self, i: int, frame_id: int, part: bytes):
+        """The parts written for the plant's i-th part (classic profile)."""
+        if i in self.part_drop:
+            self.part_faults += 1
+            return ()
+        if i in self.part_flip and len(part) > 1:
+            self.part_faults += 1
+            return (part[:1] + bytes([part[1] ^ 0x01]) + part[2:],)
+        if i in self.part_dup:
+            self.part_faults += 1
+            return (part, part)
+        return (part,)
 
     def send(self, frame_id: int, data: bytes) -> None:
         i = self.sent
@@ -113,7 +137,7 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     cd, bus_log = _start_candump(run_dir / "bus.candump", ifname)
     if job.get("plant_argv"):
         return _run_external(job, run_dir, ifname, cd, bus_log, t0)
-    raw = cb.CanBus(ifname, str(run_dir / "plant.candump"))
+    raw = cb.CanBus(ifname, str(run_dir / "plant.candump"), profile=job.get("can_profile", "fd"))
     bus = FaultBus(raw, job.get("faults", {}), ifname)
     plant_rc = 0
     node_rc = None
@@ -154,6 +178,9 @@ def run_job(job: dict, ifname: str, codec) -> dict:
         elif plant_rc == 0 and not plant.stopped:
             plant_rc = 4  # the node ended without STOP reaching the plant
         counts = dict(plant.counts, dropped=bus.dropped, sent_frames=bus.sent)
+        if not raw.fd:
+            counts.update(raw.seg_stats(), part_faults=bus.part_faults,
+                          sent_parts=raw.parts_sent)
     except Exception as exc:  # noqa: BLE001 - reported in exit.json, the next job runs
         counts = {"error": repr(exc)}
         plant_rc = 5

@@ -11,7 +11,8 @@ reassembled payload is the FD message of msgs/navctl.dbc with the same ID.
 
 Receive rules (per ID): part 0 starts a message (one still incomplete on that ID is lost); the
 next index with the same tag continues it; the part just taken, repeated with nothing in
-between, is ignored (double reception); anything else drops the part and the message.
+between, is ignored (double reception); anything else drops the part and the message, which is
+reported once (its later parts are skipped).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ TAG_MASK = 0x07
 RX_SLOTS = 4
 
 # outcomes of Reassembler.feed (can_seg_status_t)
-PENDING, DONE, REPEAT = 0, 1, 2
+PENDING, DONE, REPEAT, SKIP = 0, 1, 2, 3
 E_FORMAT, E_STRAY, E_GAP = -2, -3, -4
 PROFILES = ("fd", "classic")
 
@@ -64,10 +65,11 @@ class Segmenter:
 
 
 class _Slot:
-    __slots__ = ("id", "age", "busy", "tag", "next", "last_dlc", "buf")
+    __slots__ = ("id", "age", "busy", "dead", "tag", "next", "last_dlc", "buf")
 
     def __init__(self):
         self.id, self.age, self.busy, self.tag, self.next, self.last_dlc = 0, 0, False, 0, 0, 0
+        self.dead = False
         self.buf = bytearray()
 
 
@@ -77,18 +79,19 @@ class Reassembler:
     def __init__(self):
         self.slots = [_Slot() for _ in range(RX_SLOTS)]
         self.clock = 0
-        self.stats = dict(parts=0, messages=0, repeats=0, format=0, stray=0, gaps=0, lost=0)
+        self.stats = dict(parts=0, messages=0, repeats=0, skipped=0, format=0, stray=0, gaps=0,
+                          lost=0)
 
     def _slot_of(self, fid: int) -> Optional[_Slot]:
         for s in self.slots:
-            if (s.busy or s.next > 0) and s.id == fid:
+            if (s.busy or s.dead or s.next > 0) and s.id == fid:
                 return s
         return None
 
     def _slot_new(self) -> _Slot:
         best, rank_best = None, 3
         for s in self.slots:
-            rank = 2 if s.busy else (1 if s.next > 0 else 0)
+            rank = 2 if s.busy else (1 if (s.next > 0 or s.dead) else 0)
             if rank < rank_best or (rank == rank_best and best is not None and
                                     ((self.clock - s.age) & 0xFFFFFFFF) >
                                     ((self.clock - best.age) & 0xFFFFFFFF)):
@@ -102,8 +105,25 @@ class Reassembler:
             return
         if s.busy:
             self.stats["lost"] += 1
-        s.busy, s.next = False, 0
+        s.busy, s.dead, s.next = False, False, 0
         s.buf = bytearray()
+
+    def _kill(self, s: Optional[_Slot]) -> None:
+        if s is not None and s.busy:
+            tag = s.tag
+            self._give_up(s)
+            s.dead, s.tag, s.age = True, tag, self.clock
+
+    def _mark_dead(self, s: Optional[_Slot], fid: int, tag: int) -> None:
+        if s is None:
+            for c in self.slots:
+                if not c.busy and (s is None or ((self.clock - c.age) & 0xFFFFFFFF) >
+                                   ((self.clock - s.age) & 0xFFFFFFFF)):
+                    s = c
+        if s is None or s.busy:
+            return
+        self._give_up(s)
+        s.id, s.dead, s.tag, s.age = fid, True, tag, self.clock
 
     def feed(self, fid: int, data: bytes) -> Tuple[int, Optional[bytes]]:
         """(outcome, payload or None) of one received classic frame (can_seg_rx_feed)."""
@@ -113,7 +133,7 @@ class Reassembler:
         s = self._slot_of(fid)
         dlc = len(data)
         if dlc < 1 or dlc > FRAME:
-            self._give_up(s)
+            self._kill(s)
             st["format"] += 1
             return E_FORMAT, None
         hdr = data[0]
@@ -122,7 +142,7 @@ class Reassembler:
         off = idx * PART_DATA
         if (idx >= MAX_PARTS or off + n > MAX_PAYLOAD or (not last and dlc != FRAME)
                 or (last and idx > 0 and n == 0)):
-            self._give_up(s)
+            self._kill(s)
             st["format"] += 1
             return E_FORMAT, None
         if (s is not None and s.next > 0 and idx + 1 == s.next and tag == s.tag
@@ -131,6 +151,10 @@ class Reassembler:
             s.age = self.clock
             st["repeats"] += 1
             return REPEAT, None
+        if s is not None and s.dead and idx > 0 and tag == s.tag:
+            s.age = self.clock
+            st["skipped"] += 1
+            return SKIP, None
         if idx == 0:
             if s is not None:
                 self._give_up(s)
@@ -138,14 +162,15 @@ class Reassembler:
                 s = self._slot_new()
             s.id, s.busy, s.tag, s.next, s.buf = fid, True, tag, 0, bytearray()
         elif s is None or not s.busy:
+            self._mark_dead(s, fid, tag)
             st["stray"] += 1
             return E_STRAY, None
         elif tag != s.tag:
-            self._give_up(s)
+            self._kill(s)
             st["stray"] += 1
             return E_STRAY, None
         elif idx != s.next:
-            self._give_up(s)
+            self._kill(s)
             st["gaps"] += 1
             return E_GAP, None
         s.buf[off:off + n] = bytes(data[1:])

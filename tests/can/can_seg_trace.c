@@ -3,7 +3,8 @@
  *   cut TAG HEX        -> the parts of payload HEX with tag TAG: "parts HEX HEX ..."
  *   feed ID HEX        -> one received frame: "OUTCOME" or "1 ID HEX" for a completed message
  *   flush              -> "lost N"
- *   stats              -> "stats parts P messages M repeats R format F stray S gaps G lost L"
+ *   stats              -> "stats parts P messages M repeats R skipped K format F stray S gaps G
+ *                          lost L"
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -72,8 +73,9 @@ int main(void)
             printf("lost %u\n", (unsigned)(rx.stats.lost - before));
         } else if (strcmp(cmd, "stats") == 0) {
             const can_seg_stats_t *st = &rx.stats;
-            printf("stats parts %u messages %u repeats %u format %u stray %u gaps %u lost %u\n",
+            printf("stats parts %u messages %u repeats %u skipped %u format %u stray %u gaps %u lost %u\n",
                    (unsigned)st->parts, (unsigned)st->messages, (unsigned)st->repeats,
+                   (unsigned)st->skipped,
                    (unsigned)st->format, (unsigned)st->stray, (unsigned)st->gaps, (unsigned)st->lost);
         } else {
             printf("?\n");

@@ -131,9 +131,10 @@ static void test_lost_part(void **state)
                 errors += s < 0;
             }
             assert_int_equal(done, 0);
-            /* every part after the lost one is refused (a gap, then strays); the last part's
-             * loss shows only when the next message starts */
-            assert_int_equal(errors, (int)(n - 1u - drop));
+            /* the part after the lost one is refused (a gap, or a stray for a lost part 0) and
+             * the rest of the message skipped: one error; the last part's loss shows only when
+             * the next message starts (the incomplete one counted lost) */
+            assert_int_equal(errors, drop + 1u < n ? 1 : 0);
             fill(p, len, 4u);
             (void)cut(&tx, p, len, parts);
             for (uint32_t i = 0u; i < n; ++i) {
@@ -196,7 +197,7 @@ static void test_duplicated_part(void **state)
     assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[2].data, 8u, &m), CAN_SEG_PENDING);
     assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[1].data, 8u, &m), CAN_SEG_E_GAP);
     for (uint32_t i = 3u; i < 10u; ++i) {
-        assert_true(can_seg_rx_feed(&rx, 0x101u, parts[i].data, parts[i].dlc, &m) < 0);
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[i].data, parts[i].dlc, &m), CAN_SEG_SKIP);
     }
     assert_int_equal(rx.stats.messages, 0u);
     assert_int_equal(rx.stats.lost, 1u);
@@ -231,13 +232,14 @@ static void test_stray_part(void **state)
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, 8u, &m), CAN_SEG_PENDING);
     }
     assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[5].data, 8u, &m), CAN_SEG_E_STRAY);
-    for (uint32_t i = 5u; i < 10u; ++i) {
-        assert_true(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m) < 0);
+    for (uint32_t i = 5u; i < 10u; ++i) { /* the dropped message's rest: skipped, not reported */
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m), CAN_SEG_SKIP);
     }
     assert_int_equal(rx.stats.messages, 0u);
     assert_int_equal(rx.stats.lost, 1u);
-    /* the last part alone, and a complete message's last part once more later */
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[9].data, pa[9].dlc, &m), CAN_SEG_E_STRAY);
+    assert_int_equal(rx.stats.skipped, 5u);
+    /* a last part alone (another tag), and a complete message's last part once more later */
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[9].data, pb[9].dlc, &m), CAN_SEG_E_STRAY);
     (void)cut(&a, p, 64u, pa);
     for (uint32_t i = 0u; i < 10u; ++i) {
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m),
@@ -373,6 +375,8 @@ static void test_bad_parts(void **state)
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, f, bad[k].dlc, &m), CAN_SEG_E_FORMAT);
         assert_int_equal(rx.stats.lost, 1u);
         uint8_t second[8] = { 0x01u, 1, 2, 3, 4, 5, 6, 7 };
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, second, 8u, &m), CAN_SEG_SKIP);
+        second[0] = 0x21u; /* another tag: a stray */
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, second, 8u, &m), CAN_SEG_E_STRAY);
     }
     assert_int_equal(can_seg_rx_feed(NULL, 1u, z, 1u, &m), CAN_SEG_E_NULL);

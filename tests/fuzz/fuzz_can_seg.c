@@ -45,7 +45,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             const size_t dlc = fz_u8(&f) % 16u;
             for (size_t i = 0u; i < sizeof fr; ++i) fr[i] = fz_u8(&f);
             const can_seg_status_t s = can_seg_rx_feed(&RX, id, fr, dlc, &m);
-            if (s < CAN_SEG_E_GAP || s > CAN_SEG_REPEAT || s == CAN_SEG_E_NULL) __builtin_trap();
+            if (s < CAN_SEG_E_GAP || s > CAN_SEG_SKIP || s == CAN_SEG_E_NULL) __builtin_trap();
             if (s == CAN_SEG_DONE) {
                 if (m.len > CAN_SEG_MAX_PAYLOAD || m.id != id) __builtin_trap();
                 /* the last part fed is the last part of the message re-cut with its tag */
@@ -84,7 +84,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const can_seg_stats_t now = RX.stats;
         if (now.parts < before.parts || now.messages < before.messages ||
             now.lost < before.lost || now.stray < before.stray || now.gaps < before.gaps ||
-            now.format < before.format || now.repeats < before.repeats) __builtin_trap();
+            now.format < before.format || now.repeats < before.repeats ||
+            now.skipped < before.skipped) __builtin_trap();
         before = now;
     }
     return 0;

@@ -51,10 +51,11 @@ def test_every_length_roundtrip():
 def test_lost_repeated_stray_and_interleaved_parts():
     _, payload = _track_state()
     seg = cc.Segmenter()
-    for drop in range(10):  # any lost part: never delivered; the next message is
+    for drop in range(10):  # any lost part: never delivered, reported once; the next message is
         rx = cc.Reassembler()
         parts = seg.parts(payload)
-        assert all(rx.feed(0x101, p)[0] != cc.DONE for i, p in enumerate(parts) if i != drop)
+        res = [rx.feed(0x101, p)[0] for i, p in enumerate(parts) if i != drop]
+        assert cc.DONE not in res and sum(r < 0 for r in res) == (1 if drop < 9 else 0)
         assert [rx.feed(0x101, p)[0] for p in seg.parts(payload)][-1] == cc.DONE
     for dup in range(10):  # a part received twice in a row: ignored
         rx = cc.Reassembler()
@@ -70,7 +71,7 @@ def test_lost_repeated_stray_and_interleaved_parts():
     for p in a[:4]:
         rx.feed(0x101, p)
     assert rx.feed(0x101, b[4])[0] == cc.E_STRAY  # another tag: the message dropped too
-    assert all(rx.feed(0x101, p)[0] < 0 for p in a[4:])
+    assert all(rx.feed(0x101, p)[0] == cc.SKIP for p in a[4:])  # reported once
     assert rx.stats["lost"] == 1 and rx.stats["messages"] == 0
     # two IDs interleaved part by part: both whole
     rx = cc.Reassembler()
@@ -158,12 +159,12 @@ def test_python_twin_equals_c(bindir):
         else:
             s = rx.stats
             want.append(f"stats parts {s['parts']} messages {s['messages']} repeats {s['repeats']} "
-                        f"format {s['format']} stray {s['stray']} gaps {s['gaps']} lost {s['lost']}")
+                        f"skipped {s['skipped']} format {s['format']} stray {s['stray']} gaps {s['gaps']} lost {s['lost']}")
     for payload, tag in cuts:
         want.append("parts " + " ".join(p.hex() for p in cc.cut(payload, tag)))
     assert out == want
     outcomes = {w.split()[0] for w in want}
-    assert {"1", "0", "2", "-2", "-3", "-4"} <= outcomes  # every outcome was exercised
+    assert {"1", "0", "2", "3", "-2", "-3", "-4"} <= outcomes  # every outcome was exercised
     assert rx.stats["messages"] > 300 and rx.stats["lost"] > 50
 
 
@@ -203,7 +204,7 @@ def test_log_readers_put_classic_logs_back_together(tmp_path):
     _write_log(tmp_path / "lost.candump", parts, False)
     lost = cb.decode_candump(tmp_path / "lost.candump")
     assert len(lost["TrackState"]["seq"]) == 4 and 1 not in lost["TrackState"]["seq"]
-    assert lost["_rejected"]["count"][0] == 9 - 3  # the rest of that message, refused
+    assert lost["_rejected"]["count"][0] == 1  # the gap; the rest of that message skipped
 
 
 def test_classic_dbc_loads_and_decodes_a_reassembled_message():

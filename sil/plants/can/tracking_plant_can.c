@@ -28,6 +28,7 @@ typedef struct {
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
     const char *ifname, *log_path, *experiment_id, *ready_file;
+    can_profile_t profile;
     uint64_t hash;
     char text[512];
     can_port_t port;
@@ -162,6 +163,7 @@ static int usage(FILE *f, int code)
         "The SPEC 2.3 tracking plant (C twin) as a CAN FD process answering navctl-node\n"
         "--transport can (frames of msgs/navctl.dbc).\n"
         "  --ifname NAME                  CAN FD interface (default vcan0)\n"
+        "  --can-profile fd|classic       CAN FD frames (default) or classic CAN parts\n"
         "  --a-k paper|hou|zero|const:V   plant a(k) (default paper)\n"
         "  --plant paper|script           second regime (default paper)\n"
         "  --K N --iterations N           hashed with --experiment-id (must match the node's)\n"
@@ -214,6 +216,7 @@ int main(int argc, char **argv)
         long l;
         bool ok = true;
         if (strcmp(a, "--ifname") == 0) g.ifname = v;
+        else if (strcmp(a, "--can-profile") == 0) ok = can_profile_parse(v, &g.profile);
         else if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
         else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000, &l); g.K = l; }
@@ -232,7 +235,7 @@ int main(int argc, char **argv)
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
     can_port_handle_signals();
-    if (can_port_open(&g.port, PROG, g.ifname, CAN_ROLE_PLANT, g.log_path) != 0) return 5;
+    if (can_port_open_profile(&g.port, PROG, g.ifname, CAN_ROLE_PLANT, g.log_path, g.profile) != 0) return 5;
     if (g.ready_file != NULL) {
         FILE *f = fopen(g.ready_file, "w");
         if (f != NULL) fclose(f);
@@ -265,5 +268,11 @@ int main(int argc, char **argv)
             " unknown_id %" PRIu32 " rx_frames %" PRIu32 " tx_frames %" PRIu32 "\n", code, g.rx, g.tx,
             g.duplicates, g.stale, g.unexpected, g.malformed, ps.crc_errors, ps.unknown_id,
             ps.rx_frames, ps.tx_frames);
+    if (g.profile == CAN_PROFILE_CLASSIC) {
+        const can_seg_stats_t *st = &g.port.seg_rx.stats;
+        fprintf(stderr, PROG ": classic parts %" PRIu32 " messages %" PRIu32 " repeats %" PRIu32
+                " format %" PRIu32 " stray %" PRIu32 " gaps %" PRIu32 " lost %" PRIu32 "\n",
+                st->parts, st->messages, st->repeats, st->format, st->stray, st->gaps, st->lost);
+    }
     return code;
 }

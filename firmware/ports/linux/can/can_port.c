@@ -1,4 +1,4 @@
-/* can_port.c - node_transport_t over SocketCAN, raw CAN FD (see can_port.h). */
+/* can_port.c - node_transport_t over SocketCAN, raw CAN FD or classic CAN (see can_port.h). */
 #ifndef _DEFAULT_SOURCE
 #define _DEFAULT_SOURCE 1 /* struct ifreq, SIOCGIFMTU */
 #endif
@@ -114,10 +114,19 @@ static void log_frame(can_port_t *p, uint32_t id, const uint8_t *data, size_t le
 int can_port_open(can_port_t *p, const char *prog, const char *ifname, can_role_t role,
                   const char *log_path)
 {
+    return can_port_open_profile(p, prog, ifname, role, log_path, CAN_PROFILE_FD);
+}
+
+int can_port_open_profile(can_port_t *p, const char *prog, const char *ifname, can_role_t role,
+                          const char *log_path, can_profile_t profile)
+{
     if (p == NULL) {
         return -1;
     }
     memset(&p->stats, 0, sizeof p->stats);
+    p->profile = profile;
+    can_seg_tx_init(&p->seg_tx);
+    can_seg_rx_init(&p->seg_rx);
     p->fd = -1;
     p->log = NULL;
     p->role = role;
@@ -151,14 +160,23 @@ int can_port_open(can_port_t *p, const char *prog, const char *ifname, can_role_
         (void)can_port_close(p);
         return -1;
     }
-    if (ifr.ifr_mtu != (int)CANFD_MTU) {
-        fprintf(stderr, "%s: %s is not a CAN FD interface (mtu %d, need %d: ip link set %s mtu 72)\n",
-                prog != NULL ? prog : "can_port", p->ifname, ifr.ifr_mtu, (int)CANFD_MTU, p->ifname);
+    const bool classic = profile == CAN_PROFILE_CLASSIC;
+    if (classic ? (ifr.ifr_mtu != (int)CAN_MTU && ifr.ifr_mtu != (int)CANFD_MTU)
+                : ifr.ifr_mtu != (int)CANFD_MTU) {
+        if (classic) {
+            fprintf(stderr, "%s: %s is not a CAN interface (mtu %d, need %d or %d)\n",
+                    prog != NULL ? prog : "can_port", p->ifname, ifr.ifr_mtu, (int)CAN_MTU,
+                    (int)CANFD_MTU);
+        } else {
+            fprintf(stderr, "%s: %s is not a CAN FD interface (mtu %d, need %d: ip link set %s mtu 72)\n",
+                    prog != NULL ? prog : "can_port", p->ifname, ifr.ifr_mtu, (int)CANFD_MTU, p->ifname);
+        }
         (void)can_port_close(p);
         return -1;
     }
     const int on = 1;
-    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0) {
+    /* classic: no CAN_RAW_FD_FRAMES, so FD frames never reach this socket (as on a classic bus) */
+    if (!classic && setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0) {
         perr(p, "CAN_RAW_FD_FRAMES");
         (void)can_port_close(p);
         return -1;
@@ -207,24 +225,23 @@ int can_port_open(can_port_t *p, const char *prog, const char *ifname, can_role_
     return 0;
 }
 
-int can_port_send_frame(can_port_t *p, uint32_t id, const uint8_t *data, size_t len)
+/* One frame on the wire: CAN FD (BRS) of len <= 64, or classic of len <= 8 (mtu CAN_MTU). */
+static int send_wire(can_port_t *p, uint32_t id, const uint8_t *data, size_t len, bool fd)
 {
-    if (p == NULL || p->fd < 0 || (data == NULL && len > 0u) || len > CANFD_MAX_DLEN) {
-        return -1;
-    }
     struct canfd_frame f;
     memset(&f, 0, sizeof f);
     f.can_id = id & CAN_SFF_MASK;
     f.len = (uint8_t)len;
-    f.flags = CANFD_BRS;
+    f.flags = fd ? CANFD_BRS : 0u;
     if (len > 0u) {
         memcpy(f.data, data, len);
     }
+    const size_t mtu = fd ? sizeof f : (size_t)CAN_MTU; /* struct can_frame is the head of it */
     int64_t waited = 0;
     int64_t backoff = BACKOFF_FIRST_US;
     for (;;) {
-        const ssize_t w = write(p->fd, &f, sizeof f);
-        if (w == (ssize_t)sizeof f) {
+        const ssize_t w = write(p->fd, &f, mtu);
+        if (w == (ssize_t)mtu) {
             break;
         }
         if (w < 0 && (errno == ENOBUFS || errno == EAGAIN)) {
@@ -250,7 +267,28 @@ int can_port_send_frame(can_port_t *p, uint32_t id, const uint8_t *data, size_t 
         return -1;
     }
     p->stats.tx_frames += 1u;
-    log_frame(p, f.can_id, f.data, len, true, f.flags);
+    log_frame(p, f.can_id, f.data, len, fd, f.flags);
+    return 0;
+}
+
+int can_port_send_frame(can_port_t *p, uint32_t id, const uint8_t *data, size_t len)
+{
+    if (p == NULL || p->fd < 0 || (data == NULL && len > 0u) || len > CANFD_MAX_DLEN) {
+        return -1;
+    }
+    if (p->profile != CAN_PROFILE_CLASSIC) {
+        return send_wire(p, id, data, len, true);
+    }
+    const uint8_t tag = can_seg_tx_next(&p->seg_tx);
+    const uint32_t n = can_seg_parts(len);
+    for (uint32_t i = 0u; i < n; ++i) {
+        uint8_t part[CAN_SEG_FRAME];
+        uint8_t dlc = 0u;
+        if (can_seg_part(data, len, tag, i, part, &dlc) != 0 ||
+            send_wire(p, id, part, dlc, false) != 0) {
+            return -1;
+        }
+    }
     return 0;
 }
 
@@ -266,12 +304,10 @@ static void take_drops(can_port_t *p, struct msghdr *mh)
     }
 }
 
-int can_port_recv_frame(can_port_t *p, int64_t deadline_us, uint32_t *id, uint8_t *data,
-                        size_t *len)
+/* One frame from the wire (see can_port_recv_frame). */
+static int recv_wire(can_port_t *p, int64_t deadline_us, uint32_t *id, uint8_t *data,
+                     size_t *len)
 {
-    if (p == NULL || p->fd < 0 || id == NULL || data == NULL || len == NULL) {
-        return -1;
-    }
     for (;;) {
         if (g_interrupted) {
             return -1;
@@ -336,6 +372,34 @@ int can_port_recv_frame(can_port_t *p, int64_t deadline_us, uint32_t *id, uint8_
             errno = EIO;
             perr(p, "poll reported an error");
             return -1;
+        }
+    }
+}
+
+int can_port_recv_frame(can_port_t *p, int64_t deadline_us, uint32_t *id, uint8_t *data,
+                        size_t *len)
+{
+    if (p == NULL || p->fd < 0 || id == NULL || data == NULL || len == NULL) {
+        return -1;
+    }
+    if (p->profile != CAN_PROFILE_CLASSIC) {
+        return recv_wire(p, deadline_us, id, data, len);
+    }
+    for (;;) {
+        const int r = recv_wire(p, deadline_us, id, data, len);
+        if (r <= 0 || (*id & (CAN_ERR_FLAG | CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0u) {
+            return r; /* error and non-navctl frames as they are: the callers count them */
+        }
+        can_seg_msg_t m;
+        const can_seg_status_t s = can_seg_rx_feed(&p->seg_rx, *id & CAN_SFF_MASK, data, *len, &m);
+        if (s == CAN_SEG_DONE) {
+            memcpy(data, m.data, m.len);
+            *len = m.len;
+            return 1;
+        }
+        if (s < 0) {
+            *len = 0u; /* the message is lost: handed up as an empty frame (malformed) */
+            return 1;
         }
     }
 }

@@ -1,7 +1,13 @@
 /*
  * can_port.h - the SocketCAN port (Linux): node_transport_t of firmware/loop/transport.h over a
- * raw CAN FD socket bound to one named interface (vcan0, can0, ...).
- *   - CAN_RAW_FD_FRAMES; the interface must have the CAN FD MTU (72).
+ * raw CAN socket bound to one named interface (vcan0, can0, ...), in one of two profiles:
+ *   - CAN FD (default): CAN_RAW_FD_FRAMES; the interface must have the CAN FD MTU (72); each
+ *     payload of the frame layer is one CAN FD frame (BRS).
+ *   - classic (can_port_open_profile): ISO 11898-1 frames only (no FD flag, no BRS; an
+ *     interface of MTU 16 or 72); each payload is cut into classic parts of at most 8 bytes on
+ *     its own ID and put back together on receive (firmware/frames/can_seg.h). A message whose
+ *     reassembly failed (a lost, stray or bad part) is handed up as a frame of length 0, so the
+ *     frame layer rejects it (wrong length: malformed) as it rejects a bad FD frame.
  *   - Receive filter: the navctl ID block 0x100-0x1FF (standard data frames) and error frames.
  *     Inside the block, the frames the role receives are decoded (can_frames.h); any other ID
  *     is counted as unknown and dropped. Wrong length / bad CRC / bad field: counted, and handed
@@ -22,6 +28,7 @@
 #include <stdio.h>
 
 #include "can_frames.h"
+#include "can_seg.h"
 #include "transport.h"
 
 #define CAN_PORT_IFNAME_MAX 16u        /* IFNAMSIZ */
@@ -52,6 +59,9 @@ typedef struct {
     char log_buf[CAN_PORT_LOG_BUF];
     uint32_t kernel_drops;           /* last SO_RXQ_OVFL value */
     can_port_stats_t stats;
+    can_profile_t profile;           /* CAN_PROFILE_FD or CAN_PROFILE_CLASSIC */
+    can_seg_tx_t seg_tx;             /* classic: the part tags of sent messages */
+    can_seg_rx_t seg_rx;             /* classic: messages being reassembled, its counters */
 } can_port_t;
 
 /* Opens a raw CAN FD socket on ifname for role (the node receives TrackState and RunPlant;
@@ -60,13 +70,19 @@ typedef struct {
 int can_port_open(can_port_t *p, const char *prog, const char *ifname, can_role_t role,
                   const char *log_path);
 
-/* Writes one CAN FD frame (standard id, len <= 64 bytes, BRS set); ENOBUFS retried with
- * back-off. 0 on success, -1 on a transport error (message on stderr). */
+/* can_port_open with a profile (can_port_open is CAN_PROFILE_FD). */
+int can_port_open_profile(can_port_t *p, const char *prog, const char *ifname, can_role_t role,
+                          const char *log_path, can_profile_t profile);
+
+/* Writes one payload (standard id, len <= 64 bytes): one CAN FD frame (BRS set), or in the
+ * classic profile its classic parts; ENOBUFS retried with back-off. 0 on success, -1 on a
+ * transport error (message on stderr). */
 int can_port_send_frame(can_port_t *p, uint32_t id, const uint8_t *data, size_t len);
 
 /* Reads one frame until deadline_us (can_port_now_us clock): 1 with *id (CAN_ERR_FLAG and the
  * class bits for an error frame), data (up to 64 bytes) and *len; 0 at the deadline; -1 on a
- * transport error or after SIGINT/SIGTERM (when can_port_handle_signals was called). */
+ * transport error or after SIGINT/SIGTERM (when can_port_handle_signals was called). Classic
+ * profile: one reassembled payload (*len 0 for a message whose reassembly failed). */
 int can_port_recv_frame(can_port_t *p, int64_t deadline_us, uint32_t *id, uint8_t *data,
                         size_t *len);
 

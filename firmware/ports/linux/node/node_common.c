@@ -115,6 +115,9 @@ int node_opt_can(int argc, char **argv, int *i, node_cli_t *o)
         if (r < 0) return fail(o, "missing value for", "--ifname");
         if (v[0] == '\0' || strlen(v) >= CAN_PORT_IFNAME_MAX) return fail(o, "invalid --ifname (1..15 characters)", v);
         o->ifname = v;
+    } else if ((r = cli_opt(argc, argv, i, "--can-profile", &v)) != 0) {
+        if (r < 0) return fail(o, "missing value for", "--can-profile");
+        if (!can_profile_parse(v, &o->can_profile)) return fail(o, "invalid --can-profile (fd|classic)", v);
     }
     return r;
 }
@@ -195,6 +198,8 @@ void node_usage_protocol(FILE *f)
         "  --transport lcm|can              the plant's bus (default lcm); can: CAN FD frames of\n"
         "                                   msgs/navctl.dbc on a SocketCAN interface\n"
         "  --ifname NAME                    the CAN FD interface for --transport can (default vcan0)\n"
+        "  --can-profile fd|classic         --transport can: CAN FD frames (default), or classic\n"
+        "                                   CAN (8-byte frames, each message cut into parts)\n"
         "  --log FILE                       the node's own log of every message in and out (LCM\n"
         "                                   event log; candump -L format with --transport can)\n"
         "  --resend-ms N                    re-send the unanswered request every N ms (default 200)\n"
@@ -290,7 +295,8 @@ int node_config_points(char *buf, size_t n, const char *tag, int dim, const navc
 bool node_can_open(can_port_t *can, const node_cli_t *o)
 {
     can_port_handle_signals();
-    return can_port_open(can, "navctl-node", o->ifname, CAN_ROLE_NODE, o->log_path) == 0;
+    return can_port_open_profile(can, "navctl-node", o->ifname, CAN_ROLE_NODE, o->log_path,
+                                 o->can_profile) == 0;
 }
 
 /* A completed run's code turned into NODE_EXIT_USAGE (its --log output file is incomplete: a
@@ -317,6 +323,12 @@ int node_can_finish(can_port_t *can, const node_cli_t *o, int code, const char *
            cs.rx_inputs, cs.malformed, cs.crc_errors, cs.unknown_id, cs.error_frames, cs.enobufs,
            cs.rx_dropped);
     if (stray != NULL) printf(" stray %" PRIu32, *stray);
+    if (can->profile == CAN_PROFILE_CLASSIC) {
+        const can_seg_stats_t *g = &can->seg_rx.stats;
+        printf(" seg_parts %" PRIu32 " seg_messages %" PRIu32 " seg_repeats %" PRIu32
+               " seg_format %" PRIu32 " seg_stray %" PRIu32 " seg_gaps %" PRIu32 " seg_lost %"
+               PRIu32, g->parts, g->messages, g->repeats, g->format, g->stray, g->gaps, g->lost);
+    }
     printf("\n");
     return code;
 }

@@ -31,6 +31,7 @@ typedef struct {
     int quiet;                        /* --quiet */
     int can;                          /* --transport can */
     const char *ifname;               /* --ifname (default vcan0) */
+    can_profile_t can_profile;        /* --can-profile fd|classic (default fd) */
     const char *task_path;            /* --task */
     const char *method;               /* --method */
     const char *sets[NODE_MAX_SETS];  /* --set NAME=VALUE, in order */
@@ -58,7 +59,7 @@ int node_usage_error(const char *mode, const char *msg, const char *arg);
  * its value), -1 when the value is missing or invalid (reported: exit with NODE_EXIT_USAGE). */
 /* --resend-ms --timeout-ms --seq0 --lcm-url --log --experiment-id */
 int node_opt_protocol(int argc, char **argv, int *i, node_cli_t *o);
-/* --transport lcm|can --ifname */
+/* --transport lcm|can --ifname --can-profile */
 int node_opt_can(int argc, char **argv, int *i, node_cli_t *o);
 /* --task --method --set */
 int node_opt_task(int argc, char **argv, int *i, node_cli_t *o);
