@@ -100,7 +100,7 @@ X_CORE_SRC := $(CORE_SRC)
 X_LOOP_SRC := $(LOOP_SRC)
 # the bare-metal port and the frame layer (firmware/frames) with the codec cantools generates
 # (mk/can.mk), shared with the SocketCAN port
-X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(CAN_GEN_C)
+X_PORT_SRC = $(BM_SRC) $(FRAMES_DIR)/can_frames.c $(FRAMES_DIR)/can_seg.c $(CAN_GEN_C)
 # the self-test's and the benchmark's plant twin and world (sil/; seen by their sources only)
 X_PLANT_SRC := sil/plants/tracking_plant.c sil/plants/mimo2_plant.c sil/sim/geometry.c
 X_SELF_SRC := $(XTEST)/selftest.c $(XTEST)/check.c $(XTEST)/plant_peer.c $(XTEST)/world.c $(XTEST)/family.c
@@ -164,49 +164,55 @@ $(XB)/gen/scen_concave.c: sil/scenarios/concave.json
 $(XB)/gen/scen_3D_1.c: sil/scenarios/3D-1.json
 
 # ---------------------------------------------------------------- per target and math option
-# $(1) target, $(2) math option, $(3) real type, $(4) K of the experiment
+# $(1) target, $(2) math option, $(3) real type, $(4) K of the experiment, $(5) a variant's
+# folder suffix and $(6) its extra flags (empty for the images of every target)
 define X_TARGET_RULES
-X_D_$(1)_$(2) := $(XB)/$(1)/$(2)
-X_CF_$(1)_$(2) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MATHDEF_$(2)) \
-                  $$(X_$(1)_CAP) -DTT_TARGET='"$(1)"' -I$(XB)/$(1)/$(2)/gen -I$(XPORT)/boards/$$(X_$(1)_ARCH)
-X_REF_$(1)_$(2) := $(XB)/ref/$(3)-$(2)-K$(4)
+X_D_$(1)_$(2)$(5) := $(XB)/$(1)/$(2)$(5)
+X_CF_$(1)_$(2)$(5) := $$(CSTD) $(X_OPT) $$(X_$(1)_CFLAGS) $$(X_REALDEF_$(3)) $$(X_MATHDEF_$(2)) \
+                  $$(X_$(1)_CAP) $(6) -DTT_TARGET='"$(1)"' -I$(XB)/$(1)/$(2)$(5)/gen -I$(XPORT)/boards/$$(X_$(1)_ARCH)
+X_REF_$(1)_$(2)$(5) := $(XB)/ref/$(3)-$(2)-K$(4)
 
-$(call TREE_RULES,$(XB)/$(1)/$(2),$$(X_$(1)_CC),$$(X_CF_$(1)_$(2)),,$$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
+$(call TREE_RULES,$(XB)/$(1)/$(2)$(5),$$(X_$(1)_CC),$$(X_CF_$(1)_$(2)$(5)),,$$(X_PLANTDEF_$(2)),$(CAN_GEN_C))
 
-$(XB)/$(1)/$(2)/gen/expected.c: $(XTEST)/gen_expected.py \
-    $$(foreach l,conventional exponential,$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
-    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
+$(XB)/$(1)/$(2)$(5)/gen/expected.c: $(XTEST)/gen_expected.py \
+    $$(foreach l,conventional exponential,$$(X_REF_$(1)_$(2)$(5))/track-$$(l).csv) \
+    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),$$(X_REF_$(1)_$(2)$(5))/plan-$$(s)-$$(m).json))
 	@mkdir -p $$(@D)
 	$$(say) GEN $$@
 	$(Q)$(PYTHON_X) $(XTEST)/gen_expected.py --out $$@ --host "host $(3) $(2) build (navctl-track --K $(4), navctl-plan)" \
 	    --K $(4) --iterations $(X_ITER) \
-	    $$(foreach l,conventional exponential,--track $$(l)=$$(X_REF_$(1)_$(2))/track-$$(l).csv) \
-	    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),--plan $$(s):$$(m)=$$(X_REF_$(1)_$(2))/plan-$$(s)-$$(m).json))
+	    $$(foreach l,conventional exponential,--track $$(l)=$$(X_REF_$(1)_$(2)$(5))/track-$$(l).csv) \
+	    $$(foreach s,$(X_SCEN),$$(foreach m,$(X_METHODS),--plan $$(s):$$(m)=$$(X_REF_$(1)_$(2)$(5))/plan-$$(s)-$$(m).json))
 
-$(XB)/$(1)/$(2)/obj/gen/%.o: $(XB)/$(1)/$(2)/gen/%.c
+$(XB)/$(1)/$(2)$(5)/obj/gen/%.o: $(XB)/$(1)/$(2)$(5)/gen/%.c
 	@mkdir -p $$(@D)
-	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)$(5)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
-$(XB)/$(1)/$(2)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
+$(XB)/$(1)/$(2)$(5)/obj/gen/scen_%.o: $(XB)/gen/scen_%.c
 	@mkdir -p $$(@D)
-	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)) $$(INC_sil) -MMD -MP -c $$< -o $$@
+	$$(Q)$$(X_$(1)_CC) $$(X_CF_$(1)_$(2)$(5)) $$(INC_sil) -MMD -MP -c $$< -o $$@
 
-X_COMMON_OBJ_$(1)_$(2) := $$(call obj,$(XB)/$(1)/$(2),$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
+X_COMMON_OBJ_$(1)_$(2)$(5) := $$(call obj,$(XB)/$(1)/$(2)$(5),$$(call x_fw,$(1),$$(X_CORE_SRC) $$(X_LOOP_SRC)) $$(X_PORT_SRC) \
     $$(wildcard $(XPORT)/boards/$$(X_$(1)_ARCH)/*.c) $(XPORT)/boards/$$(X_$(1)_BOARD)/board.c $$(X_PLANT_SRC))
 
-$(XB)/$(1)/$(2)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)) $$(call obj,$(XB)/$(1)/$(2),$$(X_SELF_SRC)) \
-    $(XB)/$(1)/$(2)/obj/gen/expected.o $$(foreach s,$(X_SCEN),$(XB)/$(1)/$(2)/obj/gen/scen_$$(subst -,_,$$(s)).o) \
+$(XB)/$(1)/$(2)$(5)/selftest.elf: $$(X_COMMON_OBJ_$(1)_$(2)$(5)) $$(call obj,$(XB)/$(1)/$(2)$(5),$$(X_SELF_SRC)) \
+    $(XB)/$(1)/$(2)$(5)/obj/gen/expected.o $$(foreach s,$(X_SCEN),$(XB)/$(1)/$(2)$(5)/obj/gen/scen_$$(subst -,_,$$(s)).o) \
     $(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld
 	$$(LINK)
 	$$(Q)$$(X_$(1)_CC) $$(X_$(1)_LDFLAGS) -nostartfiles -L$(XPORT)/boards/$$(X_$(1)_ARCH) \
 	    -T$(XPORT)/boards/$$(X_$(1)_BOARD)/link.ld -Wl,--gc-sections -Wl,-Map=$$@.map \
 	    $$(filter %.o,$$^) -lm -o $$@
 
-$(XB)/$(1)/$(2)/selftest.pass: $(XB)/$(1)/$(2)/selftest.elf $(XTEST)/qemu_run.sh
-	@bash $(XTEST)/qemu_run.sh $(X_TIMEOUT) $(XB)/$(1)/$(2)/selftest.log $$(X_$(1)_QEMU) $(X_QEMU_OPTS) -kernel $$<
+$(XB)/$(1)/$(2)$(5)/selftest.pass: $(XB)/$(1)/$(2)$(5)/selftest.elf $(XTEST)/qemu_run.sh
+	@bash $(XTEST)/qemu_run.sh $(X_TIMEOUT) $(XB)/$(1)/$(2)$(5)/selftest.log $$(X_$(1)_QEMU) $(X_QEMU_OPTS) -kernel $$<
 	@touch $$@
 endef
 $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(eval $(call X_TARGET_RULES,$(t),$(m),$(X_$(t)_REAL),$(or $(X_$(t)_K),500)))))
+# The classic-CAN profile's self-test (issue 17): the M4F image with the tracker over classic
+# CAN parts of at most 8 bytes (tests/target/selftest.c, NAVCTL_SELFTEST_CAN_CLASSIC), against
+# the same expected values; in $(XB)/m4f/<math>-classic, run by test-cross with the others.
+X_CLASSIC_TARGETS := m4f
+$(foreach t,$(X_CLASSIC_TARGETS),$(foreach m,$(X_MATHS),$(eval $(call X_TARGET_RULES,$(t),$(m),$(X_$(t)_REAL),$(or $(X_$(t)_K),500),-classic,-DNAVCTL_SELFTEST_CAN_CLASSIC))))
 
 # ---------------------------------------------------------------- benchmark and size builds
 # $(XB)/<target>/bench/: the benchmark image (bench.c) with the portable math when present;
@@ -236,7 +242,8 @@ X_SIZE_OBJ_$(1) := $$(X_SIZE_FW_OBJ_$(1)) $$(call obj,$(XB)/$(1)/size,$$(X_SIZE_
 endef
 $(foreach t,$(X_TARGETS),$(eval $(call X_BENCH_RULES,$(t))))
 
-X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf))
+X_SELFTESTS := $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)/selftest.elf)) \
+               $(foreach t,$(X_CLASSIC_TARGETS),$(foreach m,$(X_MATHS),$(XB)/$(t)/$(m)-classic/selftest.elf))
 X_BENCHES := $(foreach t,$(X_TARGETS),$(XB)/$(t)/bench/bench.elf)
 X_SIZE_OBJS := $(foreach t,$(X_TARGETS),$(X_SIZE_OBJ_$(t)))
 
@@ -257,7 +264,8 @@ cross: cross-tools
 	@$(MAKE) --no-print-directory -j$(X_JOBS) $(X_SELFTESTS) $(X_BENCHES) $(X_SIZE_OBJS) $(XB)/targets.json
 
 test-cross: cross
-	@bash $(XTEST)/run_all.sh $(X_TIMEOUT) $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),"$(t)/$(m)|$(XB)/$(t)/$(m)|$(X_$(t)_QEMU) $(X_QEMU_OPTS)"))
+	@bash $(XTEST)/run_all.sh $(X_TIMEOUT) $(foreach t,$(X_TARGETS),$(foreach m,$(X_MATHS),"$(t)/$(m)|$(XB)/$(t)/$(m)|$(X_$(t)_QEMU) $(X_QEMU_OPTS)")) \
+	    $(foreach t,$(X_CLASSIC_TARGETS),$(foreach m,$(X_MATHS),"$(t)/$(m)-classic|$(XB)/$(t)/$(m)-classic|$(X_$(t)_QEMU) $(X_QEMU_OPTS)"))
 
 size: cross
 	@$(PYTHON_X) tools/bench/cross.py --cross $(XB) --size-only

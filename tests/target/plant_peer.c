@@ -25,6 +25,14 @@ void plant_peer_init(plant_peer_t *p, can_loopback_bus_t *bus, uint64_t config_h
     p->errors = 0u;
 }
 
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+void plant_peer_classic(plant_peer_t *p)
+{
+    p->lower = p->can;
+    can_seg_if_init(&p->seg, &p->lower, &p->can);
+}
+#endif
+
 static void send_reply(plant_peer_t *p, uint32_t seq, const node_msg_t *m)
 {
     if (!can_codec_encode(m, false, &p->reply)) { p->errors += 1u; return; }

@@ -13,6 +13,9 @@
 #include "can_if.h"
 #include "can_loopback.h"
 #include "tracking_plant.h"
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+#include "can_seg_if.h"
+#endif
 
 typedef struct {
     can_if_t can;
@@ -31,10 +34,19 @@ typedef struct {
     bool stopped;
     int32_t stop_code;
     uint32_t errors;        /* undecodable or unexpected frames, failed sends */
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+    can_if_t lower;         /* the loopback side under the classic-profile interface */
+    can_seg_if_t seg;
+#endif
 } plant_peer_t;
 
 /* Attaches the peer to side 1 of bus with the paper's plant options and the given hash. */
 void plant_peer_init(plant_peer_t *p, can_loopback_bus_t *bus, uint64_t config_hash);
+
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+/* Puts the peer's side on the classic-CAN profile (parts of at most 8 bytes, can_seg_if.h). */
+void plant_peer_classic(plant_peer_t *p);
+#endif
 
 /* Answers every frame pending for the plant (the idle hook: ctx is the plant_peer_t). */
 void plant_peer_poll(void *ctx);

@@ -7,8 +7,10 @@
  * Exit status (semihosting): 0 = all equal within the rule of check.h, 1 = a mismatch,
  * 99 = a fault.
  *
- * Build-time parameters: TT_TARGET (name), TT_SOURCE_BUF (sensed-source buffer), and the
- * capacities of the core (MFAC_K_CAPACITY, PM_VT_CAPACITY) where a board has little RAM.
+ * Build-time parameters: TT_TARGET (name), TT_SOURCE_BUF (sensed-source buffer), the
+ * capacities of the core (MFAC_K_CAPACITY, PM_VT_CAPACITY) where a board has little RAM, and
+ * NAVCTL_SELFTEST_CAN_CLASSIC: the tracker runs over the classic-CAN profile (both ends cut
+ * every frame into parts of at most 8 bytes, firmware/ports/baremetal/can_seg_if.h).
  */
 #include <math.h>
 #include <string.h>
@@ -17,6 +19,9 @@
 #include "bm_io.h"
 #include "bm_main.h"
 #include "can_loopback.h"
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+#include "can_seg_if.h"
+#endif
 #include "check.h"
 #include "expected.h"
 #include "family.h"
@@ -107,6 +112,12 @@ static int run_track(const tt_track_expect_t *e)
     can_if_t can;
     can_loopback_port_t port;
     can_loopback_port(&can, &port, &g_bus, 0u);
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+    static can_seg_if_t seg;
+    can_if_t lower = can;
+    can_seg_if_init(&seg, &lower, &can);
+    plant_peer_classic(&g_peer);
+#endif
 
     track_ctx_t c;
     memset(&c, 0, sizeof c);
@@ -119,6 +130,24 @@ static int run_track(const tt_track_expect_t *e)
     tt_check_int(&c.t, "plant errors", 0, (long)g_peer.errors, 0);
     tt_check_int(&c.t, "plant steps", 0, (long)g_peer.steps, (long)e->K * (long)e->iterations);
     tt_check_int(&c.t, "node resends", 0, (long)g_node.s.counters.resends, 0);
+#ifdef NAVCTL_SELFTEST_CAN_CLASSIC
+    /* the run's last message out to the end, then: every frame crossed as classic parts, 10
+     * per 64-byte message, none failed */
+    for (int i = 0; i < 64 && can_seg_if_flush(&seg) > 0; ++i) {
+        plant_peer_poll(&g_peer);
+    }
+    plant_peer_poll(&g_peer);
+    tt_check_int(&c.t, "classic parts queued", 0, (long)can_seg_if_flush(&seg), 0);
+    tt_check_int(&c.t, "classic messages failed", 0, (long)(seg.failed + g_peer.seg.failed), 0);
+    tt_check_int(&c.t, "classic parts out", 0, (long)seg.tx_parts, 10L * (long)seg.tx.messages);
+    tt_check_int(&c.t, "classic parts in", 0, (long)seg.rx.stats.parts,
+                 10L * (long)g_peer.seg.tx.messages);
+    tt_check_int(&c.t, "classic messages in", 0, (long)seg.rx.stats.messages,
+                 (long)g_peer.seg.tx.messages);
+    bm_puts("CAN profile classic: ");
+    bm_putu(seg.tx_parts + g_peer.seg.tx_parts);
+    bm_puts(" parts of <= 8 bytes\n");
+#endif
 #ifndef NAVCTL_REAL_FLOAT
     if (e->K == 500u && e->iterations >= 85u) {
         const uint32_t before = c.t.failed;
