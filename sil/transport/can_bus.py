@@ -277,6 +277,28 @@ class CanBus:
         if self.log is not None:
             self.log.write(candump_line(time.time(), self.ifname, frame_id, data, fd=self.fd))
 
+    _CLASSIC = struct.Struct("=IB3x8s")  # struct can_frame: id, len, pad, res0, len8_dlc, data
+
+    def _write_classic(self, frame_id: int, data: bytes) -> None:
+        """One classic frame straight on the socket (a message is 10 of them: python-can's
+        per-message path costs several times more under emulation)."""
+        raw = self._CLASSIC.pack(frame_id & 0x7FF, len(data), data)
+        waited, backoff = 0.0, 50e-6
+        while True:
+            try:
+                self.bus.socket.send(raw)
+                break
+            except OSError as exc:
+                if exc.errno not in (errno.ENOBUFS, errno.EAGAIN) or waited >= self.budget:
+                    raise OSError(exc.errno or errno.EIO, f"send on {self.ifname}: {exc}") from exc
+                self.stats["enobufs"] += 1
+                time.sleep(backoff)
+                waited += backoff
+                backoff = min(backoff * 2, 5e-3)
+        self.stats["tx_frames"] += 1
+        if self.log is not None:
+            self.log.write(candump_line(time.time(), self.ifname, frame_id, data, fd=False))
+
     def send(self, frame_id: int, data: bytes) -> None:
         """Writes one message: a CAN FD frame (BRS), or its classic parts; raises OSError when
         the queue stays full."""
@@ -287,7 +309,7 @@ class CanBus:
             i = self.parts_sent
             self.parts_sent += 1
             for p in (self.part_fault(i, frame_id, part) if self.part_fault else (part,)):
-                self._write(frame_id, p)
+                self._write_classic(frame_id, p)
 
     def _recv_frame(self, deadline: float):
         while True:

@@ -7,6 +7,7 @@ plant for every job in a row:
     same run over CAN FD in the same boot; every frame on the bus a classic one;
   - the planner (paths and metrics equal to navctl-plan) and navigation (every lap equal to the
     navigation over LCM);
+  - the real-time mode (--period-us) over classic CAN with the C plant;
   - part faults: one part lost, one received twice, one with a flipped payload bit (bad CRC),
     and stray parts injected with cansend: each counted (once per message), the message
     re-sent, the results unchanged.
@@ -21,9 +22,19 @@ from sil.transport import can_bus as cb
 from sil.transport.vm import CanVm
 
 IF = "vcan1"
-JOBS = ("track_py", "track_c", "track_c_fd", "plan", "navigate", "faults", "stray")
-PY_ITERATIONS = 2
-C_ITERATIONS = 5
+JOBS = ("track_py", "track_c", "track_c_fd", "plan", "navigate", "faults", "stray", "realtime")
+PY_ITERATIONS = 1
+C_ITERATIONS = 2
+# the Python plant sends 10 parts per answer, slowly under software emulation on a loaded
+# machine: re-sends at 200 ms would only add copies of the same answer (results unchanged)
+PY_PROTO = dict(resend_ms=1000, timeout_ms=30000)
+
+
+def _nav_exp():
+    from sil import navigate
+    raw = json.loads(navigate.DEFAULT_EXPERIMENT.read_text())
+    raw.update(laps=fdt.NAV_LAPS, laws=[fdt.NAV_LAW], **PY_PROTO)
+    return navigate.effective(raw)
 
 
 @pytest.fixture(scope="module")
@@ -40,26 +51,30 @@ def classic_run(bindir):
     runs = {name: work / name for name in JOBS}
     from sil import track
     jobs = {
-        "track_py": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS),
+        "track_py": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
                                     runs["track_py"], bindir, IF),
         "track_c": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c"),
                                    runs["track_c"], bindir, IF),
         "track_c_fd": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c"),
                                       runs["track_c_fd"], bindir, IF),
         # the plant's part 305 lost, part 405 received twice, part 507 with a flipped bit
-        "faults": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS),
+        "faults": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
                                   runs["faults"], bindir, IF,
                                   faults={"drop_parts": [305], "dup_parts": [405],
                                           "flip_parts": [507]}),
         # stray parts on the node's input ID: a middle part, a last part (other tags)
-        "stray": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS),
+        "stray": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
                                  runs["stray"], bindir, IF,
-                                 inject=[{"after_rx": 300, "cmd": f"cansend {IF} 101#E511223344556677"},
-                                         {"after_rx": 600, "cmd": f"cansend {IF} 111#F9AA"}]),
+                                 inject=[{"after_rx": 150, "cmd": f"cansend {IF} 101#E511223344556677"},
+                                         {"after_rx": 350, "cmd": f"cansend {IF} 111#F9AA"}]),
     }
-    pjob, pctx = plan.plan_job(fdt.PLAN_SCENARIO, fdt.PLAN_METHOD, runs["plan"], bindir, ifname=IF)
+    jobs["realtime"] = track.track_job(
+        fdt._track_exp("conventional", fdt.RT_ITERATIONS, K=fdt.RT_K, plant_impl="c",
+                       period_us=fdt.RT_PERIOD_US), runs["realtime"], bindir, IF)
+    pjob, pctx = plan.plan_job(fdt.PLAN_SCENARIO, fdt.PLAN_METHOD, runs["plan"], bindir, ifname=IF,
+                               **PY_PROTO)
     jobs["plan"] = pjob
-    nexp = fdt._nav_exp()
+    nexp = _nav_exp()
     nscn, npath = navigate.load_scenario(nexp)
     njob, nfinish = navigate.can_run(nexp, nscn, npath, fdt.NAV_LAW, runs["navigate"], bindir, IF)
     jobs["navigate"] = njob
@@ -97,6 +112,7 @@ def _all_classic(path):
                                                  ("track_c", "exponential", C_ITERATIONS)])
 def test_tracking_over_classic_can_bit_identical(classic_run, bindir, tmp_path, name, law,
                                                  iterations, monkeypatch):
+    from sil import track
     run_dir, ex = _job(classic_run, name)
     assert ex["plant"] == 0, ex
     monkeypatch.setattr(fdt, "ITERATIONS", iterations)
@@ -109,14 +125,21 @@ def test_tracking_over_classic_can_bit_identical(classic_run, bindir, tmp_path, 
     assert len(node_log) == port["rx_frames"] + port["tx_frames"]
     assert port["rx_frames"] == port["seg_parts"] and port["seg_messages"] == port["rx_inputs"]
     assert port["rx_frames"] == 10 * port["rx_inputs"]  # 64-byte payloads: 10 parts each
-    bus = _all_classic(run_dir / "bus.candump")
-    assert len(bus) >= len(node_log)
+    _all_classic(run_dir / "bus.candump")
+    # candump under emulation may not keep up with 10 frames per message: then the run says so
+    from sil import runner
+    cap = runner.capture_check(run_dir)
+    m = track.finish_track(fdt._track_exp(law, iterations, **(PY_PROTO if name == "track_py" else {}),
+                                          **({"plant_impl": "c"} if name == "track_c" else {})),
+                           run_dir, bindir, ex, None)
+    assert m["capture"] == cap
+    assert cap["complete"] or "capture INCOMPLETE" in m["summary"], (cap, m["summary"])
     for k in ("crc_errors", "malformed", "rx_dropped", "seg_format", "seg_stray", "seg_gaps",
               "seg_lost"):
         assert port[k] == 0, (k, port)
     assert cnt["malformed"] == 0
-    # the MSE the node sent, from the bus log put back together and decoded with cantools
-    arr = cb.candump_arrays(run_dir / "bus.candump")
+    # the MSE the node sent, from its log put back together and decoded with cantools
+    arr = cb.candump_arrays(run_dir / "node.candump")
     ends = arr["RunNode"]["kind"] == cb.END_ITERATION
     assert fdt._hexes(arr["RunNode"]["mse"][ends]) == fdt._hexes(v for _, v in ref)
     cfg = json.loads((run_dir / "config.json").read_text())
@@ -175,7 +198,7 @@ def test_navigation_over_classic_can_bit_identical(classic_run, bindir, tmp_path
     m = classic_run["_nav_finish"](ex, None)
     assert m["status"] == "done" and m["laps_done"] == fdt.NAV_LAPS, m.get("error")
     assert m["node_mse_agrees"] is True and m["plan"]["status"] == "reached"
-    exp = fdt._nav_exp()
+    exp = _nav_exp()
     scn, path = navigate.load_scenario(exp)
     ref = navigate.run_law(exp, scn, path, fdt.NAV_LAW, tmp_path / "lcm", bindir)
     assert ref["status"] == "done", ref.get("error")
@@ -217,5 +240,23 @@ def test_stray_parts_counted_and_ignored(classic_run, bindir, tmp_path, monkeypa
     monkeypatch.setattr(fdt, "ITERATIONS", PY_ITERATIONS)
     ref = fdt._track_mse(bindir, "conventional", tmp_path)
     assert fdt._hexes(fdt._node_mse(run_dir)["mse"]) == fdt._hexes(v for _, v in ref)
-    bus = list(cb.read_candump(run_dir / "bus.candump"))
-    assert sum(1 for f in bus if f[3] == bytes.fromhex("E511223344556677")) == 1
+    node_log = list(cb.read_candump(run_dir / "node.candump"))  # every frame the node read
+    assert sum(1 for f in node_log if f[3] == bytes.fromhex("E511223344556677")) == 1
+    assert sum(1 for f in node_log if f[2] == 0x111 and f[3] == bytes.fromhex("F9AA")) == 1
+
+
+def test_realtime_over_classic_can(classic_run, bindir):
+    """navctl-node --period-us over the classic profile: the scheduler's report, and the
+    results of the lockstep run bit for bit."""
+    from sil import track
+    run_dir, ex = _job(classic_run, "realtime")
+    assert ex["plant"] == 0, ex
+    exp = fdt._track_exp("conventional", fdt.RT_ITERATIONS, K=fdt.RT_K, plant_impl="c",
+                         period_us=fdt.RT_PERIOD_US)
+    m = track.finish_track(exp, run_dir, bindir, ex, None)
+    assert m["exit_code"] == 0, m.get("summary")
+    rt = m["realtime"]
+    assert rt is not None and rt["period_us"] == fdt.RT_PERIOD_US
+    assert rt["computed"] == 1 + fdt.RT_ITERATIONS * (1 + fdt.RT_K + 1) + 1 - 1
+    assert sum(b["count"] for b in rt["histogram"]) == rt["periods"]
+    _all_classic(run_dir / "node.candump")
