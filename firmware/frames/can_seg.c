@@ -7,10 +7,6 @@ _Static_assert(CAN_SEG_MAX_PARTS * CAN_SEG_PART_DATA >= CAN_SEG_MAX_PAYLOAD, "pa
 _Static_assert(CAN_SEG_MAX_PARTS <= CAN_SEG_INDEX_MASK + 1u, "the index fits its 4 bits");
 _Static_assert(CAN_SEG_RX_SLOTS >= 1u, "at least one slot");
 
-/* Slot states (can_seg_slot_t.busy / .next): a busy slot gathers a message; a slot that just
- * completed one keeps id, tag, next and last_dlc (busy false, next > 0) so that a repeat of its
- * last part is recognised; a free slot has next 0 and busy false. */
-
 uint32_t can_seg_parts(size_t len)
 {
     if (len > CAN_SEG_MAX_PAYLOAD) {
@@ -56,12 +52,19 @@ int can_seg_part(const uint8_t *p, size_t len, uint8_t tag, uint32_t i, uint8_t 
     return 0;
 }
 
+/* Slot states: busy = a message being gathered (tag, the parts' bitmap `have`, the part count
+ * once the last part came); dead = its message was dropped (later parts with its tag are
+ * skipped); neither, with have != 0 = the message completed (kept so that a copy of any of its
+ * parts is recognised as a repeat); free otherwise. */
+
 static void slot_free(can_seg_slot_t *s)
 {
     s->busy = false;
     s->dead = false;
-    s->next = 0u;
-    s->len = 0u;
+    s->have = 0u;
+    s->n_parts = 0u;
+    s->max_idx = 0u;
+    s->last_n = 0u;
 }
 
 void can_seg_rx_init(can_seg_rx_t *rx)
@@ -74,33 +77,37 @@ void can_seg_rx_init(can_seg_rx_t *rx)
         rx->slot[i].id = 0u;
         rx->slot[i].age = 0u;
         rx->slot[i].tag = 0u;
-        rx->slot[i].last_dlc = 0u;
     }
     rx->clock = 0u;
     memset(&rx->stats, 0, sizeof rx->stats);
 }
 
-/* The busy or just-completed slot of id, or NULL. */
+static bool in_use(const can_seg_slot_t *s)
+{
+    return s->busy || s->dead || s->have != 0u;
+}
+
+/* The slot of id (gathering, dropped or completed), or NULL. */
 static can_seg_slot_t *slot_of(can_seg_rx_t *rx, uint32_t id)
 {
     for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
         can_seg_slot_t *s = &rx->slot[i];
-        if ((s->busy || s->dead || s->next > 0u) && s->id == id) {
+        if (in_use(s) && s->id == id) {
             return s;
         }
     }
     return NULL;
 }
 
-/* A slot for a new message of another ID: a free one, else the oldest completed one, else the
- * oldest busy one (its message lost). */
+/* A slot for a message of an ID that has none: a free one, else the oldest one that is not
+ * gathering, else the oldest gathering one (its message lost). */
 static can_seg_slot_t *slot_new(can_seg_rx_t *rx)
 {
     can_seg_slot_t *best = NULL;
     int best_rank = 3;
     for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
         can_seg_slot_t *s = &rx->slot[i];
-        const int rank = s->busy ? 2 : ((s->next > 0u || s->dead) ? 1 : 0);
+        const int rank = s->busy ? 2 : (in_use(s) ? 1 : 0);
         if (rank < best_rank || (rank == best_rank && best != NULL &&
                                  (uint32_t)(rx->clock - s->age) > (uint32_t)(rx->clock - best->age))) {
             best = s;
@@ -113,7 +120,7 @@ static can_seg_slot_t *slot_new(can_seg_rx_t *rx)
     return best;
 }
 
-/* Drops the message in progress of s (if any). */
+/* Drops the message s is gathering (if any); every state forgotten. */
 static void give_up(can_seg_rx_t *rx, can_seg_slot_t *s)
 {
     if (s != NULL && s->busy) {
@@ -124,7 +131,7 @@ static void give_up(can_seg_rx_t *rx, can_seg_slot_t *s)
     }
 }
 
-/* Drops the message in progress of s on an error: its later parts are then skipped. */
+/* Drops the message s is gathering on an error: its later parts are then skipped. */
 static void kill(can_seg_rx_t *rx, can_seg_slot_t *s)
 {
     if (s != NULL && s->busy) {
@@ -136,38 +143,20 @@ static void kill(can_seg_rx_t *rx, can_seg_slot_t *s)
     }
 }
 
-/* A stray part (id, tag) with no message in progress: a slot not in use (if one is free or
- * only remembers a completed message) remembers it as dropped, so the stray's later parts are
- * skipped rather than each reported. */
-static void mark_dead(can_seg_rx_t *rx, can_seg_slot_t *s, uint32_t id, uint8_t tag)
+/* The payload bytes part idx of s holds (7, or the last part's count). */
+static size_t part_len(const can_seg_slot_t *s, uint8_t idx)
 {
-    if (s == NULL) {
-        for (uint32_t i = 0u; i < CAN_SEG_RX_SLOTS; ++i) {
-            can_seg_slot_t *c = &rx->slot[i];
-            if (!c->busy && (s == NULL || (uint32_t)(rx->clock - c->age) > (uint32_t)(rx->clock - s->age))) {
-                s = c;
-            }
-        }
-    }
-    if (s == NULL || s->busy) {
-        return;
-    }
-    slot_free(s);
-    s->id = id;
-    s->dead = true;
-    s->tag = tag;
-    s->age = rx->clock;
+    return (s->n_parts > 0u && idx + 1u == s->n_parts) ? s->last_n : CAN_SEG_PART_DATA;
 }
 
-static bool is_repeat(const can_seg_slot_t *s, uint32_t clock, uint8_t idx, uint8_t tag,
-                      const uint8_t *data, size_t dlc)
+/* True when s already holds part idx with exactly these bytes (and this last flag). */
+static bool same_part(const can_seg_slot_t *s, uint8_t idx, bool last, const uint8_t *data,
+                      size_t n)
 {
-    /* double reception repeats the frame at once: nothing fed in between */
-    if (s == NULL || s->next == 0u || idx + 1u != s->next || tag != s->tag ||
-        dlc != s->last_dlc || s->age + 1u != clock) {
+    if ((s->have & (uint16_t)(1u << idx)) == 0u || (last != (s->n_parts == idx + 1u)) ||
+        n != part_len(s, idx)) {
         return false;
     }
-    const size_t n = dlc - 1u;
     return n == 0u || memcmp(&s->buf[(size_t)idx * CAN_SEG_PART_DATA], &data[1], n) == 0;
 }
 
@@ -191,61 +180,73 @@ can_seg_status_t can_seg_rx_feed(can_seg_rx_t *rx, uint32_t id, const uint8_t *d
     const uint8_t tag = (uint8_t)((hdr >> CAN_SEG_TAG_SHIFT) & CAN_SEG_TAG_MASK);
     const size_t n = dlc - 1u;
     const size_t off = (size_t)idx * CAN_SEG_PART_DATA;
-    const bool bad = idx >= CAN_SEG_MAX_PARTS || off + n > CAN_SEG_MAX_PAYLOAD ||
-                     (!last && dlc != CAN_SEG_FRAME) || (last && idx > 0u && n == 0u);
-    if (bad) {
+    if (idx >= CAN_SEG_MAX_PARTS || off + n > CAN_SEG_MAX_PAYLOAD ||
+        (!last && dlc != CAN_SEG_FRAME) || (last && idx > 0u && n == 0u)) {
         kill(rx, s);
         rx->stats.format += 1u;
         return CAN_SEG_E_FORMAT;
     }
-    if (is_repeat(s, rx->clock, idx, tag, data, dlc)) {
-        s->age = rx->clock;
-        rx->stats.repeats += 1u;
-        return CAN_SEG_REPEAT;
-    }
-    if (s != NULL && s->dead && idx > 0u && tag == s->tag) {
+    if (s != NULL && s->dead && tag == s->tag) {
         s->age = rx->clock;
         rx->stats.skipped += 1u;
         return CAN_SEG_SKIP;
     }
-    if (idx == 0u) {
-        if (s != NULL) {
-            give_up(rx, s); /* an incomplete message of this ID is lost */
+    if (s != NULL && !s->busy && !s->dead && tag == s->tag && same_part(s, idx, last, data, n)) {
+        s->age = rx->clock; /* a copy of a part of the message just completed */
+        rx->stats.repeats += 1u;
+        return CAN_SEG_REPEAT;
+    }
+    can_seg_status_t st = CAN_SEG_PENDING;
+    if (s != NULL && s->busy && tag == s->tag) {
+        if ((s->have & (uint16_t)(1u << idx)) != 0u) {
+            if (same_part(s, idx, last, data, n)) {
+                s->age = rx->clock;
+                rx->stats.repeats += 1u;
+                return CAN_SEG_REPEAT;
+            }
+            kill(rx, s); /* two different parts with one index: not one message */
+            rx->stats.stray += 1u;
+            return CAN_SEG_E_STRAY;
+        }
+        if ((s->n_parts > 0u && idx >= s->n_parts) || (last && s->max_idx > idx)) {
+            kill(rx, s); /* a part beyond the last one */
+            rx->stats.format += 1u;
+            return CAN_SEG_E_FORMAT;
+        }
+    } else {
+        if (s != NULL && s->busy) {
+            give_up(rx, s); /* another message on this ID: the incomplete one is lost */
+            rx->stats.gaps += 1u;
+            st = CAN_SEG_E_GAP;
+        } else if (s != NULL) {
+            slot_free(s);
         } else {
             s = slot_new(rx);
+            slot_free(s);
         }
         s->id = id;
         s->busy = true;
         s->tag = tag;
-        s->next = 0u;
-        s->len = 0u;
-    } else if (s == NULL || !s->busy) {
-        mark_dead(rx, s, id, tag);
-        rx->stats.stray += 1u;
-        return CAN_SEG_E_STRAY;
-    } else if (tag != s->tag) {
-        kill(rx, s);
-        rx->stats.stray += 1u;
-        return CAN_SEG_E_STRAY;
-    } else if (idx != s->next) {
-        kill(rx, s);
-        rx->stats.gaps += 1u;
-        return CAN_SEG_E_GAP;
     }
     if (n > 0u) {
         memcpy(&s->buf[off], &data[1], n);
     }
-    s->len = (uint8_t)(off + n);
-    s->next = (uint8_t)(idx + 1u);
-    s->last_dlc = (uint8_t)dlc;
-    s->age = rx->clock;
-    if (!last) {
-        return CAN_SEG_PENDING;
+    s->have = (uint16_t)(s->have | (uint16_t)(1u << idx));
+    if (idx > s->max_idx) {
+        s->max_idx = idx;
     }
-    s->busy = false; /* completed: id, tag, next, last_dlc kept for is_repeat */
+    if (last) {
+        s->n_parts = (uint8_t)(idx + 1u);
+        s->last_n = (uint8_t)n;
+    }
+    s->age = rx->clock;
+    if (s->n_parts == 0u || s->have != (uint16_t)((1u << s->n_parts) - 1u)) {
+        return st;
+    }
+    s->busy = false; /* complete: tag and parts kept for the repeats */
     out->id = id;
-    out->len = s->len;
-    memcpy(out->data, s->buf, s->len);
+    out->len = (size_t)(s->n_parts - 1u) * CAN_SEG_PART_DATA + s->last_n;
+    memcpy(out->data, s->buf, out->len);
     rx->stats.messages += 1u;
     return CAN_SEG_DONE;
 }

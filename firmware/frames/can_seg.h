@@ -12,12 +12,15 @@
  *   bytes 1.. up to 7 payload bytes: part i carries payload bytes 7i .. 7i+6
  *   DLC      8 on every part but the last; the last carries the rest (DLC 1..8), so the length
  *            is (index of the last) * 7 + DLC - 1. A 64-byte payload takes 10 parts.
- * Receive rules (per ID, in order on the bus): part 0 starts a message (a message still
- * incomplete for that ID is lost); the next index with the same tag continues it; a repeat of
- * the part just taken (same bytes) is ignored (classic CAN's double reception); anything else
- * (a gap, another tag, a part with nothing started, a bad DLC or index) drops the part and the
- * message in progress, reported once: the later parts of that message are skipped. The frame
- * layer's CRC then checks the reassembled payload.
+ * Receive rules (per ID; the parts of a message may come in any order: a controller with
+ * several transmit mailboxes, or Linux's per-CPU receive queues, can reorder frames of one ID):
+ * a part with the tag of the message being gathered fills its place; a copy of a part already
+ * held (same bytes; classic CAN's double reception) is ignored; the message is complete when
+ * the last part and every part before it are in. A part with another tag starts the next
+ * message, and one still incomplete on that ID is given up and reported (E_GAP: a part was
+ * lost). Two different parts with one index, a bad DLC or index, or a part beyond the last
+ * drop the message, reported once: its later parts are skipped. The frame layer's CRC then
+ * checks the reassembled payload.
  * Pure C11: no OS header, no heap, no globals; caller-owned state of fixed size.
  */
 #ifndef NAVCTL_CAN_SEG_H
@@ -46,15 +49,17 @@ typedef enum { CAN_PROFILE_FD = 0, CAN_PROFILE_CLASSIC = 1 } can_profile_t;
 typedef enum {
     CAN_SEG_PENDING = 0,     /* part taken, the message is not complete yet */
     CAN_SEG_DONE = 1,        /* part taken and the message is complete (*out filled) */
-    CAN_SEG_REPEAT = 2,      /* the part just taken once more: ignored */
+    CAN_SEG_REPEAT = 2,      /* a copy of a part already held (or of the message just
+                                completed): ignored */
     CAN_SEG_SKIP = 3,        /* a later part of a message already dropped (same ID and tag):
                                 ignored, so one broken message is reported once */
     CAN_SEG_E_NULL = -1,     /* a NULL argument */
     CAN_SEG_E_FORMAT = -2,   /* DLC 0 or > 8, an index > 9, a non-last part shorter than 8,
                                 a last part beyond 64 bytes: the part and its message dropped */
-    CAN_SEG_E_STRAY = -3,    /* a part of no message in progress, or of another tag: dropped
-                                (with the message in progress of that ID) */
-    CAN_SEG_E_GAP = -4       /* a part missing before this one: the message dropped */
+    CAN_SEG_E_STRAY = -3,    /* a part whose index already holds other bytes: the message
+                                dropped (a stray part, or two senders on one ID) */
+    CAN_SEG_E_GAP = -4       /* the part starts another message while one was incomplete on
+                                that ID: that one is lost (this part is taken) */
 } can_seg_status_t;
 
 /* Sender state: the message counter whose low bits tag the parts. */
@@ -66,15 +71,15 @@ typedef struct {
 typedef struct {
     uint32_t id;
     uint32_t age;            /* rx->clock when last fed (the oldest slot is reused first) */
-    bool busy;
+    bool busy;               /* gathering */
     bool dead;               /* its message was dropped: later parts with its tag are skipped */
     uint8_t tag;
-    uint8_t next;            /* index of the part expected next */
-    uint8_t last_dlc;        /* DLC of the part taken last (for REPEAT) */
-    uint8_t len;             /* payload bytes gathered */
+    uint8_t n_parts;         /* the part count, once the last part came (0 before) */
+    uint8_t max_idx;         /* the highest index seen */
+    uint8_t last_n;          /* payload bytes of the last part */
+    uint16_t have;           /* bit i: part i is in */
     uint8_t buf[CAN_SEG_MAX_PAYLOAD];
 } can_seg_slot_t;
-
 /* Receive counters. */
 typedef struct {
     uint32_t parts;          /* parts fed */
@@ -84,8 +89,8 @@ typedef struct {
     uint32_t format;         /* CAN_SEG_E_FORMAT */
     uint32_t stray;          /* CAN_SEG_E_STRAY */
     uint32_t gaps;           /* CAN_SEG_E_GAP */
-    uint32_t lost;           /* incomplete messages given up (a new part 0, a gap, a stray or
-                                bad part on their ID, a slot reused) */
+    uint32_t lost;           /* incomplete messages given up (superseded, dropped on an error,
+                                a slot reused, flushed) */
 } can_seg_stats_t;
 
 /* Receiver state, caller-owned. */

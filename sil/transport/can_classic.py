@@ -9,10 +9,13 @@ bits of the sender's message counter); then up to 7 payload bytes (part i: bytes
 Every part but the last has DLC 8. msgs/navctl-classic.dbc describes the parts; the
 reassembled payload is the FD message of msgs/navctl.dbc with the same ID.
 
-Receive rules (per ID): part 0 starts a message (one still incomplete on that ID is lost); the
-next index with the same tag continues it; the part just taken, repeated with nothing in
-between, is ignored (double reception); anything else drops the part and the message, which is
-reported once (its later parts are skipped).
+Receive rules (per ID, parts in any order: a controller with several mailboxes or Linux's
+per-CPU receive queues can reorder frames of one ID): a part with the tag of the message being
+gathered fills its place; a copy of a part already held is ignored (double reception); the
+message is complete when its last part and every part before it are in. A part with another
+tag starts the next message and the incomplete one is reported lost (E_GAP); two different
+parts with one index, a bad part or a part beyond the last drop the message, reported once
+(its later parts are skipped).
 """
 from __future__ import annotations
 
@@ -65,16 +68,34 @@ class Segmenter:
 
 
 class _Slot:
-    __slots__ = ("id", "age", "busy", "dead", "tag", "next", "last_dlc", "buf")
+    __slots__ = ("id", "age", "busy", "dead", "tag", "n_parts", "max_idx", "last_n", "have", "buf")
 
     def __init__(self):
-        self.id, self.age, self.busy, self.tag, self.next, self.last_dlc = 0, 0, False, 0, 0, 0
-        self.dead = False
-        self.buf = bytearray()
+        self.id, self.age, self.tag = 0, 0, 0
+        self.free()
+
+    def free(self):
+        self.busy, self.dead = False, False
+        self.n_parts, self.max_idx, self.last_n, self.have = 0, 0, 0, 0
+        self.buf = bytearray(MAX_PAYLOAD)
+
+    def in_use(self) -> bool:
+        return self.busy or self.dead or self.have != 0
+
+    def part_len(self, idx: int) -> int:
+        return self.last_n if self.n_parts and idx + 1 == self.n_parts else PART_DATA
+
+    def same_part(self, idx: int, last: bool, data: bytes) -> bool:
+        n = len(data) - 1
+        if not self.have & (1 << idx) or last != (self.n_parts == idx + 1) or n != self.part_len(idx):
+            return False
+        off = idx * PART_DATA
+        return bytes(self.buf[off:off + n]) == bytes(data[1:])
 
 
 class Reassembler:
-    """Receiver state (can_seg_rx_t): RX_SLOTS messages of different IDs at once; .stats."""
+    """Receiver state (can_seg_rx_t): RX_SLOTS messages of different IDs at once, parts in any
+    order; .stats."""
 
     def __init__(self):
         self.slots = [_Slot() for _ in range(RX_SLOTS)]
@@ -84,17 +105,18 @@ class Reassembler:
 
     def _slot_of(self, fid: int) -> Optional[_Slot]:
         for s in self.slots:
-            if (s.busy or s.dead or s.next > 0) and s.id == fid:
+            if s.in_use() and s.id == fid:
                 return s
         return None
+
+    def _older(self, a: _Slot, b: _Slot) -> bool:
+        return ((self.clock - a.age) & 0xFFFFFFFF) > ((self.clock - b.age) & 0xFFFFFFFF)
 
     def _slot_new(self) -> _Slot:
         best, rank_best = None, 3
         for s in self.slots:
-            rank = 2 if s.busy else (1 if (s.next > 0 or s.dead) else 0)
-            if rank < rank_best or (rank == rank_best and best is not None and
-                                    ((self.clock - s.age) & 0xFFFFFFFF) >
-                                    ((self.clock - best.age) & 0xFFFFFFFF)):
+            rank = 2 if s.busy else (1 if s.in_use() else 0)
+            if rank < rank_best or (rank == rank_best and best is not None and self._older(s, best)):
                 best, rank_best = s, rank
         if best.busy:
             self.stats["lost"] += 1
@@ -105,25 +127,13 @@ class Reassembler:
             return
         if s.busy:
             self.stats["lost"] += 1
-        s.busy, s.dead, s.next = False, False, 0
-        s.buf = bytearray()
+        s.free()
 
     def _kill(self, s: Optional[_Slot]) -> None:
         if s is not None and s.busy:
             tag = s.tag
             self._give_up(s)
             s.dead, s.tag, s.age = True, tag, self.clock
-
-    def _mark_dead(self, s: Optional[_Slot], fid: int, tag: int) -> None:
-        if s is None:
-            for c in self.slots:
-                if not c.busy and (s is None or ((self.clock - c.age) & 0xFFFFFFFF) >
-                                   ((self.clock - s.age) & 0xFFFFFFFF)):
-                    s = c
-        if s is None or s.busy:
-            return
-        self._give_up(s)
-        s.id, s.dead, s.tag, s.age = fid, True, tag, self.clock
 
     def feed(self, fid: int, data: bytes) -> Tuple[int, Optional[bytes]]:
         """(outcome, payload or None) of one received classic frame (can_seg_rx_feed)."""
@@ -145,42 +155,51 @@ class Reassembler:
             self._kill(s)
             st["format"] += 1
             return E_FORMAT, None
-        if (s is not None and s.next > 0 and idx + 1 == s.next and tag == s.tag
-                and dlc == s.last_dlc and ((s.age + 1) & 0xFFFFFFFF) == self.clock
-                and bytes(s.buf[off:off + n]) == bytes(data[1:])):
-            s.age = self.clock
-            st["repeats"] += 1
-            return REPEAT, None
-        if s is not None and s.dead and idx > 0 and tag == s.tag:
+        if s is not None and s.dead and tag == s.tag:
             s.age = self.clock
             st["skipped"] += 1
             return SKIP, None
-        if idx == 0:
-            if s is not None:
+        if (s is not None and not s.busy and not s.dead and tag == s.tag
+                and s.same_part(idx, last, data)):
+            s.age = self.clock
+            st["repeats"] += 1
+            return REPEAT, None
+        res = PENDING
+        if s is not None and s.busy and tag == s.tag:
+            if s.have & (1 << idx):
+                if s.same_part(idx, last, data):
+                    s.age = self.clock
+                    st["repeats"] += 1
+                    return REPEAT, None
+                self._kill(s)
+                st["stray"] += 1
+                return E_STRAY, None
+            if (s.n_parts and idx >= s.n_parts) or (last and s.max_idx > idx):
+                self._kill(s)
+                st["format"] += 1
+                return E_FORMAT, None
+        else:
+            if s is not None and s.busy:
                 self._give_up(s)
+                st["gaps"] += 1
+                res = E_GAP
+            elif s is not None:
+                s.free()
             else:
                 s = self._slot_new()
-            s.id, s.busy, s.tag, s.next, s.buf = fid, True, tag, 0, bytearray()
-        elif s is None or not s.busy:
-            self._mark_dead(s, fid, tag)
-            st["stray"] += 1
-            return E_STRAY, None
-        elif tag != s.tag:
-            self._kill(s)
-            st["stray"] += 1
-            return E_STRAY, None
-        elif idx != s.next:
-            self._kill(s)
-            st["gaps"] += 1
-            return E_GAP, None
+                s.free()
+            s.id, s.busy, s.tag = fid, True, tag
         s.buf[off:off + n] = bytes(data[1:])
-        del s.buf[off + n:]
-        s.next, s.last_dlc, s.age = idx + 1, dlc, self.clock
-        if not last:
-            return PENDING, None
+        s.have |= 1 << idx
+        s.max_idx = max(s.max_idx, idx)
+        if last:
+            s.n_parts, s.last_n = idx + 1, n
+        s.age = self.clock
+        if not s.n_parts or s.have != (1 << s.n_parts) - 1:
+            return res, None
         s.busy = False
         st["messages"] += 1
-        return DONE, bytes(s.buf)
+        return DONE, bytes(s.buf[:(s.n_parts - 1) * PART_DATA + s.last_n])
 
     def flush(self) -> None:
         for s in self.slots:

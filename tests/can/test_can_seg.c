@@ -120,27 +120,22 @@ static void test_lost_part(void **state)
             part_t parts[CAN_SEG_MAX_PARTS];
             (void)cut(&tx, p, len, parts);
             can_seg_msg_t m;
-            int done = 0;
-            int errors = 0;
             for (uint32_t i = 0u; i < n; ++i) {
                 if (i == drop) {
                     continue;
                 }
                 const can_seg_status_t s = can_seg_rx_feed(&rx, 0x100u, parts[i].data, parts[i].dlc, &m);
-                done += s == CAN_SEG_DONE;
-                errors += s < 0;
+                assert_int_equal(s, CAN_SEG_PENDING); /* never complete */
             }
-            assert_int_equal(done, 0);
-            /* the part after the lost one is refused (a gap, or a stray for a lost part 0) and
-             * the rest of the message skipped: one error; the last part's loss shows only when
-             * the next message starts (the incomplete one counted lost) */
-            assert_int_equal(errors, drop + 1u < n ? 1 : 0);
+            /* the next message (another tag) reports the incomplete one once, and comes whole */
             fill(p, len, 4u);
             (void)cut(&tx, p, len, parts);
             for (uint32_t i = 0u; i < n; ++i) {
                 const can_seg_status_t s = can_seg_rx_feed(&rx, 0x100u, parts[i].data, parts[i].dlc, &m);
-                assert_int_equal(s, i + 1u == n ? CAN_SEG_DONE : CAN_SEG_PENDING);
+                assert_int_equal(s, i + 1u == n ? CAN_SEG_DONE : (i == 0u ? CAN_SEG_E_GAP : CAN_SEG_PENDING));
             }
+            assert_int_equal(rx.stats.lost, 1u);
+            assert_int_equal(rx.stats.gaps, 1u);
             assert_int_equal(m.len, len);
             assert_memory_equal(m.data, p, len);
             assert_int_equal(rx.stats.messages, 1u);
@@ -182,7 +177,8 @@ static void test_duplicated_part(void **state)
             assert_int_equal(rx.stats.repeats, 1u);
         }
     }
-    /* part 1 again after part 2: a gap-free index no more, the message dropped */
+    /* parts in another order (reversed, and shuffled): the same message, once; a copy of any
+     * part later, even after completion, is a repeat */
     can_seg_tx_t tx;
     can_seg_rx_t rx;
     can_seg_tx_init(&tx);
@@ -192,25 +188,32 @@ static void test_duplicated_part(void **state)
     part_t parts[CAN_SEG_MAX_PARTS];
     (void)cut(&tx, p, 64u, parts);
     can_seg_msg_t m;
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[0].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[1].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[2].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[1].data, 8u, &m), CAN_SEG_E_GAP);
-    for (uint32_t i = 3u; i < 10u; ++i) {
-        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[i].data, parts[i].dlc, &m), CAN_SEG_SKIP);
+    for (uint32_t k = 0u; k < 10u; ++k) {
+        const uint32_t i = 9u - k;
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[i].data, parts[i].dlc, &m),
+                         k == 9u ? CAN_SEG_DONE : CAN_SEG_PENDING);
     }
-    assert_int_equal(rx.stats.messages, 0u);
-    assert_int_equal(rx.stats.lost, 1u);
-    /* a repeat with something else in between is not a repeat */
-    can_seg_rx_init(&rx);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[0].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x110u, parts[0].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[0].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(rx.stats.lost, 1u); /* the first 0x101 message restarted */
+    assert_memory_equal(m.data, p, 64u);
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[3].data, 8u, &m), CAN_SEG_REPEAT);
+    static const uint32_t order[10] = { 4u, 0u, 9u, 2u, 7u, 1u, 8u, 3u, 6u, 5u };
+    fill(p, 64u, 2u);
+    (void)cut(&tx, p, 64u, parts);
+    for (uint32_t k = 0u; k < 10u; ++k) {
+        const uint32_t i = order[k];
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[i].data, parts[i].dlc, &m),
+                         k == 9u ? CAN_SEG_DONE : CAN_SEG_PENDING);
+        if (k == 4u) { /* a copy in the middle */
+            assert_int_equal(can_seg_rx_feed(&rx, 0x101u, parts[order[1]].data, 8u, &m), CAN_SEG_REPEAT);
+        }
+    }
+    assert_memory_equal(m.data, p, 64u);
+    assert_int_equal(rx.stats.messages, 2u);
+    assert_int_equal(rx.stats.lost + rx.stats.gaps + rx.stats.stray + rx.stats.format, 0u);
 }
 
-/* Stray parts: a middle part with nothing started; a part of another tag while a message is
- * in progress (both dropped, with that message); the next message is whole. */
+/* Stray parts: one with nothing started begins a message that never completes (reported once,
+ * when the next message starts: that one is whole); one whose index already holds other bytes
+ * of the message being gathered drops that message (reported once, its later parts skipped). */
 static void test_stray_part(void **state)
 {
     (void)state;
@@ -227,27 +230,42 @@ static void test_stray_part(void **state)
     (void)cut(&a, p, 64u, pa);
     (void)cut(&b, q, 64u, pb);
     can_seg_msg_t m;
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[4].data, 8u, &m), CAN_SEG_E_STRAY);
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[4].data, 8u, &m), CAN_SEG_PENDING);
+    for (uint32_t i = 0u; i < 10u; ++i) {
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m),
+                         i == 0u ? CAN_SEG_E_GAP : (i == 9u ? CAN_SEG_DONE : CAN_SEG_PENDING));
+    }
+    assert_memory_equal(m.data, p, 64u);
+    assert_int_equal(rx.stats.lost, 1u);
+    /* a forged part 3 with the tag of the message being gathered */
+    (void)cut(&a, p, 64u, pa);
     for (uint32_t i = 0u; i < 5u; ++i) {
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, 8u, &m), CAN_SEG_PENDING);
     }
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[5].data, 8u, &m), CAN_SEG_E_STRAY);
+    uint8_t forged[8];
+    memcpy(forged, pa[3].data, 8u);
+    forged[5] ^= 0x20u;
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, forged, 8u, &m), CAN_SEG_E_STRAY);
     for (uint32_t i = 5u; i < 10u; ++i) { /* the dropped message's rest: skipped, not reported */
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m), CAN_SEG_SKIP);
     }
-    assert_int_equal(rx.stats.messages, 0u);
-    assert_int_equal(rx.stats.lost, 1u);
+    assert_int_equal(rx.stats.messages, 1u);
+    assert_int_equal(rx.stats.lost, 2u);
     assert_int_equal(rx.stats.skipped, 5u);
-    /* a last part alone (another tag), and a complete message's last part once more later */
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pb[9].data, pb[9].dlc, &m), CAN_SEG_E_STRAY);
+    assert_int_equal(rx.stats.stray, 1u);
+    /* the next message is whole */
     (void)cut(&a, p, 64u, pa);
     for (uint32_t i = 0u; i < 10u; ++i) {
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[i].data, pa[i].dlc, &m),
                          i == 9u ? CAN_SEG_DONE : CAN_SEG_PENDING);
     }
     assert_memory_equal(m.data, p, 64u);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x110u, pb[0].data, 8u, &m), CAN_SEG_PENDING);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[9].data, pa[9].dlc, &m), CAN_SEG_E_STRAY);
+    /* a part beyond the last one */
+    (void)cut(&a, p, 20u, pa); /* 3 parts */
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, pa[2].data, pa[2].dlc, &m), CAN_SEG_PENDING);
+    uint8_t beyond[8] = { 0 };
+    beyond[0] = (uint8_t)((pa[0].data[0] & 0xE0u) | 5u);
+    assert_int_equal(can_seg_rx_feed(&rx, 0x101u, beyond, 8u, &m), CAN_SEG_E_FORMAT);
 }
 
 /* Two messages of one ID whose lost parts would fit together (the first's tail and the
@@ -329,7 +347,6 @@ static void test_interleaved_ids(void **state)
         assert_int_equal(can_seg_rx_feed(&rx, 0x100u + s, parts[s][0].data, 8u, &m), CAN_SEG_PENDING);
     }
     assert_int_equal(rx.stats.lost, 1u);
-    assert_int_equal(can_seg_rx_feed(&rx, 0x100u, parts[0][1].data, 8u, &m), CAN_SEG_E_STRAY);
     for (uint32_t s = 1u; s <= CAN_SEG_RX_SLOTS; ++s) {
         for (uint32_t i = 1u; i < n[s]; ++i) {
             const can_seg_status_t r = can_seg_rx_feed(&rx, 0x100u + s, parts[s][i].data,
@@ -376,8 +393,8 @@ static void test_bad_parts(void **state)
         assert_int_equal(rx.stats.lost, 1u);
         uint8_t second[8] = { 0x01u, 1, 2, 3, 4, 5, 6, 7 };
         assert_int_equal(can_seg_rx_feed(&rx, 0x101u, second, 8u, &m), CAN_SEG_SKIP);
-        second[0] = 0x21u; /* another tag: a stray */
-        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, second, 8u, &m), CAN_SEG_E_STRAY);
+        second[0] = 0x21u; /* another tag: the next message begins */
+        assert_int_equal(can_seg_rx_feed(&rx, 0x101u, second, 8u, &m), CAN_SEG_PENDING);
     }
     assert_int_equal(can_seg_rx_feed(NULL, 1u, z, 1u, &m), CAN_SEG_E_NULL);
     assert_int_equal(can_seg_rx_feed(&rx, 1u, NULL, 1u, &m), CAN_SEG_E_NULL);
@@ -434,6 +451,7 @@ static void test_frame_layer_payload(void **state)
     assert_int_equal(can_frames_decode(m.id, m.data, m.len, &out), CAN_FRAMES_OK);
     assert_int_equal(out.kind, NODE_MSG_TRACK_STATE);
     assert_int_equal(out.u.state.seq, 0x01020304u);
+    assert_int_equal(cut(&tx, buf, sizeof buf, parts), 10u); /* sent again (tag 3) */
     parts[4].data[3] ^= 0x08u; /* a bit error the bus did not catch */
     for (uint32_t i = 0u; i < 10u; ++i) {
         (void)can_seg_rx_feed(&rx, id, parts[i].data, parts[i].dlc, &m);

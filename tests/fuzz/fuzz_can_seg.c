@@ -2,8 +2,7 @@
  * sequence of classic frames (IDs from a small set, any DLC 0..15, any bytes), mixed with whole
  * messages the fuzzer sizes and with parts of them dropped, repeated or swapped. Invariants:
  * every outcome is a documented one; a completed message holds at most 64 bytes and comes
- * from exactly its parts (re-cut with its tag, it gives the very frames that were fed when it
- * was sent whole); the counters only grow; a message sent whole after a flush comes back
+ * from exactly its parts (re-cut with its tag, it gives the very frame that completed it); the counters only grow; a message sent whole after a flush comes back
  * byte for byte. */
 #include <string.h>
 
@@ -48,10 +47,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (s < CAN_SEG_E_GAP || s > CAN_SEG_SKIP || s == CAN_SEG_E_NULL) __builtin_trap();
             if (s == CAN_SEG_DONE) {
                 if (m.len > CAN_SEG_MAX_PAYLOAD || m.id != id) __builtin_trap();
-                /* the last part fed is the last part of the message re-cut with its tag */
+                /* the part fed is that part of the message re-cut with its tag */
                 uint8_t again[CAN_SEG_FRAME];
                 uint8_t adlc = 0u;
-                const uint32_t last = can_seg_parts(m.len) - 1u;
+                const uint32_t last = (uint32_t)(fr[0] & CAN_SEG_INDEX_MASK);
                 const uint8_t tag = (uint8_t)(fr[0] >> CAN_SEG_TAG_SHIFT);
                 if (can_seg_part(m.data, m.len, tag, last, again, &adlc) != 0) __builtin_trap();
                 if (adlc != dlc || memcmp(again, fr, dlc) != 0) __builtin_trap();

@@ -25,8 +25,9 @@ IF = "vcan1"
 JOBS = ("track_py", "track_c", "track_c_fd", "plan", "navigate", "faults", "stray", "realtime")
 PY_ITERATIONS = 1
 C_ITERATIONS = 2
-# the Python plant sends 10 parts per answer, slowly under software emulation on a loaded
-# machine: re-sends at 200 ms would only add copies of the same answer (results unchanged)
+# under software emulation on a loaded machine (five VMs at once: load average 20+) a plant can
+# take seconds per answer of 10 parts: re-sends at 200 ms would only add copies of the same
+# answer and 5 s would declare it lost (results do not depend on either)
 PY_PROTO = dict(resend_ms=1000, timeout_ms=30000)
 
 
@@ -53,9 +54,11 @@ def classic_run(bindir):
     jobs = {
         "track_py": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
                                     runs["track_py"], bindir, IF),
-        "track_c": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c"),
+        "track_c": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c",
+                                                  **PY_PROTO),
                                    runs["track_c"], bindir, IF),
-        "track_c_fd": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c"),
+        "track_c_fd": track.track_job(fdt._track_exp("exponential", C_ITERATIONS, plant_impl="c",
+                                                     **PY_PROTO),
                                       runs["track_c_fd"], bindir, IF),
         # the plant's part 305 lost, part 405 received twice, part 507 with a flipped bit
         "faults": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
@@ -123,21 +126,24 @@ def test_tracking_over_classic_can_bit_identical(classic_run, bindir, tmp_path, 
     port, cnt = fdt._can_counters(run_dir)
     node_log = _all_classic(run_dir / "node.candump")
     assert len(node_log) == port["rx_frames"] + port["tx_frames"]
-    assert port["rx_frames"] == port["seg_parts"] and port["seg_messages"] == port["rx_inputs"]
-    assert port["rx_frames"] == 10 * port["rx_inputs"]  # 64-byte payloads: 10 parts each
+    assert port["rx_frames"] == port["seg_parts"]
+    assert port["seg_messages"] + port["malformed"] == port["rx_inputs"]
+    assert 10 * port["seg_messages"] <= port["rx_frames"]  # 64-byte payloads: 10 parts each
     _all_classic(run_dir / "bus.candump")
     # candump under emulation may not keep up with 10 frames per message: then the run says so
     from sil import runner
     cap = runner.capture_check(run_dir)
-    m = track.finish_track(fdt._track_exp(law, iterations, **(PY_PROTO if name == "track_py" else {}),
+    m = track.finish_track(fdt._track_exp(law, iterations, **PY_PROTO,
                                           **({"plant_impl": "c"} if name == "track_c" else {})),
                            run_dir, bindir, ex, None)
     assert m["capture"] == cap
     assert cap["complete"] or "capture INCOMPLETE" in m["summary"], (cap, m["summary"])
-    for k in ("crc_errors", "malformed", "rx_dropped", "seg_format", "seg_stray", "seg_gaps",
-              "seg_lost"):
+    for k in ("crc_errors", "rx_dropped", "seg_format", "seg_stray"):
         assert port[k] == 0, (k, port)
-    assert cnt["malformed"] == 0
+    # the only incomplete messages: a re-sent copy of an answer overtaking the previous copy's
+    # last parts (the kernel may reorder frames; parts in any order are put together)
+    assert port["malformed"] == port["seg_gaps"] <= cnt["resends"], (port, cnt)
+    assert cnt["malformed"] == port["malformed"]
     # the MSE the node sent, from its log put back together and decoded with cantools
     arr = cb.candump_arrays(run_dir / "node.candump")
     ends = arr["RunNode"]["kind"] == cb.END_ITERATION
@@ -221,9 +227,12 @@ def test_part_faults_counted_and_recovered(classic_run, bindir, tmp_path, monkey
     assert pc["part_faults"] == 3, pc
     assert pc["duplicates"] >= 2, pc  # the node re-sent twice: the stored reply again
     port, cnt = fdt._can_counters(run_dir)
-    assert port["seg_gaps"] == 1 and port["seg_repeats"] == 1, port
-    assert port["malformed"] == 1 and port["crc_errors"] == 1, port
-    assert cnt["malformed"] == 2 and cnt["resends"] >= 2, cnt
+    # the lost part: that answer stays incomplete, reported (malformed) when the re-sent one
+    # begins; the repeated part ignored; the flipped bit caught by the frame layer's CRC
+    assert port["seg_gaps"] >= 1 and port["seg_repeats"] >= 1, port
+    assert port["malformed"] == port["seg_gaps"] and port["crc_errors"] == 1, port
+    assert port["seg_format"] == 0 and port["seg_stray"] == 0, port
+    assert cnt["malformed"] == port["malformed"] + 1 and cnt["resends"] >= 2, cnt
     monkeypatch.setattr(fdt, "ITERATIONS", PY_ITERATIONS)
     ref = fdt._track_mse(bindir, "conventional", tmp_path)
     assert fdt._hexes(fdt._node_mse(run_dir)["mse"]) == fdt._hexes(v for _, v in ref)
@@ -234,9 +243,11 @@ def test_stray_parts_counted_and_ignored(classic_run, bindir, tmp_path, monkeypa
     malformed (no message is put together from them), the results unchanged."""
     run_dir, ex = _job(classic_run, "stray")
     port, cnt = fdt._can_counters(run_dir)
-    assert port["malformed"] == 2, port
-    assert port["seg_stray"] + port["seg_gaps"] >= 2, port
-    assert cnt["malformed"] == 2, cnt
+    # each stray either starts a message that the next answer supersedes (a gap), or meets the
+    # answer being gathered (a conflict, or it supersedes it): reported, never delivered
+    assert port["malformed"] >= 2 and port["crc_errors"] == 0, port
+    assert port["seg_stray"] + port["seg_gaps"] == port["malformed"], port
+    assert cnt["malformed"] == port["malformed"], cnt
     monkeypatch.setattr(fdt, "ITERATIONS", PY_ITERATIONS)
     ref = fdt._track_mse(bindir, "conventional", tmp_path)
     assert fdt._hexes(fdt._node_mse(run_dir)["mse"]) == fdt._hexes(v for _, v in ref)

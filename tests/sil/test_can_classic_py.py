@@ -55,8 +55,9 @@ def test_lost_repeated_stray_and_interleaved_parts():
         rx = cc.Reassembler()
         parts = seg.parts(payload)
         res = [rx.feed(0x101, p)[0] for i, p in enumerate(parts) if i != drop]
-        assert cc.DONE not in res and sum(r < 0 for r in res) == (1 if drop < 9 else 0)
-        assert [rx.feed(0x101, p)[0] for p in seg.parts(payload)][-1] == cc.DONE
+        assert res == [cc.PENDING] * 9  # incomplete, not reported yet
+        nxt = [rx.feed(0x101, p)[0] for p in seg.parts(payload)]
+        assert nxt == [cc.E_GAP] + [cc.PENDING] * 8 + [cc.DONE]  # reported once, next is whole
     for dup in range(10):  # a part received twice in a row: ignored
         rx = cc.Reassembler()
         got = []
@@ -67,12 +68,21 @@ def test_lost_repeated_stray_and_interleaved_parts():
         assert got.count(cc.REPEAT) == 1 and got.count(cc.DONE) == 1
     rx = cc.Reassembler()
     a, b = seg.parts(payload), seg.parts(payload)
-    assert rx.feed(0x101, b[3])[0] == cc.E_STRAY  # nothing started
+    assert rx.feed(0x101, b[3])[0] == cc.PENDING  # a stray with nothing started
+    got = [rx.feed(0x101, p) for p in a]  # reported when the next message starts: it is whole
+    assert [g[0] for g in got] == [cc.E_GAP] + [cc.PENDING] * 8 + [cc.DONE]
+    assert got[-1][1] == payload
+    a = seg.parts(payload)
     for p in a[:4]:
         rx.feed(0x101, p)
-    assert rx.feed(0x101, b[4])[0] == cc.E_STRAY  # another tag: the message dropped too
+    forged = a[2][:3] + bytes([a[2][3] ^ 1]) + a[2][4:]  # index 2 again, other bytes
+    assert rx.feed(0x101, forged)[0] == cc.E_STRAY
     assert all(rx.feed(0x101, p)[0] == cc.SKIP for p in a[4:])  # reported once
-    assert rx.stats["lost"] == 1 and rx.stats["messages"] == 0
+    assert rx.stats["lost"] == 2 and rx.stats["messages"] == 1
+    # any order: reversed
+    rx = cc.Reassembler()
+    got = [rx.feed(0x101, p) for p in reversed(seg.parts(payload))]
+    assert [g[0] for g in got] == [cc.PENDING] * 9 + [cc.DONE] and got[-1][1] == payload
     # two IDs interleaved part by part: both whole
     rx = cc.Reassembler()
     _, other = cb.Codec().encode("RunPlant", dict(seq=9, kind=cb.ACK))
@@ -92,7 +102,7 @@ def test_lost_repeated_stray_and_interleaved_parts():
 
 def _script(rng):
     """A long sequence of commands for can_seg_trace and the twin (random frames, whole
-    messages with a part lost, repeated or swapped, interleaved IDs, flushes)."""
+    messages with a part lost, repeated, swapped or forged, interleaved IDs, flushes)."""
     seg = cc.Segmenter()
     cmds = []
     for _ in range(1500):
@@ -106,8 +116,10 @@ def _script(rng):
         elif op < 9:
             n = rng.choice((0, 1, 6, 7, 8, 13, 14, 15, 63, 64, rng.randrange(65)))
             parts = seg.parts(bytes(rng.randrange(256) for _ in range(n)))
-            harm, k = rng.randrange(5), rng.randrange(len(parts))
-            if harm == 1:
+            harm, k = rng.randrange(6), rng.randrange(len(parts))
+            if harm == 5 and len(parts[k]) > 1:  # a forged part: its index with other bytes
+                parts.insert(k + 1, parts[k][:1] + bytes([parts[k][1] ^ 0x40]) + parts[k][2:])
+            elif harm == 1:
                 del parts[k]
             elif harm == 2:
                 parts.insert(k, parts[k])
@@ -204,7 +216,7 @@ def test_log_readers_put_classic_logs_back_together(tmp_path):
     _write_log(tmp_path / "lost.candump", parts, False)
     lost = cb.decode_candump(tmp_path / "lost.candump")
     assert len(lost["TrackState"]["seq"]) == 4 and 1 not in lost["TrackState"]["seq"]
-    assert lost["_rejected"]["count"][0] == 1  # the gap; the rest of that message skipped
+    assert lost["_rejected"]["count"][0] == 1  # reported when the next TrackState began
 
 
 def test_classic_dbc_loads_and_decodes_a_reassembled_message():
