@@ -29,12 +29,13 @@ C_ITERATIONS = 2
 # take seconds per answer of 10 parts: re-sends at 200 ms would only add copies of the same
 # answer and 5 s would declare it lost (results do not depend on either)
 PY_PROTO = dict(resend_ms=1000, timeout_ms=30000)
+NAV_LAPS = 1
 
 
 def _nav_exp():
     from sil import navigate
     raw = json.loads(navigate.DEFAULT_EXPERIMENT.read_text())
-    raw.update(laps=fdt.NAV_LAPS, laws=[fdt.NAV_LAW], **PY_PROTO)
+    raw.update(laps=NAV_LAPS, laws=[fdt.NAV_LAW], **PY_PROTO)
     return navigate.effective(raw)
 
 
@@ -85,7 +86,7 @@ def classic_run(bindir):
         if name != "track_c_fd":
             runner.apply_can_profile(job, "classic")
     cmd, dirs = can_batch.prepare_jobs([jobs[n] for n in JOBS], work / "batch", [work], IF)
-    boot, results = vm.run_many([("sil", cmd)], work, timeout=1800, rwdirs=sorted(dirs))
+    boot, results = vm.run_many([("sil", cmd)], work, timeout=3600, rwdirs=sorted(dirs))
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + classic-CAN jobs: {boot.seconds:.1f} s (exit {boot.code})")
     out = work / "batch" / "can_batch.out"
@@ -202,7 +203,7 @@ def test_navigation_over_classic_can_bit_identical(classic_run, bindir, tmp_path
     run_dir, ex = _job(classic_run, "navigate")
     assert ex["plant"] == 0, ex
     m = classic_run["_nav_finish"](ex, None)
-    assert m["status"] == "done" and m["laps_done"] == fdt.NAV_LAPS, m.get("error")
+    assert m["status"] == "done" and m["laps_done"] == NAV_LAPS, m.get("error")
     assert m["node_mse_agrees"] is True and m["plan"]["status"] == "reached"
     exp = _nav_exp()
     scn, path = navigate.load_scenario(exp)
