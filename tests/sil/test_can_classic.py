@@ -30,6 +30,16 @@ C_ITERATIONS = 2
 # answer and 5 s would declare it lost (results do not depend on either)
 PY_PROTO = dict(resend_ms=1000, timeout_ms=30000)
 NAV_LAPS = 1
+FAULT_K = 150  # the fault runs: shorter iterations (their reference: navctl-track --K 150)
+
+
+def _ref_mse(bindir, law, iterations, K, tmp):
+    import subprocess
+    csv = tmp / f"ref_{law}_{K}.csv"
+    subprocess.run([str(bindir / "navctl-track"), "--law", law, "--iterations", str(iterations),
+                    "--K", str(K), "--csv", str(csv), "--quiet"], capture_output=True, text=True,
+                   check=True)
+    return [ln.split(",")[1] for ln in csv.read_text().splitlines()[1:] if ln.strip()]
 
 
 def _nav_exp():
@@ -62,15 +72,17 @@ def classic_run(bindir):
                                                      **PY_PROTO),
                                       runs["track_c_fd"], bindir, IF),
         # the plant's part 305 lost, part 405 received twice, part 507 with a flipped bit
-        "faults": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
+        "faults": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, K=FAULT_K,
+                                                 **PY_PROTO),
                                   runs["faults"], bindir, IF,
                                   faults={"drop_parts": [305], "dup_parts": [405],
                                           "flip_parts": [507]}),
         # stray parts on the node's input ID: a middle part, a last part (other tags)
-        "stray": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, **PY_PROTO),
+        "stray": track.track_job(fdt._track_exp("conventional", PY_ITERATIONS, K=FAULT_K,
+                                                **PY_PROTO),
                                  runs["stray"], bindir, IF,
-                                 inject=[{"after_rx": 150, "cmd": f"cansend {IF} 101#E511223344556677"},
-                                         {"after_rx": 350, "cmd": f"cansend {IF} 111#F9AA"}]),
+                                 inject=[{"after_rx": 40, "cmd": f"cansend {IF} 101#E511223344556677"},
+                                         {"after_rx": 100, "cmd": f"cansend {IF} 111#F9AA"}]),
     }
     jobs["realtime"] = track.track_job(
         fdt._track_exp("conventional", fdt.RT_ITERATIONS, K=fdt.RT_K, plant_impl="c",
@@ -219,10 +231,11 @@ def test_navigation_over_classic_can_bit_identical(classic_run, bindir, tmp_path
     _all_classic(run_dir / "node.candump")
 
 
-def test_part_faults_counted_and_recovered(classic_run, bindir, tmp_path, monkeypatch):
+def test_part_faults_counted_and_recovered(classic_run, bindir, tmp_path):
     """A lost part (reassembly gap: the message dropped, malformed once), a part received twice
     (ignored), a flipped payload bit (the frame layer's CRC): each counted, the message re-sent
     on time-out, the results of the run unchanged bit for bit."""
+    from sil import track
     run_dir, ex = _job(classic_run, "faults")
     pc = ex["plant_counts"]
     assert pc["part_faults"] == 3, pc
@@ -234,14 +247,14 @@ def test_part_faults_counted_and_recovered(classic_run, bindir, tmp_path, monkey
     assert port["malformed"] == port["seg_gaps"] and port["crc_errors"] == 1, port
     assert port["seg_format"] == 0 and port["seg_stray"] == 0, port
     assert cnt["malformed"] == port["malformed"] + 1 and cnt["resends"] >= 2, cnt
-    monkeypatch.setattr(fdt, "ITERATIONS", PY_ITERATIONS)
-    ref = fdt._track_mse(bindir, "conventional", tmp_path)
-    assert fdt._hexes(fdt._node_mse(run_dir)["mse"]) == fdt._hexes(v for _, v in ref)
+    ref = _ref_mse(bindir, "conventional", PY_ITERATIONS, FAULT_K, tmp_path)
+    assert fdt._hexes(track.analyse_track_can(run_dir, FAULT_K)["mse"]) == fdt._hexes(ref)
 
 
-def test_stray_parts_counted_and_ignored(classic_run, bindir, tmp_path, monkeypatch):
+def test_stray_parts_counted_and_ignored(classic_run, bindir, tmp_path):
     """Stray parts injected with cansend on the node's input IDs: each reported once as
     malformed (no message is put together from them), the results unchanged."""
+    from sil import track
     run_dir, ex = _job(classic_run, "stray")
     port, cnt = fdt._can_counters(run_dir)
     # each stray either starts a message that the next answer supersedes (a gap), or meets the
@@ -249,9 +262,8 @@ def test_stray_parts_counted_and_ignored(classic_run, bindir, tmp_path, monkeypa
     assert port["malformed"] >= 2 and port["crc_errors"] == 0, port
     assert port["seg_stray"] + port["seg_gaps"] == port["malformed"], port
     assert cnt["malformed"] == port["malformed"], cnt
-    monkeypatch.setattr(fdt, "ITERATIONS", PY_ITERATIONS)
-    ref = fdt._track_mse(bindir, "conventional", tmp_path)
-    assert fdt._hexes(fdt._node_mse(run_dir)["mse"]) == fdt._hexes(v for _, v in ref)
+    ref = _ref_mse(bindir, "conventional", PY_ITERATIONS, FAULT_K, tmp_path)
+    assert fdt._hexes(track.analyse_track_can(run_dir, FAULT_K)["mse"]) == fdt._hexes(ref)
     node_log = list(cb.read_candump(run_dir / "node.candump"))  # every frame the node read
     assert sum(1 for f in node_log if f[3] == bytes.fromhex("E511223344556677")) == 1
     assert sum(1 for f in node_log if f[2] == 0x111 and f[3] == bytes.fromhex("F9AA")) == 1
