@@ -36,6 +36,7 @@ typedef struct {
     long K, iterations;
     int64_t step_us, timeout_us, start_timeout_us;
     const char *ifname, *log_path, *experiment_id, *ready_file;
+    can_profile_t profile;
     uint64_t hash;
     char text[1536];
     can_port_t port;
@@ -206,6 +207,7 @@ static int usage(FILE *f, int code)
         "The SPEC 2.3 tracking plant (C twin) as a CAN FD process answering navctl-node\n"
         "--transport can (frames of msgs/navctl.dbc).\n"
         "  --ifname NAME                  CAN FD interface (default vcan0)\n"
+        "  --can-profile fd|classic       CAN FD frames (default) or classic CAN parts\n"
         "  --a-k paper|hou|zero|const:V   plant a(k) (default paper)\n"
         "  --plant paper|script|mimo2|mimo2-book\n"
         "                                 second regime (default paper), or SPEC 6.9's 2 x 2 plant\n"
@@ -262,6 +264,7 @@ int main(int argc, char **argv)
         long l;
         bool ok = true;
         if (strcmp(a, "--ifname") == 0) g.ifname = v;
+        else if (strcmp(a, "--can-profile") == 0) ok = can_profile_parse(v, &g.profile);
         else if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
         else if (strcmp(a, "--plant") == 0) ok = plant_family_parse_plant(v, &g.mimo2, &g.mp, &g.plant);
         else if ((l = plant_family_opt(&g.fam, a, v)) != 0) ok = l > 0;
@@ -283,7 +286,7 @@ int main(int argc, char **argv)
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
     can_port_handle_signals();
-    if (can_port_open(&g.port, PROG, g.ifname, CAN_ROLE_PLANT, g.log_path) != 0) return 5;
+    if (can_port_open_profile(&g.port, PROG, g.ifname, CAN_ROLE_PLANT, g.log_path, g.profile) != 0) return 5;
     if (g.ready_file != NULL) {
         FILE *f = fopen(g.ready_file, "w");
         if (f != NULL) fclose(f);
@@ -317,5 +320,11 @@ int main(int argc, char **argv)
             " unknown_id %" PRIu32 " rx_frames %" PRIu32 " tx_frames %" PRIu32 "\n", code, g.rx, g.tx,
             g.duplicates, g.stale, g.unexpected, g.malformed, ps.crc_errors, ps.unknown_id,
             ps.rx_frames, ps.tx_frames);
+    if (g.profile == CAN_PROFILE_CLASSIC) {
+        const can_seg_stats_t *st = &g.port.seg_rx.stats;
+        fprintf(stderr, PROG ": classic parts %" PRIu32 " messages %" PRIu32 " repeats %" PRIu32
+                " format %" PRIu32 " stray %" PRIu32 " gaps %" PRIu32 " lost %" PRIu32 "\n",
+                st->parts, st->messages, st->repeats, st->format, st->stray, st->gaps, st->lost);
+    }
     return code;
 }
