@@ -56,6 +56,10 @@ SIM_MAINS := $(wildcard sil/sim/*_main.c)
 SIM_SRC := $(filter-out %_main.c,$(wildcard sil/sim/*.c))
 # the C twin of the tracking plant (the simulators' and the tests' plant)
 PLANT_SRC := $(wildcard sil/plants/*.c)
+# the C twins of the world plants (the robot and the mecanum plants, mk/node.mk and mk/can.mk):
+# the lockstep core, the physics and the options (sil/plants/lockstep), the world geometry
+# and the scenario loader
+WORLD_PLANT_SRC := $(wildcard sil/plants/lockstep/*.c) sil/sim/geometry.c $(PORT_SRC)
 UNIT_SRC := $(wildcard tests/unit/test_*.c)
 BENCH_SRC := $(wildcard tools/bench/bench_*.c)
 
@@ -64,6 +68,7 @@ LOOP_OBJ := $(call obj,$(HOST),$(LOOP_SRC))
 PORT_OBJ := $(call obj,$(HOST),$(PORT_SRC))
 SIM_OBJ := $(call obj,$(HOST),$(SIM_SRC))
 PLANT_OBJ := $(call obj,$(HOST),$(PLANT_SRC))
+WORLD_PLANT_OBJ := $(call obj,$(HOST),$(WORLD_PLANT_SRC)) $(CORE_OBJ)
 
 # What each unit test links besides its own object: a test of the core links the core (and
 # the plant twin it runs the tracker against); a test of the loop the loop, the core, the

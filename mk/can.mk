@@ -90,3 +90,14 @@ $(CAN_PLANT_BIN): $(call obj,$(HOST),sil/plants/can/tracking_plant_can.c sil/pla
                   $(CAN_GEN_C) firmware/frames/can_frames.c firmware/ports/linux/can/can_port.c)
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@
+
+# the C twins of the world plants over CAN (sil/plants/can/world_can.c: navctl-robot-plant-can,
+# navctl-mecanum-plant-can): the lockstep core and physics (WORLD_PLANT_OBJ, mk/node.mk), the
+# frame layer and the SocketCAN port; --plant-impl c of sil plan / sil navigate over CAN
+WORLD_CAN_BINS := $(HOST)/bin/navctl-robot-plant-can $(HOST)/bin/navctl-mecanum-plant-can
+all: $(WORLD_CAN_BINS)
+$(WORLD_CAN_BINS): $(HOST)/bin/navctl-%-plant-can: $(HOST)/obj/sil/plants/can/%_plant_can.o \
+                   $(HOST)/obj/sil/plants/can/world_can.o $(WORLD_PLANT_OBJ) \
+                   $(call obj,$(HOST),$(FRAMES_SRC) firmware/ports/linux/can/can_port.c)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ -lm -o $@

@@ -21,13 +21,14 @@ LCM_CPPFLAGS = -isystem $(LCM_SP)/include -isystem $(LCM_GEN_C) -Imsgs/navctl -I
 LCM_LIBS = $(LCM_SP)/lib/liblcm.a -l:libglib-2.0.so.0 -pthread
 
 NODE_OBJ := $(call obj,$(HOST),$(NODE_SRC))
-LCM_PLANT_SRC := $(wildcard sil/plants/lcm/*.c)
+LCM_PLANT_SRC := sil/plants/lcm/tracking_plant_lcm.c
 LCM_PLANT_OBJ := $(call obj,$(HOST),$(LCM_PLANT_SRC))
 NODE_BIN := $(HOST)/bin/navctl-node
 LCM_PLANT_BIN := $(HOST)/bin/navctl-tracking-plant
+WORLD_LCM_BINS := $(HOST)/bin/navctl-robot-plant $(HOST)/bin/navctl-mecanum-plant
 
 .PHONY: lcm-gen
-all: $(NODE_BIN) $(LCM_PLANT_BIN) $(LCM_STAMP)
+all: $(NODE_BIN) $(LCM_PLANT_BIN) $(WORLD_LCM_BINS) $(LCM_STAMP)
 lcm-gen: $(LCM_STAMP)
 
 # One lcm-gen run writes the C and the Python codecs of every type.
@@ -48,6 +49,12 @@ $(NODE_BIN): $(NODE_OBJ) $(PORT_OBJ) $(LCM_GEN_OBJ) $(LOOP_OBJ) $(CORE_OBJ)
 
 # The plant links the plant twin and the codecs, never the firmware.
 $(LCM_PLANT_BIN): $(LCM_PLANT_OBJ) $(HOST)/obj/sil/plants/tracking_plant.o $(LCM_GEN_OBJ)
+	$(LINK)
+	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
+# navctl-robot-plant, navctl-mecanum-plant: one LCM process (world_lcm.c), two programs
+$(WORLD_LCM_BINS): $(HOST)/bin/navctl-%-plant: $(HOST)/obj/sil/plants/lcm/%_plant_lcm.o $(HOST)/obj/sil/plants/lcm/world_lcm.o \
+                            $(WORLD_PLANT_OBJ) $(LCM_GEN_OBJ)
 	$(LINK)
 	$(Q)$(CC) $(HOST_CFLAGS) $^ $(LCM_LIBS) -lm -o $@
 

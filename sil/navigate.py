@@ -1,5 +1,5 @@
 """python -m sil navigate [EXPERIMENT.json] [--out DIR] [--laws conventional,exponential] [--bin DIR]
-                        [--transport lcm|can [--ifname IF] [--vm]]
+                        [--transport lcm|can [--ifname IF] [--vm]] [--plant-impl python|c]
 
 Navigation end to end through the SIL: `navctl-node --mode navigate` plans a path with the APF
 against the mecanum plant's map (sil/plants/mecanum.py answers the sensing queries; the robot
@@ -8,7 +8,9 @@ ILC-MFAC channels (x, y) over N laps, learning lap after lap; the plant puts the
 the start between laps. One node + plant pair per control law, each in its own private network
 namespace over LCM, or with --transport can over CAN FD on vcan (sil/plants/mecanum_can.py, the
 laws in a row in one boot of the CAN VM when this kernel has no vcan; node.candump in place of
-node.lcmlog). Default experiment: sil/experiments/navigate-U.json.
+node.lcmlog). --plant-impl c (experiment key plant_impl) serves the mecanum plant with its C
+twin (navctl-mecanum-plant, navctl-mecanum-plant-can: the same bits). Default experiment:
+sil/experiments/navigate-U.json.
 
 Run folder DIR (created; default a new temporary folder): metrics.json (both laws),
 summary.txt, config.json, and one folder per law (DIR/<law>/) with node.lcmlog, plant.lcmlog,
@@ -51,7 +53,9 @@ TRACKER_DEFAULTS = {"alpha": 1.0, "eta": 1.0, "rho": 0.2, "lambda": 1.0, "mu": 2
                     "phi1": 0.4, "eps": 0.01}
 EXPERIMENT_KEYS = {"name", "description", "scenario", "method", "set", "laws", "tracker", "K",
                    "laps", "profile", "feedforward", "u_max", "margin", "plant", "sense_radius",
-                   "resend_ms", "timeout_ms", "diverge_limit"}
+                   "resend_ms", "timeout_ms", "diverge_limit", "plant_impl"}
+# the C twins of the mecanum plant (sil/plants/lockstep/mecanum_plant.c), per transport
+C_PLANT = {"lcm": "navctl-mecanum-plant", "can": "navctl-mecanum-plant-can"}
 STATUS = {0: "done", 1: "plan_not_reached", 2: "bad_configuration", 3: "tracker_error",
           4: "plant_lost", 5: "transport_error", 6: "config_mismatch", 7: "safety_stop"}
 LAP_STATUS = {0: "ok", 1: "safety_stop", 2: "collision", 3: "error"}
@@ -81,7 +85,10 @@ def effective(raw: dict) -> dict:
            "u_max": float(raw.get("u_max", 0.0)), "margin": float(raw.get("margin", 0.1)),
            "sense_radius": raw.get("sense_radius"), "resend_ms": int(raw.get("resend_ms", 200)),
            "timeout_ms": int(raw.get("timeout_ms", 5000)),
-           "diverge_limit": float(raw.get("diverge_limit", 1e3))}
+           "diverge_limit": float(raw.get("diverge_limit", 1e3)),
+           "plant_impl": raw.get("plant_impl", "python")}
+    if exp["plant_impl"] not in ("python", "c"):
+        raise NavError(f"plant_impl: python or c, not {exp['plant_impl']!r}")
     tr = dict(TRACKER_DEFAULTS)
     for k, v in (raw.get("tracker") or {}).items():
         if k not in TRACKER_DEFAULTS:
@@ -110,7 +117,8 @@ def experiment_id(exp: dict, scn, law: str) -> str:
     """16 hex digits of the SHA-256 of the canonical experiment (world, task, law, plant)."""
     canon = json.dumps({"scenario": {"name": scn.name, "start": scn.start, "goal": scn.goal,
                                      "points": scn.points, "planner": scn.planner},
-                        "exp": {k: v for k, v in exp.items() if k not in ("name", "description", "laws")},
+                        "exp": {k: v for k, v in exp.items()  # (plant_impl: the same bits)
+                                if k not in ("name", "description", "laws", "plant_impl")},
                         "law": law}, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -249,7 +257,9 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
     """One law: node and mecanum plant in a private namespace into run_dir; returns metrics."""
     node, exp_id, radius = law_setup(exp, scn, law, run_dir, bin_dir,
                                      runner.lcm_bus_args(url, run_dir))
-    plant = [sys.executable, "-m", "sil.plants.mecanum", str(scen_path), "--experiment-id", exp_id,
+    prog = ([str(bin_dir / C_PLANT["lcm"])] if exp["plant_impl"] == "c"
+            else [sys.executable, "-m", "sil.plants.mecanum"])
+    plant = [*prog, str(scen_path), "--experiment-id", exp_id,
              "--K", str(exp["K"]), "--laps", str(exp["laps"]), "--sense-radius", repr(radius),
              "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
@@ -315,7 +325,7 @@ def finish_law(exp: dict, scn, law: str, run_dir: pathlib.Path, bin_dir: pathlib
                  "path": lg["path_list"] if lg else []},
         "trajectories": {str(n): laps[n]["trajectory"] for n in sorted(laps)},
         "safe_commands": an.get("safe_commands", []),
-        "config_plant": exp["plant"],
+        "config_plant": exp["plant"], "plant_impl": exp["plant_impl"],
         "experiment_id": exp_id, "wall_time_s": wall,
         "lap_wall_s": wall / max(1, len(laps)),
     }
@@ -353,6 +363,16 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
            "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
                      "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
                      "params": exp["plant"], "experiment_id": exp_id}}
+    if exp["plant_impl"] == "c":  # the C twin, started by can_batch as a program
+        job["plant_argv"] = [str(bin_dir / C_PLANT["can"]), str(scen_path), "--ifname", ifname,
+                             "--experiment-id", exp_id, "--K", str(exp["K"]),
+                             "--laps", str(exp["laps"]), "--sense-radius", repr(radius),
+                             "--log", str(run_dir / "plant.candump"),
+                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+        for k, v in exp["set"].items():
+            job["plant_argv"] += ["--set", f"{k}={v}"]
+        for k, v in exp["plant"].items():
+            job["plant_argv"] += ["--param", f"{k}={v!r}"]
 
     def finish(result, error):
         node_rc, plant_rc, wall, error = runner.outcome(result, error)
@@ -441,6 +461,10 @@ def main(argv: list) -> int:
     ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan")
+    ap.add_argument("--plant-impl", dest="plant_impl", choices=["python", "c"],
+                    help="the mecanum plant: python (sil/plants/mecanum.py) or c (its C twin "
+                         "navctl-mecanum-plant(-can): the same bits); default the experiment's "
+                         "plant_impl, else python")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
     try:
@@ -455,6 +479,8 @@ def main(argv: list) -> int:
             raw["laws"] = args.laws.split(",")
         if args.laps:
             raw["laps"] = args.laps
+        if args.plant_impl:
+            raw["plant_impl"] = args.plant_impl
         exp = effective(raw)
     except safeio.InputError as exc:
         sys.stderr.write(f"sil navigate: {exc}\n")
@@ -465,6 +491,9 @@ def main(argv: list) -> int:
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
     if not (bin_dir / "navctl-node").is_file():
         sys.stderr.write(f"sil navigate: navctl-node not built in {bin_dir} (run make)\n")
+        return 2
+    if exp["plant_impl"] == "c" and not (bin_dir / C_PLANT[args.transport]).is_file():
+        sys.stderr.write(f"sil navigate: {C_PLANT[args.transport]} not built in {bin_dir} (run make)\n")
         return 2
     if args.transport == "lcm" and runner.enter_namespace("sil navigate") is not None:
         return 5

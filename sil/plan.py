@@ -1,7 +1,8 @@
-"""python -m sil plan SCENARIO.json --method M [--set NAME=VALUE]... [--out DIR] [--plant-impl python]
+"""python -m sil plan SCENARIO.json --method M [--set NAME=VALUE]... [--out DIR] [--plant-impl python|c]
 
 A planner scenario through the SIL: navctl-node --mode plan (the firmware's planner) and the
-robot plant (sil/plants/robot.py) exchange LCM messages in lockstep inside a private network
+robot plant (sil/plants/robot.py, or its C twin navctl-robot-plant with --plant-impl c: the
+same bits) exchange LCM messages in lockstep inside a private network
 namespace. The node is given only the task (planner parameters, start, goal: task.json in the
 run folder); the plant holds the world (the scenario's obstacles) and senses the sources.
 SCENARIO is a file or the name of a public scenario (sil/scenarios/NAME.json). The run folder
@@ -30,7 +31,9 @@ from sil.transport import lcm_bus
 
 STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
-PLANT_IMPLS = ("python",)
+PLANT_IMPLS = ("python", "c")
+# the C twins of the robot plant (sil/plants/lockstep/robot_plant.c), per transport
+C_PLANT = {"lcm": "navctl-robot-plant", "can": "navctl-robot-plant-can"}
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / "scenarios"
 
 
@@ -130,8 +133,7 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
                  sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL) -> dict:
     """Runs one validated scenario (sil.scenario.load with method) through the SIL into run_dir;
     returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
-    if plant_impl not in PLANT_IMPLS:
-        raise PlanError(f"--plant-impl {plant_impl!r}: only python is available for the planner")
+    check_plant_impl(plant_impl)
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -148,7 +150,9 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(bin_dir, run_dir, method, exp_id, runner.lcm_bus_args(url, run_dir),
                      resend_ms, timeout_ms)
-    plant = [sys.executable, "-m", "sil.plants.robot", str(scen_path), "--experiment-id", exp_id,
+    prog = ([str(bin_dir / C_PLANT["lcm"])] if plant_impl == "c"
+            else [sys.executable, "-m", "sil.plants.robot"])
+    plant = [*prog, str(scen_path), "--experiment-id", exp_id,
              "--sense-radius", repr(radius), "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * timeout_ms + 1000), "--ready-file", str(run_dir / "plant.ready"),
              "--bin", str(bin_dir)]
@@ -159,6 +163,12 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     wall = time.monotonic() - t0
     return finish_scenario(scn, method, run_dir, bin_dir, config, exp_id, node_rc, plant_rc, error,
                            wall, plant_impl)
+
+
+def check_plant_impl(plant_impl: str) -> None:
+    """PlanError unless plant_impl is python or c."""
+    if plant_impl not in PLANT_IMPLS:
+        raise PlanError(f"--plant-impl {plant_impl!r}: python or c")
 
 
 def node_argv(bin_dir: pathlib.Path, run_dir: pathlib.Path, method: str, exp_id: str, bus: list,
@@ -234,8 +244,10 @@ def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Pa
 # ------------------------------------------------------------------ over CAN
 def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
              ifname: str = runner.IFNAME, faults: Optional[dict] = None, resend_ms: int = 200,
-             timeout_ms: int = 5000, name: str = "") -> tuple:
-    """(job, context) of one planner run over CAN FD (writes task.json and config.json)."""
+             timeout_ms: int = 5000, name: str = "", plant_impl: str = "python") -> tuple:
+    """(job, context) of one planner run over CAN FD (writes task.json and config.json);
+    plant_impl c: the C twin navctl-robot-plant-can (started by can_batch as a program)."""
+    check_plant_impl(plant_impl)
     bin_dir = pathlib.Path(bin_dir).resolve()
     path = scenario_path(scenario)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
@@ -248,7 +260,7 @@ def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] 
     (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
     config = {"scenario": scn.name, "scenario_file": str(path), "method": method,
               "overrides": ov, "planner": scn.planner, "sense_radius": radius,
-              "plant_impl": "python", "resend_ms": resend_ms, "timeout_ms": timeout_ms,
+              "plant_impl": plant_impl, "resend_ms": resend_ms, "timeout_ms": timeout_ms,
               "experiment_id": exp_id, "transport": "can", "ifname": ifname}
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(pathlib.Path(bin_dir), run_dir, method, exp_id,
@@ -257,6 +269,12 @@ def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] 
            "node_argv": node, "faults": faults or {},
            "plant": {"scenario": str(path), "overrides": ov, "sense_radius": radius,
                      "experiment_id": exp_id}}
+    if plant_impl == "c":
+        job["plant_argv"] = [str(bin_dir / C_PLANT["can"]), str(path), "--ifname", ifname,
+                             *[a for k, v in ov.items() for a in ("--set", f"{k}={v}")],
+                             "--sense-radius", repr(radius), "--experiment-id", exp_id,
+                             "--log", str(run_dir / "plant.candump"),
+                             "--timeout-ms", str(2 * timeout_ms + 1000)]
     return job, (scn, method, config, exp_id)
 
 
@@ -266,7 +284,7 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
     run_dir = pathlib.Path(run_dir).resolve()
     node_rc, plant_rc, wall, error = runner.outcome(result, error)
     m = finish_scenario(scn, method, run_dir, pathlib.Path(bin_dir), config, exp_id, node_rc,
-                        plant_rc, error, wall, "python", log_name="node.candump")
+                        plant_rc, error, wall, config["plant_impl"], log_name="node.candump")
     m["transport"] = "can"
     m["can"] = runner.can_line(run_dir)
     runner.note_capture(run_dir, m)
@@ -277,27 +295,30 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
 
 
 def can_run(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
-            ifname: str = runner.IFNAME) -> tuple:
+            ifname: str = runner.IFNAME, plant_impl: str = "python") -> tuple:
     """(job, finish) of one planner run for runner.run_can."""
-    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname)
+    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname,
+                        plant_impl=plant_impl)
     return job, lambda result, error: finish_plan(ctx, run_dir, bin_dir, result, error)
 
 
-def run_plan_can(runs: list, bin_dir, ifname: str = runner.IFNAME, **kw) -> list:
+def run_plan_can(runs: list, bin_dir, ifname: str = runner.IFNAME, plant_impl: str = "python",
+                 **kw) -> list:
     """Planner runs [(scenario, method, run_dir, overrides)] over CAN in one go."""
-    return runner.run_can([can_run(sc, m, rd, bin_dir, ov, ifname) for sc, m, rd, ov in runs],
+    return runner.run_can([can_run(sc, m, rd, bin_dir, ov, ifname, plant_impl)
+                           for sc, m, rd, ov in runs],
                           bin_dir, ifname=ifname, **kw)[0]
 
 
 def run_plan(scenario_path_or_name, method: str, run_dir, bin_dir=None,
-             overrides: Optional[dict] = None) -> dict:
+             overrides: Optional[dict] = None, plant_impl: str = "python") -> dict:
     """One planner run through the SIL (for the reproduction runner): loads and validates the
     scenario (PlanError on a bad file or option), runs node and robot plant in a private
     namespace into run_dir, returns the metrics dict written to run_dir/metrics.json."""
     path = scenario_path(scenario_path_or_name)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
     scn = load(path, method, ov)
-    m = run_scenario(scn, path, method, run_dir, bin_dir, ov)
+    m = run_scenario(scn, path, method, run_dir, bin_dir, ov, plant_impl)
     m.pop("summary", None)
     return m
 
@@ -317,7 +338,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="--transport can: run in the CAN VM even when this kernel has vcan "
                          "(default: on this host in a private namespace when it can, else the VM)")
     ap.add_argument("--out", help="run folder (created if missing; default: a new temporary folder)")
-    ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
+    ap.add_argument("--plant-impl", dest="plant_impl", default="python",
+                    help="python (default: sil/plants/robot.py) or c (its C twin navctl-robot-plant, "
+                    "navctl-robot-plant-can over CAN: the same bits)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
                     help="the robot's sensing radius (default: the planner's Po)")
     ap.add_argument("--resend-ms", dest="resend_ms", type=int, default=200)
@@ -340,8 +363,7 @@ def main(argv: list) -> int:
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     try:
-        if args.plant_impl not in PLANT_IMPLS:
-            raise PlanError(f"--plant-impl {args.plant_impl!r}: only python is available for the planner")
+        check_plant_impl(args.plant_impl)
         for key, v, lo in (("--resend-ms", args.resend_ms, 1), ("--timeout-ms", args.timeout_ms, 1)):
             if not lo <= v <= 3600000:
                 raise PlanError(f"{key} must be in 1..3600000")
@@ -358,6 +380,9 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil plan: navctl-node or the generated LCM types not built in {bin_dir} "
                          "(run make)\n")
         return 2
+    if args.plant_impl == "c" and not (bin_dir / C_PLANT[args.transport]).is_file():
+        sys.stderr.write(f"sil plan: {C_PLANT[args.transport]} not built in {bin_dir} (run make)\n")
+        return 2
     try:  # every output path, before the run (exit 2)
         if args.json is not None:
             safeio.check_output(args.json, "--json")
@@ -373,7 +398,8 @@ def main(argv: list) -> int:
         runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
             m = run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
-                             ifname=args.ifname, use_vm=True if args.vm else None)[0]
+                             ifname=args.ifname, plant_impl=args.plant_impl,
+                             use_vm=True if args.vm else None)[0]
         except runner.VmError as exc:
             sys.stderr.write(f"sil plan: {exc}\n")
             return 5

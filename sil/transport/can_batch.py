@@ -16,8 +16,9 @@ Job (a dict, JSON):
                 "drop_after": N,           # drop every frame the plant sends after N frames
                 "ifdown_after": N},        # after N sent frames: ip link set IF down
      "inject": [{"after_rx": N, "cmd": "cansend vcan0 ..."}],   # shell commands while it runs
-     "plant_argv": [...],     # instead of the Python plant: a plant program (the C twin
-                              # navctl-tracking-plant-can), started first, waited for
+     "plant_argv": [...],     # instead of the Python plant: a plant program (a C twin:
+                              # navctl-tracking-plant-can, navctl-robot-plant-can,
+                              # navctl-mecanum-plant-can), started first, waited for
 
      "node_timeout_s": 600}
 Each run folder receives node.out/.err (the node's output), node.candump (the node's own

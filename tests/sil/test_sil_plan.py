@@ -54,7 +54,9 @@ def runs(bindir, root, tmp_path_factory):
         d = base / f"{name}-{method}"
         m = sil_plan.run_plan(name, method, d, bindir)
         rc, ref = navctl_plan(bindir, root, name, method)
-        return key, (m, d, rc, ref)
+        dc = base / f"{name}-{method}-c"  # the same run with the C twin of the robot plant
+        mc = sil_plan.run_plan(name, method, dc, bindir, plant_impl="c")
+        return key, (m, d, rc, ref, mc, dc)
 
     keys = [(s, m) for s in SCENARIOS for m in METHODS]
     with concurrent.futures.ThreadPoolExecutor(2) as ex:
@@ -65,7 +67,7 @@ def runs(bindir, root, tmp_path_factory):
 @pytest.mark.parametrize("name", SCENARIOS)
 @pytest.mark.parametrize("method", METHODS)
 def test_sil_plan_equals_navctl_plan_bit_for_bit(runs, name, method):
-    m, d, rc, ref = runs[(name, method)]
+    m, d, rc, ref = runs[(name, method)][:4]
     assert m["exit_code"] == rc, (m.get("error"), (d / "node.err").read_text())
     assert m["plant_exit_code"] == 0
     assert PLAN_KEYS <= set(m)
@@ -89,7 +91,7 @@ def test_sil_plan_equals_navctl_plan_bit_for_bit(runs, name, method):
 @pytest.mark.parametrize("name", SCENARIOS)
 @pytest.mark.parametrize("method", METHODS)
 def test_python_metrics_of_logged_path_equal_nodes(runs, bindir, root, name, method):
-    m, d, _, _ = runs[(name, method)]
+    m, d = runs[(name, method)][:2]
     assert m["python_metrics_agree"] is True
     scn = scn_mod.load(root / "sil" / "scenarios" / f"{name}.json", method)
     lg = read_plan_log(d / "node.lcmlog", bindir, goal=scn.goal)
@@ -110,6 +112,39 @@ def test_python_metrics_of_logged_path_equal_nodes(runs, bindir, root, name, met
     moves = int((lg["commands"]["status"] == 0).sum())
     assert moves == len(m["path"]) - 1 - (1 if m["status"] == "reached" else 0)
     assert node["collisions"] == int(lg["collision"].sum())
+
+
+def plant_replies(log):
+    """(channel, bytes) of every message the plant sent (its own event log), in order; a
+    re-sent reply (the node re-sent its request under load) counted once."""
+    import lcm
+    out = []
+    for ev in lcm.EventLog(str(log), "r"):
+        if ev.channel in (lcm_bus.CH_RUN_PLANT, "NAVCTL_PLAN_STATE"):
+            msg = (ev.channel, bytes(ev.data))
+            if not out or out[-1] != msg:
+                out.append(msg)
+    return out
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("method", METHODS)
+def test_c_robot_plant_same_bits_as_python_plant(runs, name, method):
+    """--plant-impl c (navctl-robot-plant, sil/plants/lockstep): the same metrics and path bits
+    as the Python plant, and the same reply bytes, message for message."""
+    m, d, rc, ref, mc, dc = runs[(name, method)]
+    assert mc["exit_code"] == m["exit_code"] == rc, (mc.get("error"), (dc / "node.err").read_text())
+    assert mc["plant_exit_code"] == 0, (dc / "plant.err").read_text()
+    assert mc["plant_impl"] == "c" and m["plant_impl"] == "python"
+    for k in ("scenario", "method", "status", "turns_by_deg", "vt_steps", "collisions",
+              "first_collision_j", "python_metrics_agree", "config_hash") + INTS:
+        assert mc[k] == m[k], k
+    for k in FLOATS:
+        assert hexf(mc[k]) == hexf(m[k]), k
+    assert [[hexf(v) for v in p] for p in mc["path"]] == [[hexf(v) for v in p] for p in m["path"]]
+    py, c = plant_replies(d / "plant.lcmlog"), plant_replies(dc / "plant.lcmlog")
+    assert len(c) == len(py) > 2
+    assert c == py  # every ACK and state, byte for byte
 
 
 # ------------------------------------------------------------------ the command line
@@ -172,7 +207,7 @@ def test_bad_scenario_file_exits_2_naming_the_field(bindir, root, tmp_path, chan
     (["--method", "nope"], "--method"),
     (["--method", "exp_vt", "--set", "J=0"], "planner.J"),
     (["--method", "exp_vt", "--set", "kappa"], "NAME=VALUE"),
-    (["--method", "exp_vt", "--plant-impl", "c"], "plant-impl"),
+    (["--method", "exp_vt", "--plant-impl", "fortran"], "plant-impl"),
     (["--bogus"], ""),
 ])
 def test_bad_options_exit_2(bindir, root, tmp_path, args, text):
