@@ -10,10 +10,11 @@
 #                       re-checks only the sources changed since (or all, when a header, the
 #                       configuration or this file changed)
 # Source groups and their flags (the build's, see mk/node.mk, mk/can.mk, mk/cross.mk):
-#   host      core, loop, Linux port and programs, plant, example, bench drivers
+#   host      core, loop, Linux port and programs, plants (and the world plants' core), example,
+#             bench drivers
 #   lcm       node port, LCM plant, LCM ping-pong: + LCM and generated headers (+ CAN: the node
 #             speaks both)
-#   can       SocketCAN port and frame layer: + generated CAN codec header
+#   can       SocketCAN port, frame layer, the C plants over CAN: + generated CAN codec header
 #   bm        bare-metal port, target tests: freestanding (+ the CAN frame layer and codec)
 #   arm, rv   board code: freestanding, clang-tidy for the real target (inline asm), the
 #             toolchain's libc headers
@@ -26,10 +27,11 @@ LINT_XPORT := firmware/ports/baremetal
 LINT_XTEST := tests/target
 LINT_ARM_BOARDS := microbit mps2-an385 mps2-an386 mps2-an500
 LINT_SRC_host = $(CORE_SRC) $(LOOP_SRC) $(PORT_SRC) $(SIM_MAINS) $(SIM_SRC) $(PLANT_SRC) \
-                $(wildcard firmware/examples/*.c tools/bench/*.c)
+                $(wildcard firmware/examples/*.c tools/bench/*.c sil/plants/lockstep/*.c)
 # (spelled out: mk/node.mk is read after this file, and prerequisites are expanded when read)
 LINT_SRC_lcm = $(wildcard firmware/ports/linux/node/*.c sil/plants/lcm/*.c tools/bench/lcm/*.c)
-LINT_SRC_can = $(wildcard firmware/ports/linux/can/*.c firmware/frames/*.c)
+LINT_SRC_can = $(wildcard firmware/ports/linux/can/*.c firmware/frames/*.c sil/plants/can/world_can.c \
+                 sil/plants/can/robot_plant_can.c sil/plants/can/mecanum_plant_can.c)
 LINT_SRC_bm = $(wildcard $(LINT_XPORT)/*.c $(LINT_XTEST)/*.c)
 LINT_SRC_arm = $(wildcard $(LINT_XPORT)/boards/cortex-m/*.c $(foreach b,$(LINT_ARM_BOARDS),$(LINT_XPORT)/boards/$(b)/*.c))
 LINT_SRC_rv = $(wildcard $(LINT_XPORT)/boards/riscv32/*.c $(LINT_XPORT)/boards/riscv32-virt/*.c)

@@ -83,7 +83,7 @@ def test_fast_codec_equals_cantools():
 
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
-        "plan_concave", "c_plant", "navigate", "realtime")
+        "plan_concave", "c_plant", "navigate", "realtime", "plan_c", "navigate_c")
 NAV_LAW, NAV_LAPS = "exponential", 2
 RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
 
@@ -162,6 +162,14 @@ def vm_run(bindir):
     jobs.append(njob)
     jobs.append(track.track_job(_track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c",
                                            period_us=RT_PERIOD_US), runs["realtime"], bindir, IF))
+    # the C twins of the robot and the mecanum plants (navctl-robot-plant-can,
+    # navctl-mecanum-plant-can), the same runs as plan_concave and navigate
+    pcjob, pcctx = plan.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["plan_c"], bindir, ifname=IF,
+                                 plant_impl="c")
+    jobs.append(pcjob)
+    ncexp = dict(nexp, plant_impl="c")
+    ncjob, ncfinish = navigate.can_run(ncexp, nscn, npath, NAV_LAW, runs["navigate_c"], bindir, IF)
+    jobs.append(ncjob)
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -174,7 +182,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 12 jobs
+    boot, results = vm.run_many(cmds, work, timeout=1500, rwdirs=sorted(dirs))  # 14 jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
@@ -186,6 +194,8 @@ def vm_run(bindir):
         exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
     exits["_plan_ctx"] = pctx
     exits["_nav_finish"] = nfinish
+    exits["_plan_c_ctx"] = pcctx
+    exits["_nav_c_finish"] = ncfinish
     return work, res, boot, exits
 
 
@@ -424,3 +434,60 @@ def test_realtime_over_can(vm_run, bindir, tmp_path):
                    capture_output=True, text=True, check=True)
     rows = [ln.split(",") for ln in csv.read_text().splitlines()[1:] if ln.strip()]
     assert _hexes(m["mse"]) == _hexes(float(r[1]) for r in rows)
+
+
+PLANT_IDS = (0x111, 0x103, 0x104, 0x107)  # RunPlant, PlanState, PlanSources, NavState
+
+
+def _plant_frames(run_dir):
+    """The answers the plant sent (its own candump log), in order, each a tuple of its frames
+    ((id, payload): a state and its PlanSources, or one frame); a re-sent answer (the node
+    re-sent its request under emulation) counted once."""
+    answers = []
+    for _ts, _if, fid, data, _fd in cb.read_candump(run_dir / "plant.candump"):
+        if fid == 0x104 and answers:
+            answers[-1].append((fid, bytes(data)))
+        elif fid in PLANT_IDS:
+            answers.append([(fid, bytes(data))])
+    out = []
+    for a in map(tuple, answers):
+        if not out or out[-1] != a:
+            out.append(a)
+    return out
+
+
+def test_c_robot_plant_over_can_same_bits(vm_run, bindir):
+    """--plant-impl c over CAN (navctl-robot-plant-can): the planner run of plan_concave with
+    the same metrics, path and plant frames as with the Python plant, in the same boot."""
+    from sil import plan
+    run_dir, ex = _job(vm_run, "plan_c")
+    assert ex["plant"] == 0, ex
+    assert "navctl-robot-plant-can: exit 0" in ex["plant_counts"]["plant_err"]
+    mc = plan.finish_plan(vm_run[3]["_plan_c_ctx"], run_dir, bindir, ex, None)
+    pdir, pex = _job(vm_run, "plan_concave")
+    m = plan.finish_plan(vm_run[3]["_plan_ctx"], pdir, bindir, pex, None)
+    assert mc["plant_impl"] == "c" and m["plant_impl"] == "python"
+    for k in ("status", "iterations", "length", "min_dist", "turns", "turns_by_deg", "Q", "n_vt",
+              "vt_steps", "path", "python_metrics_agree", "collisions", "config_hash"):
+        assert mc[k] == m[k], k
+    c, py = _plant_frames(run_dir), _plant_frames(pdir)
+    assert len(c) == len(py) > 50
+    assert c == py  # every RunPlant, PlanState and PlanSources frame, byte for byte
+
+
+def test_c_mecanum_plant_over_can_same_bits(vm_run, bindir):
+    """--plant-impl c over CAN (navctl-mecanum-plant-can): the navigation of the navigate job
+    with the same laps, trajectories, plan and plant frames as with the Python plant."""
+    run_dir, ex = _job(vm_run, "navigate_c")
+    assert ex["plant"] == 0, ex
+    mc = vm_run[3]["_nav_c_finish"](ex, None)
+    pdir, pex = _job(vm_run, "navigate")
+    m = vm_run[3]["_nav_finish"](pex, None)
+    assert mc["status"] == m["status"] == "done", mc.get("error")
+    assert mc["plant_impl"] == "c" and m["plant_impl"] == "python"
+    for key in ("mse_x", "mse_y", "max_abs_e_x", "max_abs_e_y", "min_clearance_per_lap"):
+        assert _hexes(mc[key]) == _hexes(m[key]), key
+    assert mc["trajectories"] == m["trajectories"] and mc["plan"] == m["plan"]
+    c, py = _plant_frames(run_dir), _plant_frames(pdir)
+    assert len(c) == len(py) > 100
+    assert c == py  # every RunPlant, PlanState, PlanSources and NavState frame

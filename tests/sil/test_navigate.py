@@ -148,3 +148,68 @@ def test_cli_run_and_node_options(tmp_path, bindir):
         r = subprocess.run([node, "--mode", "navigate", "--task", str(task), "--method", "exp_vt"] + bad,
                            capture_output=True, text=True)
         assert r.returncode == 2, (bad, r.stderr)
+
+
+# ------------------------------------------------------------------ the C twin of the plant
+NAV_KEYS = ("mse_x", "mse_y", "max_abs_e_x", "max_abs_e_y", "min_clearance_per_lap")
+
+
+def nav_replies(log):
+    """(channel, bytes) of every message the plant sent (its own event log), in order; a
+    re-sent reply counted once."""
+    import lcm
+    out = []
+    for ev in lcm.EventLog(str(log), "r"):
+        if ev.channel in ("NAVCTL_RUN_PLANT", "NAVCTL_PLAN_STATE", "NAVCTL_NAV_STATE"):
+            msg = (ev.channel, bytes(ev.data))
+            if not out or out[-1] != msg:
+                out.append(msg)
+    return out
+
+
+def same_bits(rp, rc, dp, dc):
+    assert rc["plant_impl"] == "c" and rp["plant_impl"] == "python"
+    for key in ("status", "exit_code", "plant_exit_code", "laps_done", "collision_laps",
+                "safety_stop", "node_mse_agrees", "experiment_id", "safe_commands"):
+        assert rc[key] == rp[key], key
+    for key in NAV_KEYS:
+        assert [float(v).hex() for v in rc[key]] == [float(v).hex() for v in rp[key]], key
+    assert float(rc["min_clearance"]).hex() == float(rp["min_clearance"]).hex()
+    assert rc["trajectories"] == rp["trajectories"] and rc["plan"] == rp["plan"]
+    py, c = nav_replies(dp / "plant.lcmlog"), nav_replies(dc / "plant.lcmlog")
+    assert len(c) == len(py) > 10
+    assert c == py  # every ACK and state of both phases, byte for byte
+
+
+def test_c_plant_same_bits_as_python_plant(default_run, tmp_path, bindir):
+    """--plant-impl c (navctl-mecanum-plant): the default experiment (both laws, 20 laps) with
+    the same laps, trajectories, plan and reply bytes as with the Python plant."""
+    out, m = default_run
+    mc = navigate.run_experiment(default_exp(plant_impl="c"), tmp_path, bindir)
+    assert mc["status"] == m["status"] == "done"
+    for law in ("conventional", "exponential"):
+        same_bits(m["laws"][law], mc["laws"][law], out / law, tmp_path / law)
+
+
+def test_c_plant_safety_stop_same_bits(tmp_path, bindir):
+    """The safety stop (safe commands: the plant brakes) with the C twin as with the Python plant."""
+    scn = {"name": "tight", "dim": 2, "start": [4, 4], "goal": [10, 10], "points": [[7.3, 6.8]],
+           "planner": {"kappa": 15, "beta": 0.05, "Po": 0.6, "step": 0.2, "J": 600, "alpha": 0.3}}
+    path = tmp_path / "tight.json"
+    path.write_text(json.dumps(scn))
+    runs = {}
+    for impl in ("python", "c"):
+        exp = default_exp(scenario=str(path), laps=3, margin=0.5, laws=["conventional"],
+                          plant_impl=impl, plant={"n_sub": 10, "Fc": 3.5})
+        runs[impl] = navigate.run_experiment(exp, tmp_path / impl, bindir)["laws"]["conventional"]
+    assert runs["c"]["exit_code"] == 7
+    same_bits(runs["python"], runs["c"], tmp_path / "python" / "conventional",
+              tmp_path / "c" / "conventional")
+
+
+def test_plant_impl_refused(tmp_path, bindir):
+    with pytest.raises(navigate.NavError, match="plant_impl"):
+        default_exp(plant_impl="fortran")
+    p = subprocess.run([sys.executable, "-m", "sil", "navigate", "--plant-impl", "fortran",
+                        "--out", str(tmp_path / "x")], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "--plant-impl" in p.stderr

@@ -74,7 +74,10 @@ int world_cli_parse(world_cli_t *o, world_kind_t kind, bool can, const char *pro
     o->start_timeout_us = 30000000;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) return usage(o, stdout, 0) == 0 ? 1 : 1;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            (void)usage(o, stdout, 0);
+            return 1;
+        }
         if (strncmp(a, "--", 2) != 0) {
             if (o->scenario_path != NULL) {
                 fprintf(stderr, "%s: unexpected argument: %s\n", prog, a);
