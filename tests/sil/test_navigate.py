@@ -172,9 +172,11 @@ def same_bits(rp, rc, dp, dc):
     for key in ("status", "exit_code", "plant_exit_code", "laps_done", "collision_laps",
                 "safety_stop", "node_mse_agrees", "experiment_id", "safe_commands"):
         assert rc[key] == rp[key], key
+    def hexes(xs):  # (None: a lap that did not complete)
+        return [None if v is None else float(v).hex() for v in xs]
     for key in NAV_KEYS:
-        assert [float(v).hex() for v in rc[key]] == [float(v).hex() for v in rp[key]], key
-    assert float(rc["min_clearance"]).hex() == float(rp["min_clearance"]).hex()
+        assert hexes(rc[key]) == hexes(rp[key]), key
+    assert hexes([rc["min_clearance"]]) == hexes([rp["min_clearance"]])
     assert rc["trajectories"] == rp["trajectories"] and rc["plan"] == rp["plan"]
     py, c = nav_replies(dp / "plant.lcmlog"), nav_replies(dc / "plant.lcmlog")
     assert len(c) == len(py) > 10
