@@ -52,6 +52,8 @@ def test_c_world_plant_options(bindir, prog, tmp_path):
     exe = str(bindir / prog)
     p = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=10)
     assert p.returncode == 0 and "--sense-radius" in p.stdout and "exit status" in p.stdout
+    p = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=10)
+    assert p.returncode == 0 and p.stdout.startswith(prog + " ")
     bad = [[], [str(ROOT / "sil/scenarios/U.json"), "--bogus", "1"],
            [str(ROOT / "sil/scenarios/U.json"), "--sense-radius", "-1"],
            [str(ROOT / "sil/scenarios/U.json"), "--set", "J=0"],

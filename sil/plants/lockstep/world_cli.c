@@ -43,7 +43,7 @@ static int usage(const world_cli_t *o, FILE *f, int code)
         "  --timeout-ms N               node lost after N ms without a request (default 10000)\n"
         "  --start-timeout-ms N         wait this long for the first request (default 30000)\n"
         "  --ready-file FILE            create FILE once ready (a launcher waits for it)\n"
-        "  --help\n"
+        "  --help, --version\n"
         "exit status: 0 stopped by the node, 2 bad option or scenario, 4 node lost,\n"
         "             5 transport error, 6 configuration mismatch\n");
     return code;
@@ -76,6 +76,10 @@ int world_cli_parse(world_cli_t *o, world_kind_t kind, bool can, const char *pro
         const char *a = argv[i];
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             (void)usage(o, stdout, 0);
+            return 1;
+        }
+        if (strcmp(a, "--version") == 0) {
+            printf("%s %s\n", prog, NAVCTL_VERSION_STR);
             return 1;
         }
         if (strncmp(a, "--", 2) != 0) {

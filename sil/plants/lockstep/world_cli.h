@@ -42,7 +42,8 @@ typedef struct {
     int64_t timeout_us, start_timeout_us;
 } world_cli_t;
 
-/* Parses argv for a plant of kind (LCM or CAN); 0 to run, 1 when --help was printed (exit 0),
+/* Parses argv for a plant of kind (LCM or CAN); 0 to run, 1 when --help or --version was
+ * printed (exit 0),
  * 2 on a bad option (message on stderr). */
 int world_cli_parse(world_cli_t *o, world_kind_t kind, bool can, const char *prog, int argc, char **argv);
 
