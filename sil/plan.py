@@ -383,6 +383,10 @@ def main(argv: list) -> int:
         sys.stderr.write(f"sil plan: navctl-node or the generated LCM types not built in {bin_dir} "
                          "(run make)\n")
         return 2
+    if args.plant_impl == "c" and args.target != "host":
+        sys.stderr.write("sil plan: --target plays the Python robot plant over the image's UART "
+                         "(no --plant-impl c)\n")
+        return 2
     if args.plant_impl == "c" and not (bin_dir / C_PLANT[args.transport]).is_file():
         sys.stderr.write(f"sil plan: {C_PLANT[args.transport]} not built in {bin_dir} (run make)\n")
         return 2

@@ -208,6 +208,7 @@ def test_bad_scenario_file_exits_2_naming_the_field(bindir, root, tmp_path, chan
     (["--method", "exp_vt", "--set", "J=0"], "planner.J"),
     (["--method", "exp_vt", "--set", "kappa"], "NAME=VALUE"),
     (["--method", "exp_vt", "--plant-impl", "fortran"], "plant-impl"),
+    (["--method", "exp_vt", "--target", "m4f", "--plant-impl", "c"], "--plant-impl c"),
     (["--bogus"], ""),
 ])
 def test_bad_options_exit_2(bindir, root, tmp_path, args, text):
