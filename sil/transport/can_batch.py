@@ -21,8 +21,9 @@ Job (a dict, JSON):
                 "dup_parts": [i, ...]},    # the part sent twice in a row (double reception)
      "can_profile": "fd" | "classic",      # default fd (sil/runner.apply_can_profile)
      "inject": [{"after_rx": N, "cmd": "cansend vcan0 ..."}],   # shell commands while it runs
-     "plant_argv": [...],     # instead of the Python plant: a plant program (the C twin
-                              # navctl-tracking-plant-can), started first, waited for
+     "plant_argv": [...],     # instead of the Python plant: a plant program (a C twin:
+                              # navctl-tracking-plant-can, navctl-robot-plant-can,
+                              # navctl-mecanum-plant-can), started first, waited for
 
      "node_timeout_s": 600}
 Each run folder receives node.out/.err (the node's output), node.candump (the node's own
