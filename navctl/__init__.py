@@ -211,6 +211,9 @@ def _set_value(name: str, v) -> str:
     return f"{name}={v}"
 
 
+PLAN_REALISM_KEYS = ("seed", "noise_sigma", "disturbance_sigma", "y0_sigma")
+
+
 class Planner:
     """Planner(scenario, real="double"): the firmware's APF planner on a scenario (a file
     path, a public name such as "concave" or "3D-1", or a dict in SPEC's format).
@@ -218,7 +221,9 @@ class Planner:
         plan(method, **overrides) -> dict   the whole plan in C (GIL released), with
             navctl-plan's JSON keys and values (scenario, method, status, iterations, length,
             min_dist, turn_deg, turns, turns_by_deg, Q, n_vt, vt_steps, path); path is an
-            (n, dim) numpy array; overrides are --set's names (kappa=40, vt_side="cw").
+            (n, dim) numpy array; overrides are --set's names (kappa=40, vt_side="cw"), and
+            the robot plant's realism options seed, noise_sigma, disturbance_sigma, y0_sigma
+            (off by default; sil/sim/plan_run.h: the same bits as `python -m sil plan`).
         session(method, **overrides) -> PlannerSession   one apf_step at a time.
     """
 
@@ -234,7 +239,8 @@ class Planner:
         return [_set_value(k, v) for k, v in overrides.items()]
 
     def plan(self, method: str, **overrides) -> dict:
-        r = self._core.plan(self._text, method, self._sets(overrides))
+        realism = {k: overrides.pop(k) for k in PLAN_REALISM_KEYS if k in overrides}
+        r = self._core.plan(self._text, method, self._sets(overrides), realism)
         dim = r.pop("dim")
         r["path"] = np.frombuffer(r["path"], dtype=np.float64).reshape(-1, dim)
         return r

@@ -751,8 +751,55 @@ static PyObject *json_num(double v)
     Py_RETURN_NONE;
 }
 
+/* The robot's realism options of a dict {seed, noise_sigma, disturbance_sigma, y0_sigma}
+ * into *rl; 0 with an exception set on an unknown key or a bad value. */
+static int plan_realism_from(PyObject *d, plan_realism_t *rl)
+{
+    PyObject *key;
+    PyObject *val;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(d, &pos, &key, &val)) {
+        const char *name = PyUnicode_Check(key) ? PyUnicode_AsUTF8(key) : NULL;
+        if (name == NULL) {
+            if (!PyErr_Occurred()) { PyErr_SetString(PyExc_TypeError, "realism keys are strings"); }
+            return 0;
+        }
+        if (strcmp(name, "seed") == 0) {
+            if (PyBool_Check(val) || !PyLong_Check(val)) {
+                PyErr_Format(PyExc_TypeError, "seed must be an integer, not %.100s", Py_TYPE(val)->tp_name);
+                return 0;
+            }
+            const unsigned long long sd = PyLong_AsUnsignedLongLong(val);
+            if (sd == (unsigned long long)-1 && PyErr_Occurred()) {
+                PyErr_Clear();
+                raise_status((int)NAVCTL_E_RANGE, "invalid seed (0..2^64-1)", "seed", NAN);
+                return 0;
+            }
+            rl->seed = (uint64_t)sd;
+            continue;
+        }
+        double *slot = strcmp(name, "noise_sigma") == 0 ? &rl->noise_sigma
+                     : strcmp(name, "disturbance_sigma") == 0 ? &rl->disturbance_sigma
+                     : strcmp(name, "y0_sigma") == 0 ? &rl->y0_sigma : NULL;
+        if (slot == NULL) {
+            PyErr_Format(PyExc_TypeError, "plan() got an unexpected realism option '%s'", name);
+            return 0;
+        }
+        double v;
+        if (!get_real_arg(val, name, &v)) { return 0; }
+        if (!isfinite(v) || v < 0.0) {
+            char m[96];
+            snprintf(m, sizeof m, "invalid %s (finite, >= 0)", name);
+            raise_status((int)NAVCTL_E_RANGE, m, name, NAN);
+            return 0;
+        }
+        *slot = v;
+    }
+    return 1;
+}
+
 PyDoc_STRVAR(plan_doc,
-"plan(scenario_json: bytes, method: str, sets: list[str]) -> dict\n\n"
+"plan(scenario_json: bytes, method: str, sets: list[str], realism: dict = {}) -> dict\n\n"
 "The whole plan of navctl-plan: the dict holds its JSON keys ('path' as bytes of doubles,\n"
 "n x dim; navctl.Planner.plan turns it into a numpy array).");
 
@@ -761,7 +808,11 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
     PyObject *text;
     const char *method;
     PyObject *sets;
-    if (!PyArg_ParseTuple(args, "OsO!:plan", &text, &method, &PyList_Type, &sets)) { return NULL; }
+    PyObject *rdict = NULL;
+    if (!PyArg_ParseTuple(args, "OsO!|O!:plan", &text, &method, &PyList_Type, &sets,
+                          &PyDict_Type, &rdict)) { return NULL; }
+    plan_realism_t realism = PLAN_REALISM_OFF;
+    if (rdict != NULL && !plan_realism_from(rdict, &realism)) { return NULL; }
     scenario_t s;
     if (!scenario_from(text, method, sets, &s)) { return NULL; }
 
@@ -769,7 +820,7 @@ static PyObject *core_plan(PyObject *Py_UNUSED(mod), PyObject *args)
     plan_result_t pr;
     bool ok;
     Py_BEGIN_ALLOW_THREADS
-    ok = plan_run(&s, &pr);
+    ok = plan_run_realism(&s, &realism, &pr);
     Py_END_ALLOW_THREADS
     PyObject *result = NULL;
     if (!ok) {

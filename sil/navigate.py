@@ -42,6 +42,7 @@ from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
 from sil.report import plots_nav
 from sil.report.nav import build_nav_section
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
@@ -51,7 +52,7 @@ TRACKER_DEFAULTS = {"alpha": 1.0, "eta": 1.0, "rho": 0.2, "lambda": 1.0, "mu": 2
                     "phi1": 0.4, "eps": 0.01}
 EXPERIMENT_KEYS = {"name", "description", "scenario", "method", "set", "laws", "tracker", "K",
                    "laps", "profile", "feedforward", "u_max", "margin", "plant", "sense_radius",
-                   "resend_ms", "timeout_ms", "diverge_limit"}
+                   "resend_ms", "timeout_ms", "diverge_limit", "faults", *plan_mod.REALISM_KEYS}
 STATUS = {0: "done", 1: "plan_not_reached", 2: "bad_configuration", 3: "tracker_error",
           4: "plant_lost", 5: "transport_error", 6: "config_mismatch", 7: "safety_stop"}
 LAP_STATUS = {0: "ok", 1: "safety_stop", 2: "collision", 3: "error"}
@@ -103,14 +104,30 @@ def effective(raw: dict) -> dict:
         raise NavError("u_max: must be a finite number >= 0 (0 = off)")
     if not (math.isfinite(exp["margin"]) and exp["margin"] >= 0):
         raise NavError("margin: must be a finite number >= 0")
+    try:  # the mecanum plant's realism (issue 21): in exp only when on (the ids of before)
+        exp.update(plan_mod.check_realism({k: raw[k] for k in plan_mod.REALISM_KEYS if k in raw}))
+    except plan_mod.PlanError as exc:
+        raise NavError(str(exc)) from None
+    try:  # loss faults on the plant's answers: in exp only when on, never in the id
+        loss = faults_mod.check_loss(raw.get("faults"))
+    except ValueError as exc:
+        raise NavError(str(exc)) from None
+    if loss:
+        exp["faults"] = loss
     return exp
+
+
+def realism_of(exp: dict) -> dict:
+    """The realism options of an effective() experiment ({} when off)."""
+    return {k: exp[k] for k in plan_mod.REALISM_KEYS if k in exp}
 
 
 def experiment_id(exp: dict, scn, law: str) -> str:
     """16 hex digits of the SHA-256 of the canonical experiment (world, task, law, plant)."""
     canon = json.dumps({"scenario": {"name": scn.name, "start": scn.start, "goal": scn.goal,
                                      "points": scn.points, "planner": scn.planner},
-                        "exp": {k: v for k, v in exp.items() if k not in ("name", "description", "laws")},
+                        "exp": {k: v for k, v in exp.items()
+                                if k not in ("name", "description", "laws", "faults")},
                         "law": law}, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -254,6 +271,8 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
              "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
              "--ready-file", str(run_dir / "plant.ready"), "--bin", str(bin_dir)]
+    plant += plan_mod.realism_argv(realism_of(exp))
+    plant += faults_mod.loss_argv(exp.get("faults") or {}, exp.get("seed", 0))
     for k, v in exp["set"].items():
         plant += ["--set", f"{k}={v}"]
     for k, v in exp["plant"].items():
@@ -352,7 +371,9 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
            "node_argv": node, "faults": {},
            "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
                      "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
-                     "params": exp["plant"], "experiment_id": exp_id}}
+                     "params": exp["plant"], "experiment_id": exp_id, "realism": realism_of(exp)}}
+    if exp.get("faults"):
+        job["plant"]["answer_faults"] = dict(exp["faults"], seed=exp.get("seed", 0))
 
     def finish(result, error):
         node_rc, plant_rc, wall, error = runner.outcome(result, error)
@@ -435,12 +456,25 @@ def main(argv: list) -> int:
     ap.add_argument("--out", help="run folder (created; default a new temporary folder)")
     ap.add_argument("--laws", help="comma-separated subset of the experiment's laws")
     ap.add_argument("--laps", type=int, help="override the number of laps")
+    ap.add_argument("--seed", type=int, help="seed of the mecanum plant's realism options")
+    for key, text in (("noise_sigma", "measurement noise sigma: the node gets position + "
+                       "SIGMA * gaussian per axis"),
+                      ("disturbance_sigma", "input disturbance sigma: the servo follows "
+                       "setpoint + SIGMA * gaussian per axis"),
+                      ("y0_sigma", "initial-state jitter sigma: each lap starts at start + "
+                       "SIGMA * gaussian per axis")):
+        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
+                        help=f"{text} (plant realism, overrides the file; default 0: off)")
     ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
                     help="lcm (default: private network namespaces) or can: CAN FD frames on a "
                          "vcan interface (this host's, or the CAN VM's)")
     ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan")
+    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
+                    help="a message-loss fault on the plant's answers (repeatable): drop_every, "
+                    "drop_prob, drop_seed (default: --seed), corrupt_every, reorder_every, "
+                    "duplicate_every (the experiment's \"faults\" object)")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
     try:
@@ -455,8 +489,16 @@ def main(argv: list) -> int:
             raw["laws"] = args.laws.split(",")
         if args.laps:
             raw["laps"] = args.laps
+        for k in plan_mod.REALISM_KEYS:
+            if getattr(args, k) is not None:
+                raw[k] = getattr(args, k)
+        if args.fault:
+            raw["faults"] = {**(raw.get("faults") or {}), **plan_mod._fault_pairs(args.fault)}
         exp = effective(raw)
     except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
+    except plan_mod.PlanError as exc:  # a malformed --fault
         sys.stderr.write(f"sil navigate: {exc}\n")
         return 2
     except (NavError, TypeError, ValueError, OverflowError) as exc:  # a value of a wrong type

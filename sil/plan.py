@@ -26,11 +26,14 @@ from sil import runner, safeio
 from sil import scenario as scenario_mod
 from sil.logs.pathmetrics import path_metrics
 from sil.logs.readers import read_plan_log
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
 PLANT_IMPLS = ("python",)
+# the robot plant's realism options (issue 21; sil/plants/robot.py, twin sil/sim/plan_run.c)
+REALISM_KEYS = ("seed", "noise_sigma", "disturbance_sigma", "y0_sigma")
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / "scenarios"
 
 
@@ -47,6 +50,20 @@ def scenario_path(name_or_path) -> pathlib.Path:
     if q.is_file():
         return q
     return p  # the loader reports "cannot read file"
+
+
+def _fault_pairs(pairs) -> dict:
+    """{name: number} of --fault NAME=VALUE options."""
+    out = {}
+    for p in pairs or ():
+        k, eq, v = p.partition("=")
+        try:
+            if not eq:
+                raise ValueError
+            out[k] = json.loads(v)
+        except ValueError:
+            raise PlanError(f"--fault wants NAME=NUMBER, not {p!r}") from None
+    return out
 
 
 def _overrides(sets) -> dict:
@@ -69,6 +86,42 @@ def load(path, method: str, overrides: Optional[dict] = None):
         raise PlanError(f"{path}: {exc}") from None
 
 
+def check_realism(realism: Optional[dict]) -> dict:
+    """The realism options that are on ({} when every sigma is 0: the runs of before issue 21),
+    with their seed; PlanError naming a bad key or value."""
+    out = {}
+    for k, v in (realism or {}).items():
+        if k not in REALISM_KEYS:
+            raise PlanError(f"unknown realism option {k!r} (known: {', '.join(REALISM_KEYS)})")
+        if k == "seed":
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2 ** 64:
+                raise PlanError("seed must be an integer in 0..2^64-1")
+        elif (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+              or v < 0):
+            raise PlanError(f"{k} must be a finite number >= 0")
+        out[k] = v if k == "seed" else float(v)
+    if not any(out.get(k, 0.0) > 0.0 for k in REALISM_KEYS[1:]):
+        return {}
+    return {"seed": out.get("seed", 0),
+            **{k: out[k] for k in REALISM_KEYS[1:] if out.get(k, 0.0) > 0.0}}
+
+
+def _check_loss(loss) -> dict:
+    try:
+        return faults_mod.check_loss(loss)
+    except ValueError as exc:
+        raise PlanError(str(exc)) from None
+
+
+def realism_argv(realism: dict) -> list:
+    """The plant options of check_realism's dict."""
+    argv = []
+    for k in REALISM_KEYS:
+        if k in realism:
+            argv += [f"--{k.replace('_', '-')}", repr(realism[k]) if k != "seed" else str(realism[k])]
+    return argv
+
+
 def task_of(scn) -> dict:
     """The node's task: the scenario without its obstacles (resolved planner keys)."""
     planner = {k: v for k, v in scn.planner.items() if k != "method"}
@@ -76,12 +129,15 @@ def task_of(scn) -> dict:
             "planner": planner}
 
 
-def experiment_id(scn, sense_radius: float) -> str:
-    """16 hex digits identifying the run's world and task (floats by their exact repr)."""
-    canon = json.dumps({"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
-                        "points": scn.points, "cylinders": scn.cylinders,
-                        "planner": scn.planner, "sense_radius": sense_radius},
-                       sort_keys=True, separators=(",", ":"))
+def experiment_id(scn, sense_radius: float, realism: Optional[dict] = None) -> str:
+    """16 hex digits identifying the run's world and task (floats by their exact repr), and
+    the robot's realism options when on (without: the ids of before issue 21)."""
+    doc = {"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
+           "points": scn.points, "cylinders": scn.cylinders,
+           "planner": scn.planner, "sense_radius": sense_radius}
+    if realism:
+        doc["realism"] = realism
+    canon = json.dumps(doc, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
 
@@ -127,9 +183,15 @@ def _agree(node: dict, py: dict) -> bool:
 def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=None,
                  overrides: Optional[dict] = None, plant_impl: str = "python",
                  resend_ms: int = 200, timeout_ms: int = 5000,
-                 sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL) -> dict:
+                 sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL,
+                 realism: Optional[dict] = None, loss: Optional[dict] = None,
+                 loss_seed: int = 0) -> dict:
     """Runs one validated scenario (sil.scenario.load with method) through the SIL into run_dir;
-    returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
+    returns the metrics written to run_dir/metrics.json (exit_code = the node's). realism: the
+    robot plant's options (check_realism; default off); loss: message-loss faults on its answers
+    (sil/transport/faults.py check_loss; drop_seed default loss_seed)."""
+    realism = check_realism(realism)
+    loss = _check_loss(loss)
     if plant_impl not in PLANT_IMPLS:
         raise PlanError(f"--plant-impl {plant_impl!r}: only python is available for the planner")
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
@@ -138,20 +200,24 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
                            "plant.ready", "metrics.json"))
     radius = scn.planner["Po"] if sense_radius is None else float(sense_radius)
-    exp_id = experiment_id(scn, radius)
+    exp_id = experiment_id(scn, radius, realism)
     overrides = dict(overrides or {})
     (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
     config = {"scenario": scn.name, "scenario_file": str(scen_path), "method": method,
               "overrides": {k: str(v) for k, v in overrides.items()}, "planner": scn.planner,
               "sense_radius": radius, "plant_impl": plant_impl, "resend_ms": resend_ms,
               "timeout_ms": timeout_ms, "experiment_id": exp_id}
+    if realism:
+        config["realism"] = realism
+    if loss:
+        config["faults"] = loss
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(bin_dir, run_dir, method, exp_id, runner.lcm_bus_args(url, run_dir),
                      resend_ms, timeout_ms)
     plant = [sys.executable, "-m", "sil.plants.robot", str(scen_path), "--experiment-id", exp_id,
              "--sense-radius", repr(radius), "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * timeout_ms + 1000), "--ready-file", str(run_dir / "plant.ready"),
-             "--bin", str(bin_dir)]
+             "--bin", str(bin_dir)] + realism_argv(realism) + faults_mod.loss_argv(loss, loss_seed)
     for k, v in overrides.items():
         plant += ["--set", f"{k}={v}"]
     t0 = time.monotonic()
@@ -234,8 +300,13 @@ def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Pa
 # ------------------------------------------------------------------ over CAN
 def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
              ifname: str = runner.IFNAME, faults: Optional[dict] = None, resend_ms: int = 200,
-             timeout_ms: int = 5000, name: str = "") -> tuple:
-    """(job, context) of one planner run over CAN FD (writes task.json and config.json)."""
+             timeout_ms: int = 5000, name: str = "", realism: Optional[dict] = None,
+             loss: Optional[dict] = None, loss_seed: int = 0) -> tuple:
+    """(job, context) of one planner run over CAN FD (writes task.json and config.json);
+    faults: the frame faults of the batch (can_batch), loss: the loss faults on the plant's
+    answers (as over LCM)."""
+    realism = check_realism(realism)
+    loss = _check_loss(loss)
     bin_dir = pathlib.Path(bin_dir).resolve()
     path = scenario_path(scenario)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
@@ -244,19 +315,24 @@ def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "metrics.json").unlink(missing_ok=True)
     radius = scn.planner["Po"]
-    exp_id = experiment_id(scn, radius)
+    exp_id = experiment_id(scn, radius, realism)
     (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
     config = {"scenario": scn.name, "scenario_file": str(path), "method": method,
               "overrides": ov, "planner": scn.planner, "sense_radius": radius,
               "plant_impl": "python", "resend_ms": resend_ms, "timeout_ms": timeout_ms,
               "experiment_id": exp_id, "transport": "can", "ifname": ifname}
+    if realism:
+        config["realism"] = realism
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(pathlib.Path(bin_dir), run_dir, method, exp_id,
                      runner.can_bus_args(ifname, run_dir), resend_ms, timeout_ms)
     job = {"name": name or run_dir.name, "kind": "plan", "run_dir": str(run_dir),
            "node_argv": node, "faults": faults or {},
            "plant": {"scenario": str(path), "overrides": ov, "sense_radius": radius,
-                     "experiment_id": exp_id}}
+                     "experiment_id": exp_id, "realism": realism}}
+    if loss:
+        job["plant"]["answer_faults"] = dict(loss, seed=loss_seed)
+        config["faults"] = loss
     return job, (scn, method, config, exp_id)
 
 
@@ -277,27 +353,32 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
 
 
 def can_run(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
-            ifname: str = runner.IFNAME) -> tuple:
-    """(job, finish) of one planner run for runner.run_can."""
-    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname)
+            ifname: str = runner.IFNAME, **job_kw) -> tuple:
+    """(job, finish) of one planner run for runner.run_can (job_kw: plan_job's realism, loss,
+    loss_seed)."""
+    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname, **job_kw)
     return job, lambda result, error: finish_plan(ctx, run_dir, bin_dir, result, error)
 
 
 def run_plan_can(runs: list, bin_dir, ifname: str = runner.IFNAME, **kw) -> list:
-    """Planner runs [(scenario, method, run_dir, overrides)] over CAN in one go."""
-    return runner.run_can([can_run(sc, m, rd, bin_dir, ov, ifname) for sc, m, rd, ov in runs],
+    """Planner runs [(scenario, method, run_dir, overrides[, plan_job keywords])] over CAN in
+    one go."""
+    return runner.run_can([can_run(r[0], r[1], r[2], bin_dir, r[3], ifname,
+                                   **(r[4] if len(r) > 4 else {})) for r in runs],
                           bin_dir, ifname=ifname, **kw)[0]
 
 
 def run_plan(scenario_path_or_name, method: str, run_dir, bin_dir=None,
-             overrides: Optional[dict] = None) -> dict:
+             overrides: Optional[dict] = None, realism: Optional[dict] = None,
+             loss: Optional[dict] = None, loss_seed: int = 0) -> dict:
     """One planner run through the SIL (for the reproduction runner): loads and validates the
     scenario (PlanError on a bad file or option), runs node and robot plant in a private
     namespace into run_dir, returns the metrics dict written to run_dir/metrics.json."""
     path = scenario_path(scenario_path_or_name)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
     scn = load(path, method, ov)
-    m = run_scenario(scn, path, method, run_dir, bin_dir, ov)
+    m = run_scenario(scn, path, method, run_dir, bin_dir, ov, realism=realism, loss=loss,
+                     loss_seed=loss_seed)
     m.pop("summary", None)
     return m
 
@@ -320,6 +401,19 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
                     help="the robot's sensing radius (default: the planner's Po)")
+    ap.add_argument("--seed", type=int, help="seed of the robot plant's realism options (default 0)")
+    for key, text in (("noise_sigma", "measurement noise sigma: the node gets position + "
+                       "SIGMA * gaussian per axis"),
+                      ("disturbance_sigma", "input disturbance sigma: the robot moves to the "
+                       "command + SIGMA * gaussian per axis"),
+                      ("y0_sigma", "initial-state jitter sigma: the robot starts at start + "
+                       "SIGMA * gaussian per axis")):
+        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
+                        help=f"{text} (plant realism, default 0: off)")
+    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
+                    help="a message-loss fault on the robot plant's answers (repeatable): "
+                    "drop_every, drop_prob, drop_seed (default: --seed), corrupt_every, "
+                    "reorder_every, duplicate_every")
     ap.add_argument("--resend-ms", dest="resend_ms", type=int, default=200)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int, default=5000)
     ap.add_argument("--json", help="also write navctl-plan's JSON (the metrics.json keys of "
@@ -350,6 +444,9 @@ def main(argv: list) -> int:
         path = scenario_path(args.scenario)
         overrides = _overrides(args.set)
         scn = load(path, args.method, overrides)
+        realism = check_realism({k: getattr(args, k) for k in REALISM_KEYS
+                                 if getattr(args, k) is not None})
+        loss = _check_loss(_fault_pairs(args.fault))
     except PlanError as exc:
         sys.stderr.write(f"sil plan: {exc}\n")
         return 2
@@ -372,7 +469,8 @@ def main(argv: list) -> int:
             return 2
         runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
-            m = run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
+            m = run_plan_can([(path, args.method, run_dir, overrides,
+                               dict(realism=realism, loss=loss, loss_seed=args.seed or 0))], bin_dir,
                              ifname=args.ifname, use_vm=True if args.vm else None)[0]
         except runner.VmError as exc:
             sys.stderr.write(f"sil plan: {exc}\n")
@@ -382,7 +480,8 @@ def main(argv: list) -> int:
         return 5
     runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
-                     args.resend_ms, args.timeout_ms, args.sense_radius)
+                     args.resend_ms, args.timeout_ms, args.sense_radius, realism=realism,
+                     loss=loss, loss_seed=args.seed or 0)
     return _report(args, scn, m)
 
 

@@ -24,6 +24,7 @@ from sil import runner, safeio, track_pil  # track_pil uses this module's functi
 from sil.logs import candump
 from sil.logs.metrics import recompute_iterations
 from sil.plants.tracking import parse_ak
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
@@ -42,8 +43,11 @@ RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms"
             "period_us": (int, 0), "rt_priority": (int, 0), "cpu": (int, -1),
             "save_state": (str, ""), "load_state": (str, "")}
 RUN_RANGES = {"period_us": (0, 10000000), "rt_priority": (0, 99), "cpu": (-1, 1023)}
+# message-loss faults on the plant's answers (sil/transport/faults.py LOSS_KEYS; the lockstep
+# recovers every one: the results stay those without), not part of the experiment id
+FAULT_KEYS = {"faults": (dict, {})}
 INFO_KEYS = {"name": str, "description": str}
-ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS}
+ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS, **FAULT_KEYS}
 
 STATUS = {0: "done", 1: "unreached", 2: "bad_config", 3: "diverged", 4: "plant_lost",
           5: "transport_error", 6: "config_mismatch"}
@@ -55,6 +59,11 @@ class ExperimentError(ValueError):
 
 def _check_value(key: str, value):
     typ = ALL_KEYS[key][0]
+    if typ is dict:
+        try:
+            return faults_mod.check_loss(value, key)
+        except ValueError as exc:
+            raise ExperimentError(str(exc)) from None
     if typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ExperimentError(f"{key} must be an integer, not {value!r}")
@@ -82,6 +91,21 @@ def _check_value(key: str, value):
     if key in RUN_RANGES and not RUN_RANGES[key][0] <= value <= RUN_RANGES[key][1]:
         raise ExperimentError(f"{key} must be in {RUN_RANGES[key][0]}..{RUN_RANGES[key][1]}")
     return value
+
+
+def parse_fault_options(pairs) -> dict:
+    """{name: value} of --fault NAME=VALUE options (the values as JSON numbers; checked by
+    check_loss); ExperimentError if malformed."""
+    out = {}
+    for p in pairs:
+        k, eq, v = p.partition("=")
+        try:
+            if not eq:
+                raise ValueError
+            out[k] = json.loads(v)
+        except ValueError:
+            raise ExperimentError(f"--fault wants NAME=NUMBER, not {p!r}") from None
+    return out
 
 
 def load_experiment(path) -> dict:
@@ -119,6 +143,10 @@ def effective(file_settings: dict, overrides: dict) -> dict:
     exp.update({k: v for k, v in overrides.items() if v is not None})
     for k in ALL_KEYS:
         exp[k] = _check_value(k, exp[k])
+    if exp["faults"] and exp["plant_impl"] == "c":
+        raise ExperimentError("faults: the C plant has no answer faults (plant_impl python)")
+    if not exp["faults"]:
+        del exp["faults"]  # (none: the configuration of before issue 21)
     return exp
 
 
@@ -134,6 +162,21 @@ def experiment_id(exp: dict) -> str:
 def realism_active(exp: dict) -> bool:
     """Any realism option on (a sigma > 0)."""
     return any(exp.get(k, 0.0) > 0.0 for k in REALISM_KEYS if k != "seed")
+
+
+def realism_of(exp: dict) -> dict:
+    """The plant's realism options that are on, with the seed ({} when off)."""
+    if not realism_active(exp):
+        return {}
+    return {"seed": exp["seed"], **{k: exp[k] for k in REALISM_KEYS if k != "seed" and exp[k] > 0.0}}
+
+
+def realism_argv(exp: dict) -> List[str]:
+    """The plant processes' realism options (LCM and CAN, Python and C) of exp."""
+    out = []
+    for k, v in realism_of(exp).items():
+        out += [f"--{k.replace('_', '-')}", str(v) if k == "seed" else _num(v)]
+    return out
 
 
 def _num(x) -> str:
@@ -172,14 +215,11 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
               "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
               "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
               "--ready-file", str(run_dir / "plant.ready")]
-    if realism_active(exp):
-        common += ["--seed", str(exp["seed"])]
-        for k in REALISM_KEYS:
-            if k != "seed" and exp[k] > 0.0:
-                common += [f"--{k.replace('_', '-')}", _num(exp[k])]
-    if exp["plant_impl"] == "c":
+    common += realism_argv(exp)
+    if exp["plant_impl"] == "c":  # (faults: refused by effective())
         return [str(bin_dir / "navctl-tracking-plant")] + common
-    return [sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
+    return ([sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
+            + faults_mod.loss_argv(exp.get("faults") or {}, exp["seed"]))
 
 
 # ------------------------------------------------------------------ log analysis
@@ -344,13 +384,16 @@ def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
     job = {"name": name or run_dir.name, "kind": "track", "run_dir": str(run_dir),
            "node_argv": node, "faults": faults or {}, "inject": inject or [],
            "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
-                     "iterations": exp["iterations"], "experiment_id": exp_id}}
+                     "iterations": exp["iterations"], "experiment_id": exp_id,
+                     "realism": realism_of(exp)}}
+    if exp.get("faults"):  # the loss faults on the Python plant's answers (can_batch)
+        job["plant"]["answer_faults"] = dict(exp["faults"], seed=exp["seed"])
     if exp.get("plant_impl") == "c":
         job["plant_argv"] = [str(pathlib.Path(bin_dir) / "navctl-tracking-plant-can"),
                              "--ifname", ifname, "--a-k", exp["a_k"], "--plant", exp["plant"],
                              "--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
                              "--experiment-id", exp_id, "--log", str(run_dir / "plant.candump"),
-                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000), *realism_argv(exp)]
     return job
 
 
@@ -440,6 +483,10 @@ def _parser() -> argparse.ArgumentParser:
                       ("ak_sigma", "a(k) offset sigma, drawn per iteration")):
         ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
                         help=f"{text} (plant realism, default 0: off)")
+    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
+                    help="a message-loss fault on the plant's answers (repeatable): drop_every, "
+                    "drop_prob, drop_seed (default: --seed), corrupt_every, reorder_every, "
+                    "duplicate_every (the experiment file's \"faults\" object)")
     ap.add_argument("--resend-ms", dest="resend_ms", type=int)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
     ap.add_argument("--period-us", dest="period_us", type=int,
@@ -474,6 +521,8 @@ def main(argv: list) -> int:
     try:
         settings = load_experiment(args.experiment) if args.experiment else {}
         overrides = {k: getattr(args, k) for k in ALL_KEYS if getattr(args, k, None) is not None}
+        if args.fault:
+            overrides["faults"] = {**settings.get("faults", {}), **parse_fault_options(args.fault)}
         exp = effective(settings, overrides)
     except ExperimentError as exc:
         sys.stderr.write(f"sil track: {exc}\n")

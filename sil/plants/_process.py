@@ -5,6 +5,9 @@ arithmetic. The lockstep rules are sil/plants/server.py's (one server, a codec p
 - serve_lcm / serve_can: the process main loop (ready file, node-lost time-outs, SIGTERM,
   closing the bus, exit codes 0 stopped, 4 node lost, 5 transport error, 6 mismatch).
 - lcm_open: the LCM udpm namespace guard, the generated types and the bus with its event log.
+- realism_options / realism_of: the seeded realism options (issue 21) of a plant's command line.
+- fault_options / faults_of: the answer faults (sil/transport/faults.py AnswerFaults) of an LCM
+  plant's command line.
 """
 import pathlib
 import signal
@@ -29,6 +32,78 @@ def lcm_plant_options(ap) -> None:
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None, help="created once subscribed (a launcher waits for it)")
     ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+
+
+def realism_options(ap, noise: str, disturbance: str, y0: str, ak: str = None) -> None:
+    """--seed and the realism sigmas (sil/plants/rng.py Realism), each off at 0; the texts say
+    what each does in this plant (ak None: the plant has no a(k), no --ak-sigma)."""
+    ap.add_argument("--seed", type=int, default=0, help="seed of the realism options (0..2^64-1)")
+    ap.add_argument("--noise-sigma", type=float, default=0.0, help=f"measurement noise: {noise}")
+    ap.add_argument("--disturbance-sigma", type=float, default=0.0,
+                    help=f"input disturbance: {disturbance}")
+    ap.add_argument("--y0-sigma", type=float, default=0.0, help=f"initial-state jitter: {y0}")
+    if ak is not None:
+        ap.add_argument("--ak-sigma", type=float, default=0.0, help=ak)
+
+
+def realism_of(args):
+    """The Realism of realism_options' args (a fresh generator: one per run); ValueError if a
+    value is out of range."""
+    from sil.plants.rng import Realism
+    return Realism(args.seed, args.noise_sigma, args.disturbance_sigma, args.y0_sigma,
+                   getattr(args, "ak_sigma", 0.0))
+
+
+def fault_options(ap) -> None:
+    """The answer-fault options of an LCM plant (AnswerFaults; all off by default)."""
+    ap.add_argument("--drop-prob", type=float, default=0.0, metavar="P",
+                    help="fault injection: drop each answer transmission with probability P, "
+                    "deterministically for a given --drop-seed (the node must re-send)")
+    ap.add_argument("--drop-seed", type=int, default=0, metavar="S", help="seed of --drop-prob")
+    ap.add_argument("--drop-every", type=int, default=0, metavar="N",
+                    help="fault injection: the first copy of every N-th answer is dropped")
+    ap.add_argument("--corrupt-every", type=int, default=0, metavar="N",
+                    help="fault injection: the first copy of every N-th answer has bytes flipped")
+    ap.add_argument("--corrupt-bytes", default="-1", metavar="OFF[:MASK],...",
+                    help="byte offsets (negative: from the end) and xor masks of --corrupt-every "
+                    "(default -1:0xff)")
+    ap.add_argument("--reorder-every", type=int, default=0, metavar="N",
+                    help="fault injection: the first copy of every N-th answer is delivered after "
+                    "the next answer")
+    ap.add_argument("--duplicate-every", type=int, default=0, metavar="N",
+                    help="fault injection: every N-th answer is sent twice, then the answer "
+                    "three before it (a duplicate and a stale seq)")
+    ap.add_argument("--fault-log", default=None, metavar="FILE",
+                    help="JSON lines: the time, kind and seq of every injected fault")
+
+
+def faults_of(args, nan_at=None, nan_mode: str = "state"):
+    """The AnswerFaults of fault_options' args (ValueError if a value is out of range)."""
+    from sil.transport.faults import AnswerFaults, parse_corrupt_bytes
+    return AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
+                        parse_corrupt_bytes(args.corrupt_bytes), args.reorder_every,
+                        args.fault_log, duplicate_every=args.duplicate_every, nan_at=nan_at,
+                        nan_mode=nan_mode, drop_every=args.drop_every)
+
+
+def serve_lcm_faults(who: str, proc, bus, args) -> int:
+    """serve_lcm for a plant with fault_options: its answers through the faults when any is on
+    (then re-sent requests are answered after STOP for a while, and the fault counts end the
+    exit line); writes the exit line; returns the exit code."""
+    try:
+        faults = faults_of(args)
+    except ValueError as exc:
+        sys.stderr.write(f"{who}: {exc}\n")
+        bus.close()
+        return 2
+    on = faults.active()
+    proc.faults = faults if on else None
+    try:
+        code = serve_lcm(who, proc, bus, args, linger_s=faults.linger_s if on else None)
+    finally:
+        faults.close()
+    write_exit(who, code, dict(proc.counts, **(faults.counts if on else {})))
+    return code
 
 
 def lcm_open(who: str, args, runner: str):

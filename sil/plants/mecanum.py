@@ -31,6 +31,12 @@ friction and saturation leave a position-dependent under-reach, and whose coupli
 axis with the other's effort. A safe command (status != OK) brakes: v = 0, the robot holds.
 Clearance: sil.scenario.world_clearance of the position; collision when it is < 0.
 
+Realism (issue 21; sil/plants/rng.py, off by default; phase 2 only, the map of phase 1 is
+exact): --noise-sigma (the NavState position is measured: + sigma * g per axis; the clearance
+stays the true one), --disturbance-sigma (the servo follows setpoint + sigma * g per axis),
+--y0-sigma (each lap starts at start + sigma * g per axis), --seed. Draw order: per lap the
+jitter (x, y) then the noise of the first state; per command the disturbance then the noise.
+
 Arithmetic: `math` and plain float operations in the written order (deterministic; the same
 bits every run). Protocol: as sil/plants/robot.py (each request answered once with its seq,
 a repeated seq gets the stored reply, older seqs ignored). Exit: 0 stopped by the node,
@@ -43,7 +49,8 @@ import sys
 
 from sil import scenario as scenario_mod
 from sil.plants import robot as robot_mod
-from sil.plants._process import lcm_open, serve_lcm, write_exit
+from sil.plants._process import (fault_options, faults_of, lcm_open, realism_of, realism_options,
+                                 serve_lcm_faults)
 from sil.plants.server import LcmCodec, Server, finite
 from sil.transport import lcm_bus as lb
 
@@ -168,7 +175,11 @@ class MecanumPhysics:
     advice = ""
     end_needs_start = False
 
-    def __init__(self, scn, params: dict, radius: float, K: int, laps: int, experiment_id: str):
+    def __init__(self, scn, params: dict, radius: float, K: int, laps: int, experiment_id: str,
+                 realism=None):
+        if realism is not None and realism.ak_sigma > 0.0:
+            raise ValueError("ak_sigma: the mecanum plant has no a(k)")
+        self.realism = realism if realism is not None and realism.active() else None
         self.scn = scn
         self.probe = robot_mod.Robot(scn, radius)      # phase 1: the sensing query position
         self.robot = Mecanum(params, scn.start)        # phase 2: the base
@@ -186,8 +197,8 @@ class MecanumPhysics:
         c = scenario_mod.world_clearance(self.scn, [self.robot.x[0], self.robot.x[1], 0.0])
         if c < 0:
             self.counts["collisions"] += 1
-        return "NavState", dict(seq=seq, t_us=t_us, lap=lap, k=k, position=list(self.robot.x),
-                                clearance=c)
+        pos = list(self.robot.x) if self.realism is None else self.realism.measure_vec(self.robot.x)
+        return "NavState", dict(seq=seq, t_us=t_us, lap=lap, k=k, position=pos, clearance=c)
 
     def reset(self, seq: int, iteration: int, clock):
         if self.phase == "plan":
@@ -195,6 +206,8 @@ class MecanumPhysics:
             self.j = 0
             return robot_mod.planner_state(seq, clock.t_us, self.j, self.probe)
         self.robot.reset(iteration)
+        if self.realism is not None:  # the lap's initial-state jitter
+            self.robot.x = self.realism.jitter_vec(self.robot.x)
         self.counts["laps"] += 1
         clock.tick()
         return self._nav_state(seq, clock.t_us, iteration, 1)
@@ -221,7 +234,8 @@ class MecanumPhysics:
         if f["status"] == STATUS_OK:
             if not finite(f["setpoint"]):
                 return None
-            self.robot.step(f["setpoint"])
+            sp = f["setpoint"] if self.realism is None else self.realism.disturb_vec(f["setpoint"])
+            self.robot.step(sp)
             self.counts["steps"] += 1
             k = f["k"] + 1
         else:
@@ -233,10 +247,17 @@ class MecanumPhysics:
 
 
 def NavPlantProcess(bus, msgs, scn, params: dict, radius: float, K: int, laps: int,
-                    experiment_id: str) -> Server:
-    """The mecanum plant served over LCM (the clock advances on every phase-2 state)."""
-    return Server(MecanumPhysics(scn, params, radius, K, laps, experiment_id),
+                    experiment_id: str, realism=None) -> Server:
+    """The mecanum plant served over LCM (the clock advances on every phase-2 state; realism:
+    sil.plants.rng.Realism, default off)."""
+    return Server(MecanumPhysics(scn, params, radius, K, laps, experiment_id, realism),
                   LcmCodec(bus, msgs), bus, first_sample=False)
+
+
+MECANUM_REALISM_HELP = ("the node receives position + SIGMA * gaussian per axis in the laps "
+                        "(default 0: off)",
+                        "the servo follows setpoint + SIGMA * gaussian per axis (default off)",
+                        "each lap starts at start + SIGMA * gaussian per axis (default off)")
 
 
 def name_value_pair(text: str):
@@ -267,8 +288,12 @@ def main(argv=None) -> int:
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None)
     ap.add_argument("--bin", default=None, help="host programs' folder (finds the generated types)")
+    realism_options(ap, *MECANUM_REALISM_HELP)
+    fault_options(ap)
     try:
         args = ap.parse_args(argv)
+        realism = realism_of(args)
+        faults_of(args).close()  # (checks the fault values before the bus opens)
         scn = scenario_mod.load(args.scenario, None, dict(args.set))
         if scn.dim != 2:
             raise ValueError("dim: the mecanum plant is 2D")
@@ -285,10 +310,9 @@ def main(argv=None) -> int:
     if isinstance(opened, int):
         return opened
     msgs, bus = opened
-    proc = NavPlantProcess(bus, msgs, scn, params, radius, args.K, args.laps, args.experiment_id)
-    code = serve_lcm("mecanum plant", proc, bus, args)
-    write_exit("mecanum plant", code, proc.counts)
-    return code
+    proc = NavPlantProcess(bus, msgs, scn, params, radius, args.K, args.laps, args.experiment_id,
+                           realism)
+    return serve_lcm_faults("mecanum plant", proc, bus, args)
 
 
 if __name__ == "__main__":

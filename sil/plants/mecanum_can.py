@@ -17,18 +17,18 @@ import math
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import serve_can, write_exit
+from sil.plants._process import realism_of, realism_options, serve_can, write_exit
 from sil.plants.can_codec import CanCodec
-from sil.plants.mecanum import MecanumPhysics, name_value_pair, plant_params
+from sil.plants.mecanum import MECANUM_REALISM_HELP, MecanumPhysics, name_value_pair, plant_params
 from sil.plants.server import Server
 from sil.transport import can_bus as cb
 
 
 def MecanumCanPlant(bus, codec: cb.Codec, scn, params: dict, radius: float, K: int, laps: int,
-                    experiment_id: str = "") -> Server:
+                    experiment_id: str = "", realism=None) -> Server:
     """The mecanum plant served over CAN FD (a CanBus-like bus: send(id, data)); the clock
     advances on every phase-2 state, as over LCM."""
-    return Server(MecanumPhysics(scn, params, radius, K, laps, experiment_id),
+    return Server(MecanumPhysics(scn, params, radius, K, laps, experiment_id, realism),
                   CanCodec(bus, codec), bus, first_sample=False)
 
 
@@ -49,8 +49,10 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout-ms", type=int, default=10000)
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None)
+    realism_options(ap, *MECANUM_REALISM_HELP)
     try:
         args = ap.parse_args(argv)
+        realism_of(args)  # (checks the values; the run gets its own generator)
         scn = scenario_mod.load(args.scenario, None, dict(args.set))
         if scn.dim != 2:
             raise ValueError("dim: the mecanum plant is 2D")
@@ -69,7 +71,8 @@ def main(argv=None) -> int:
         sys.stderr.write(f"mecanum plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5
     code, proc = serve_can("mecanum plant (CAN)", bus, lambda: MecanumCanPlant(
-        bus, cb.Codec(), scn, params, radius, args.K, args.laps, args.experiment_id), args)
+        bus, cb.Codec(), scn, params, radius, args.K, args.laps, args.experiment_id,
+        realism_of(args)), args)
     write_exit("mecanum plant (CAN)", code, proc.counts)
     return code
 

@@ -22,7 +22,8 @@ import struct
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants._process import (fault_options, faults_of, lcm_open, lcm_plant_options,
+                                 realism_of, realism_options, serve_lcm_faults)
 from sil.plants.server import SOURCE_CAPACITY, LcmCodec, Server, finite
 from sil.transport import lcm_bus as lb
 
@@ -118,18 +119,22 @@ class Robot:
         return sense(self.scn, self.x, self.radius)
 
 
-def planner_state(seq: int, t_us: int, j: int, robot: Robot, counts=None):
+def planner_state(seq: int, t_us: int, j: int, robot: Robot, counts=None, realism=None):
     """The PlanState of robot where it is (a server state: sil/plants/server.py; sensed
     sources beyond SOURCE_CAPACITY are counted in n_sources but not carried); counts:
-    over_capacity and collisions go there."""
+    over_capacity and collisions go there. realism (sil.plants.rng.Realism): the position
+    sent is measured (noise_sigma per axis); sources and clearances are the true ones."""
     src = robot.sources()
     clearance = robot.clearance()
+    position = list(robot.x)
+    if realism is not None and realism.noise_sigma > 0.0:
+        position = realism.measure_vec(position[:robot.dim]) + [0.0] * (3 - robot.dim)
     if counts is not None:
         if len(src) > SOURCE_CAPACITY:
             counts["over_capacity"] += 1
         if clearance < 0:
             counts["collisions"] += 1
-    return "PlanState", dict(seq=seq, t_us=t_us, j=j, dim=robot.dim, position=list(robot.x),
+    return "PlanState", dict(seq=seq, t_us=t_us, j=j, dim=robot.dim, position=position,
                              clearance=clearance, goal_clearance=robot.goal_clearance,
                              sources=src)
 
@@ -145,8 +150,12 @@ class RobotPhysics:
     advice = (". Node and plant must be started with the same dim, start, goal and experiment "
               "id. Stopping.")
 
-    def __init__(self, robot: Robot, experiment_id: str = "", step_us: int = 1000):
+    def __init__(self, robot: Robot, experiment_id: str = "", step_us: int = 1000,
+                 realism=None):
+        if realism is not None and realism.ak_sigma > 0.0:
+            raise ValueError("ak_sigma: the robot plant has no a(k)")
         self.robot, self.step_us = robot, step_us
+        self.realism = realism if realism is not None and realism.active() else None
         self.text = plan_config_text(robot.dim, robot.start, robot.goal, experiment_id)
         self.hash = lb.fnv1a64(self.text)
         self.j = 0
@@ -157,9 +166,11 @@ class RobotPhysics:
 
     def reset(self, seq: int, iteration: int, clock):
         self.robot.reset()
+        if self.realism is not None:  # the draws of sil/sim/plan_run.c, in its order
+            self.robot.move_to(self.realism.jitter_vec(self.robot.x[:self.robot.dim]))
         self.j = 0
         clock.tick()
-        return planner_state(seq, clock.t_us, self.j, self.robot, self.counts)
+        return planner_state(seq, clock.t_us, self.j, self.robot, self.counts, self.realism)
 
     def answer(self, name: str, f: dict, clock):
         if f["dim"] != self.robot.dim or f["j"] < 0:
@@ -167,16 +178,26 @@ class RobotPhysics:
         if f["status"] == STATUS_MOVING:
             if not finite(f["next"][:self.robot.dim]):
                 return None
-            self.robot.move_to(f["next"])
+            nxt = f["next"]
+            if self.realism is not None:  # the robot ends up off the commanded position
+                nxt = self.realism.disturb_vec(nxt[:self.robot.dim])
+            self.robot.move_to(nxt)
             self.counts["moves"] += 1
         self.j = f["j"]  # any other status: hold the position
         clock.tick()
-        return planner_state(f["seq"], clock.t_us, self.j, self.robot, self.counts)
+        return planner_state(f["seq"], clock.t_us, self.j, self.robot, self.counts, self.realism)
 
 
-def RobotProcess(bus, msgs, robot: Robot, experiment_id: str, step_us: int) -> Server:
-    """The robot plant served over LCM."""
-    return Server(RobotPhysics(robot, experiment_id, step_us), LcmCodec(bus, msgs), bus)
+def RobotProcess(bus, msgs, robot: Robot, experiment_id: str, step_us: int,
+                 realism=None) -> Server:
+    """The robot plant served over LCM (realism: sil.plants.rng.Realism, default off)."""
+    return Server(RobotPhysics(robot, experiment_id, step_us, realism), LcmCodec(bus, msgs), bus)
+
+
+ROBOT_REALISM_HELP = ("the node receives position + SIGMA * gaussian per axis (default 0: off)",
+                      "the robot moves to the commanded position + SIGMA * gaussian per axis "
+                      "(default off)",
+                      "the robot starts at start + SIGMA * gaussian per axis (default off)")
 
 
 def set_pair(text: str):
@@ -206,9 +227,13 @@ def main(argv=None) -> int:
                     help="planner key override (as navctl-plan; Po is the default sensing radius)")
     ap.add_argument("--sense-radius", type=float, default=None, help="sensing radius (default Po)")
     lcm_plant_options(ap)
+    realism_options(ap, *ROBOT_REALISM_HELP)
+    fault_options(ap)
     try:
         args = ap.parse_args(argv)
         scn, radius = world(args)
+        realism = realism_of(args)
+        faults_of(args).close()  # (checks the fault values before the bus opens)
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except (ValueError, scenario_mod.ScenarioError) as exc:
@@ -218,10 +243,8 @@ def main(argv=None) -> int:
     if isinstance(opened, int):
         return opened
     msgs, bus = opened
-    proc = RobotProcess(bus, msgs, Robot(scn, radius), args.experiment_id, args.step_us)
-    code = serve_lcm("robot plant", proc, bus, args)
-    write_exit("robot plant", code, proc.counts)
-    return code
+    proc = RobotProcess(bus, msgs, Robot(scn, radius), args.experiment_id, args.step_us, realism)
+    return serve_lcm_faults("robot plant", proc, bus, args)
 
 
 if __name__ == "__main__":

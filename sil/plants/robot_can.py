@@ -18,16 +18,17 @@ import argparse
 import sys
 
 from sil import scenario as scenario_mod
-from sil.plants._process import serve_can, write_exit
-from sil.plants.robot import Robot, RobotPhysics, set_pair, world
+from sil.plants._process import realism_of, realism_options, serve_can, write_exit
+from sil.plants.robot import ROBOT_REALISM_HELP, Robot, RobotPhysics, set_pair, world
 from sil.plants.can_codec import CanCodec
 from sil.plants.server import Server
 from sil.transport import can_bus as cb
 
 def RobotCanPlant(bus, codec: cb.Codec, robot: Robot, experiment_id: str = "",
-                  step_us: int = 1000) -> Server:
-    """The robot plant served over CAN FD (a CanBus-like bus: send(id, data))."""
-    return Server(RobotPhysics(robot, experiment_id, step_us), CanCodec(bus, codec), bus)
+                  step_us: int = 1000, realism=None) -> Server:
+    """The robot plant served over CAN FD (a CanBus-like bus: send(id, data)); realism: as
+    over LCM (sil/plants/robot.py)."""
+    return Server(RobotPhysics(robot, experiment_id, step_us, realism), CanCodec(bus, codec), bus)
 
 
 def main(argv=None) -> int:
@@ -44,9 +45,11 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout-ms", type=int, default=10000)
     ap.add_argument("--start-timeout-ms", type=int, default=30000)
     ap.add_argument("--ready-file", default=None)
+    realism_options(ap, *ROBOT_REALISM_HELP)
     try:
         args = ap.parse_args(argv)
         scn, radius = world(args)
+        realism_of(args)  # (checks the values; the run gets its own generator)
     except SystemExit as exc:
         return 0 if exc.code == 0 else 2
     except (ValueError, scenario_mod.ScenarioError) as exc:
@@ -58,7 +61,8 @@ def main(argv=None) -> int:
         sys.stderr.write(f"robot plant (CAN): cannot open {args.ifname}: {exc}\n")
         return 5
     code, proc = serve_can("robot plant (CAN)", bus, lambda: RobotCanPlant(
-        bus, cb.Codec(), Robot(scn, radius), args.experiment_id, args.step_us), args)
+        bus, cb.Codec(), Robot(scn, radius), args.experiment_id, args.step_us,
+        realism_of(args)), args)
     write_exit("robot plant (CAN)", code, proc.counts)
     return code
 

@@ -13,11 +13,12 @@ import math
 import re
 import sys
 
-from sil.plants import rng
-from sil.plants._process import lcm_open, lcm_plant_options, serve_lcm, write_exit
+from sil.plants.rng import Realism  # noqa: F401 - the tracking plant's options (re-exported)
+from sil.plants._process import (fault_options, faults_of, lcm_open, lcm_plant_options,
+                                 realism_of, realism_options, serve_lcm, write_exit)
 from sil.plants.server import LcmCodec, Server
 from sil.transport import lcm_bus as lb
-from sil.transport.faults import AnswerFaults, parse_corrupt_bytes, parse_nan_at
+from sil.transport.faults import parse_nan_at
 
 PI = 3.14159265358979323846  # the same double as the C twin's PLANT_PI
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -62,42 +63,6 @@ class TrackingPlant:
             return _div(y * (u * u * u), 1.0 + y * y) + u * u * u
         c = u
         return _div(y * u, 1.0 + y * y) + c * c * c
-
-
-class Realism:
-    """The seeded realism options (issue 21), all off at 0: the twin of tracking_realism_t
-    in sil/plants/tracking_experiment.h, drawing from sil/plants/rng.py's streams in the same
-    order (per iteration: y0, the a(k) factor; per step: the noise of y[k], the disturbance of
-    u[k]; then the noise of y[K+1])."""
-
-    KEYS = ("noise_sigma", "disturbance_sigma", "y0_sigma", "ak_sigma")
-
-    def __init__(self, seed: int = 0, noise_sigma: float = 0.0, disturbance_sigma: float = 0.0,
-                 y0_sigma: float = 0.0, ak_sigma: float = 0.0):
-        if not 0 <= seed < 2 ** 64:
-            raise ValueError("seed must be in 0..2^64-1")
-        for name, v in zip(self.KEYS, (noise_sigma, disturbance_sigma, y0_sigma, ak_sigma)):
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"{name} must be a finite number >= 0")
-        self.noise_sigma, self.disturbance_sigma = noise_sigma, disturbance_sigma
-        self.y0_sigma, self.ak_sigma = y0_sigma, ak_sigma
-        self.r_noise, self.r_dist = rng.Rng(seed, rng.NOISE), rng.Rng(seed, rng.DISTURBANCE)
-        self.r_y0, self.r_ak = rng.Rng(seed, rng.Y0), rng.Rng(seed, rng.AK)
-
-    def active(self) -> bool:
-        return any(getattr(self, k) > 0.0 for k in self.KEYS)
-
-    def y0(self) -> float:
-        return self.y0_sigma * self.r_y0.gauss() if self.y0_sigma > 0.0 else 0.0
-
-    def a_offset(self) -> float:
-        return self.ak_sigma * self.r_ak.gauss() if self.ak_sigma > 0.0 else 0.0
-
-    def measure(self, y: float) -> float:
-        return y + self.noise_sigma * self.r_noise.gauss() if self.noise_sigma > 0.0 else y
-
-    def disturb(self, u: float) -> float:
-        return u + self.disturbance_sigma * self.r_dist.gauss() if self.disturbance_sigma > 0.0 else u
 
 
 def run_inproc(plant: "TrackingPlant", tracker, K: int, iterations: int, realism: "Realism",
@@ -215,41 +180,20 @@ def main(argv=None) -> int:
     ap.add_argument("--K", type=int, default=500)
     ap.add_argument("--iterations", type=int, default=100)
     lcm_plant_options(ap)
-    ap.add_argument("--seed", type=int, default=0, help="seed of the realism options (0..2^64-1)")
-    ap.add_argument("--noise-sigma", type=float, default=0.0,
-                    help="measurement noise: the node receives y + SIGMA * gaussian (default 0: off)")
-    ap.add_argument("--disturbance-sigma", type=float, default=0.0,
-                    help="input disturbance: the plant steps with u + SIGMA * gaussian (default off)")
-    ap.add_argument("--y0-sigma", type=float, default=0.0,
-                    help="initial-state jitter: y[1] = SIGMA * gaussian each iteration (default off)")
-    ap.add_argument("--ak-sigma", type=float, default=0.0,
-                    help="a(k) + SIGMA * gaussian, drawn per iteration (default off)")
+    realism_options(ap, "the node receives y + SIGMA * gaussian (default 0: off)",
+                    "the plant steps with u + SIGMA * gaussian (default off)",
+                    "y[1] = SIGMA * gaussian each iteration (default off)",
+                    "a(k) + SIGMA * gaussian, drawn per iteration (default off)")
     ap.add_argument("--nan-at", default=None, metavar="N:K",
                     help="fault injection (tests): the state of iteration N, step K carries y = NaN")
-    ap.add_argument("--drop-prob", type=float, default=0.0, metavar="P",
-                    help="fault injection: drop each answer transmission with probability P, "
-                    "deterministically for a given --drop-seed (the node must re-send)")
-    ap.add_argument("--drop-seed", type=int, default=0, metavar="S", help="seed of --drop-prob")
-    ap.add_argument("--corrupt-every", type=int, default=0, metavar="N",
-                    help="fault injection: the first copy of every N-th answer has bytes flipped")
-    ap.add_argument("--corrupt-bytes", default="-1", metavar="OFF[:MASK],...",
-                    help="byte offsets (negative: from the end) and xor masks of --corrupt-every "
-                    "(default -1:0xff)")
-    ap.add_argument("--reorder-every", type=int, default=0, metavar="N",
-                    help="fault injection: the first copy of every N-th answer is delivered after "
-                    "the next answer")
-    ap.add_argument("--fault-log", default=None, metavar="FILE",
-                    help="JSON lines: the time, kind and seq of every injected fault")
+    fault_options(ap)
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
-        realism = Realism(args.seed, args.noise_sigma, args.disturbance_sigma, args.y0_sigma,
-                          args.ak_sigma)
+        realism = realism_of(args)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1")
-        faults = AnswerFaults(args.drop_prob, args.drop_seed, args.corrupt_every,
-                              parse_corrupt_bytes(args.corrupt_bytes), args.reorder_every,
-                              args.fault_log, nan_at=parse_nan_at(args.nan_at), nan_mode="plant")
+        faults = faults_of(args, parse_nan_at(args.nan_at), "plant")
         answers = faults.active()  # answer faults (with --nan-at alone: no linger, no counts)
         if not answers and faults.nan_at is None:
             faults.close()

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sil.plants._process import serve_can, write_exit
+from sil.plants._process import realism_of, realism_options, serve_can, write_exit
 from sil.plants.can_codec import CanCodec
 from sil.plants.server import Server
 from sil.plants.tracking import TrackingPhysics, TrackingPlant
@@ -21,9 +21,12 @@ from sil.transport import can_bus as cb
 
 
 def CanPlant(bus, codec: cb.Codec, plant: TrackingPlant, K: int, iterations: int,
-             experiment_id: str = "", step_us: int = 1000, server=Server) -> Server:
-    """The tracking plant served over CAN FD (a CanBus-like bus: send(id, data), recv(t))."""
-    return server(TrackingPhysics(plant, K, iterations, experiment_id, step_us),
+             experiment_id: str = "", step_us: int = 1000, server=Server,
+             realism=None) -> Server:
+    """The tracking plant served over CAN FD (a CanBus-like bus: send(id, data), recv(t));
+    realism: its seeded realism options (sil.plants.rng.Realism, a fresh one per run; default
+    off), the same draws as over LCM."""
+    return server(TrackingPhysics(plant, K, iterations, experiment_id, step_us, realism),
                   CanCodec(bus, codec), bus)
 
 
@@ -45,9 +48,14 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=1,
                     help="serve this many node runs in a row (same K and iterations; each starts "
                     "afresh with its own START), default 1")
+    realism_options(ap, "the node receives y + SIGMA * gaussian (default 0: off)",
+                    "the plant steps with u + SIGMA * gaussian (default off)",
+                    "y[1] = SIGMA * gaussian each iteration (default off)",
+                    "a(k) + SIGMA * gaussian, drawn per iteration (default off)")
     try:
         args = ap.parse_args(argv)
         plant = TrackingPlant(args.a_k, args.plant)
+        realism_of(args)  # (checks the values; each run gets its own generator)
         if args.K < 2 or args.iterations < 1 or args.step_us < 1 or args.runs < 1:
             raise ValueError("K >= 2, iterations >= 1, step-us >= 1, runs >= 1")
     except SystemExit as exc:
@@ -64,7 +72,7 @@ def main(argv=None) -> int:
 
     def new_run():
         return CanPlant(bus, codec, plant, args.K, args.iterations, args.experiment_id,
-                        args.step_us)
+                        args.step_us, realism=realism_of(args))
     code, proc = serve_can("tracking plant (CAN)", bus, new_run, args, args.runs)
     c = dict(proc.counts, **{f"bus_{k}": v for k, v in bus.stats.items()})
     write_exit("tracking plant (CAN)", code, c)

@@ -10,6 +10,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "apf.h"
 #include "pathmetrics.h"
@@ -37,9 +38,31 @@ typedef struct {
     size_t err_nsrc;
 } plan_result_t;
 
+/* The robot plant's realism (issue 21), seeded, all off at 0 (then the bits are those without
+ * it): the twin of sil/plants/robot.py's options, drawn from plant_rng.h, one draw per axis
+ * (x, y[, z]) each time: the start's jitter, then the measurement of every position the
+ * planner is given; per moving step the disturbance of the commanded position, then the
+ * measurement. The planner (and the path metrics) get the measured position; the sources are
+ * sensed and the clearances taken at the true one. */
+typedef struct {
+    uint64_t seed;
+    double noise_sigma;        /* >= 0: the planner sees X + noise_sigma * g per axis */
+    double disturbance_sigma;  /* >= 0: the robot moves to next + disturbance_sigma * g */
+    double y0_sigma;           /* >= 0: the robot starts at start + y0_sigma * g */
+} plan_realism_t;
+
+#define PLAN_REALISM_OFF { 0u, 0.0, 0.0, 0.0 }
+
 /* Plans s (loaded, overridden, method set and checked: scenario_check) into *r (free it with
  * plan_result_free, also after a failure). True when r->failure == PLAN_RUN_OK. */
 bool plan_run(const scenario_t *s, plan_result_t *r);
+
+/* plan_run with the robot's realism rl (NULL or all sigmas 0: plan_run's bits); every sigma
+ * must be finite and >= 0 (plan_realism_valid). */
+bool plan_run_realism(const scenario_t *s, const plan_realism_t *rl, plan_result_t *r);
+
+/* true if every sigma of rl is finite and >= 0. */
+bool plan_realism_valid(const plan_realism_t *rl);
 
 /* Frees what plan_run allocated and zeroes *r. */
 void plan_result_free(plan_result_t *r);

@@ -109,7 +109,7 @@ def main(argv: list) -> int:
             return 2
         if runner.enter_namespace(prog) is not None:
             return 5
-    cols = results.columns(sw["keys"], sw["experiment"])
+    cols = results.columns(sw["keys"], sw["experiment"], sw["mode"])
     try:
         out.mkdir(parents=True, exist_ok=True)
         store = results.Store(out, cols)

@@ -19,6 +19,70 @@ class KindError(ValueError):
     """A bad base experiment, key or value of a point (the sweep is refused, exit 2)."""
 
 
+# ------------------------------------------------------------------ loss faults (every kind)
+FAULT_PREFIX = "faults."  # a grid / random key "faults.drop_prob": the base's "faults" object's
+
+
+def _fault_key(k: str):
+    from sil.transport import faults
+    typ = faults.LOSS_KEYS.get(k[len(FAULT_PREFIX):])
+    if typ is None:
+        raise KindError(f"unknown fault {k!r} (known: "
+                        f"{', '.join(FAULT_PREFIX + n for n in sorted(faults.LOSS_KEYS))})")
+    return typ
+
+
+def _with_faults(base: dict, point: dict) -> dict:
+    """point with its faults.NAME keys merged into a "faults" object over the base's."""
+    names = {k[len(FAULT_PREFIX):]: v for k, v in point.items() if k.startswith(FAULT_PREFIX)}
+    if not names:
+        return point
+    out = {k: v for k, v in point.items() if not k.startswith(FAULT_PREFIX)}
+    out["faults"] = {**(base.get("faults") or {}), **names}
+    return out
+
+
+LINK_COLUMNS = ["resends", "duplicates", "stale", "malformed", "answers_dropped",
+                "answers_corrupted", "answers_held"]  # = sil/sweep/results.py LINK
+
+
+def link_counts(run_dir) -> dict:
+    """The message-loss columns of a SIL run (results.csv): the node's counters (its last
+    `counters ...` line in node.out: re-sends, duplicates, stale, malformed) and the faults the
+    plant injected (its exit line in plant.err: dropped, corrupted, held; 0 without faults);
+    None when a file or line is missing."""
+    out = dict.fromkeys(LINK_COLUMNS)
+    d = pathlib.Path(run_dir)
+    node = _last_line(d / "node.out", lambda ln: ln.startswith("counters "))
+    plant = _last_line(d / "plant.err", lambda ln: ": exit " in ln)
+    for line, keys, col in ((node, ("resends", "duplicates", "stale", "malformed"), "{}"),
+                            (plant, ("dropped", "corrupted", "held"), "answers_{}")):
+        if line is None:
+            continue
+        p = line.split()
+        kv = {p[i]: p[i + 1] for i in range(len(p) - 1)}
+        for k in keys:
+            v = kv.get(k, "0" if line is plant else None)
+            out[col.format(k)] = int(v) if v is not None and v.isdigit() else None
+    return out
+
+
+def _last_line(path: pathlib.Path, want):
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except OSError:
+        return None
+    return next((ln for ln in reversed(lines) if want(ln)), None)
+
+
+def _check_faults(cfg: dict) -> dict:
+    from sil.transport import faults
+    try:
+        return faults.check_loss(cfg.get("faults"))
+    except ValueError as exc:
+        raise KindError(str(exc)) from None
+
+
 def _num_ok(v) -> bool:
     return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
@@ -38,6 +102,8 @@ class Track:
         t = cls._mod()
         if k == "seed":
             raise KindError("seed is not swept here: the sweep's seeds list gives each run's seed")
+        if k.startswith(FAULT_PREFIX):
+            return _fault_key(k)
         if k not in t.ALL_KEYS:
             raise KindError(f"unknown key {k!r} of a track experiment (known: "
                             f"{', '.join(sorted(t.ALL_KEYS))})")
@@ -63,10 +129,13 @@ class Track:
         for k, v in point.items():
             cls.check_key(k)
         try:
+            point = _with_faults(base, point)
             exp = t.effective(base, point)
         except t.ExperimentError as exc:
             raise KindError(str(exc)) from None
         if mode == "inproc":
+            if exp.get("faults"):
+                raise KindError("faults: message loss needs mode sil (no messages in process)")
             import navctl
             try:  # the core's own range check, before anything runs
                 navctl.Tracker(**_tracker_args(exp))
@@ -94,7 +163,7 @@ class Track:
         m = track.run_experiment(exp, pathlib.Path(task["run_dir"]), task["bin_dir"])
         return {"status": m["status"], "exit_code": m["exit_code"],
                 "mse": [math.nan if x is None else x for x in m["mse"]],
-                "error": m.get("error", "") or ""}
+                "error": m.get("error", "") or "", "extra": link_counts(task["run_dir"])}
 
 
 def _tracker_args(exp: dict) -> dict:
@@ -106,15 +175,23 @@ def _tracker_args(exp: dict) -> dict:
 # ------------------------------------------------------------------ plan
 class Plan:
     """The APF planner: base {"scenario": NAME|PATH, "method": M, PLANNER_KEY: value, ...};
-    every other key is a planner key of the scenario (navctl-plan's --set). Sweepable: method,
-    scenario and the planner keys."""
+    every other key is a planner key of the scenario (navctl-plan's --set) or a robot plant
+    realism option (noise_sigma, disturbance_sigma, y0_sigma; the run's seed is the sweep's).
+    Sweepable: method, scenario, the planner keys and the realism options."""
     MODES = ("inproc", "sil")
 
     @staticmethod
     def check_key(k):
-        from sil import scenario
+        from sil import plan, scenario
         if k == "method" or k == "scenario":
             return str
+        _no_seed(k)
+        if k.startswith(FAULT_PREFIX):
+            return _fault_key(k)
+        if k == "faults":
+            return dict
+        if k in plan.REALISM_KEYS:
+            return float
         if k not in scenario.PLANNER_KEYS:
             raise KindError(f"unknown planner key {k!r} (known: method, scenario, "
                             f"{', '.join(sorted(scenario.PLANNER_KEYS))})")
@@ -135,35 +212,57 @@ class Plan:
     @classmethod
     def resolve(cls, base: dict, point: dict, mode: str) -> dict:
         from sil import plan
-        cfg = {**base, **point}
+        cfg = {**base, **_with_faults(base, point)}
+        loss = _check_faults(cfg)
+        cfg.pop("faults", None)
         method = cfg.pop("method")
         scen = cfg.pop("scenario")
         if not isinstance(method, str) or not isinstance(scen, str):
             raise KindError("method and scenario are strings")
         path = plan.scenario_path(scen)
+        realism = {k: cfg.pop(k) for k in plan.REALISM_KEYS if k in cfg}
+        for k in realism:
+            cls.check_key(k)
         overrides = {k: _set_text(v) for k, v in cfg.items()}
         try:
             plan.load(path, method, overrides)
+            realism = plan.check_realism(realism)
         except plan.PlanError as exc:
             raise KindError(str(exc)) from None
-        return {"scenario": str(path), "method": method, "set": overrides}
+        out = {"scenario": str(path), "method": method, "set": overrides}
+        if realism:  # (absent when off: the run ids of before issue 21)
+            out["realism"] = {k: v for k, v in realism.items() if k != "seed"}
+        if loss:
+            if mode == "inproc":
+                raise KindError("faults: message loss needs mode sil (no messages in process)")
+            out["faults"] = loss
+        return out
 
     @staticmethod
     def run(task: dict) -> dict:
         cfg = task["config"]
+        realism = {**cfg["realism"], "seed": task["seed"]} if cfg.get("realism") else {}
         if task["mode"] == "inproc":
             import navctl
-            r = navctl.Planner(cfg["scenario"]).plan(cfg["method"], **cfg["set"])
+            r = navctl.Planner(cfg["scenario"]).plan(cfg["method"], **cfg["set"], **realism)
             status = r["status"]
             rc = 0 if status == "reached" else 1
         else:
             from sil import plan
             r = plan.run_plan(cfg["scenario"], cfg["method"], task["run_dir"], task["bin_dir"],
-                              cfg["set"])
+                              cfg["set"], realism=realism, loss=cfg.get("faults"),
+                              loss_seed=task["seed"])
             status, rc = r["status"], r["exit_code"]
         extra = {k: r.get(k) for k in ("iterations", "length", "min_dist", "Q")}
+        if task["mode"] == "sil":
+            extra.update(link_counts(task["run_dir"]))
         return {"status": status, "exit_code": rc, "mse": [], "error": r.get("error", "") or "",
                 "extra": extra}
+
+
+def _no_seed(k):
+    if k == "seed":
+        raise KindError("seed is not swept here: the sweep's seeds list gives each run's seed")
 
 
 def _set_text(v) -> str:
@@ -185,6 +284,9 @@ class Navigate:
         from sil import navigate
         if k == "law":
             return str
+        _no_seed(k)
+        if k.startswith(FAULT_PREFIX):
+            return _fault_key(k)
         if k in navigate.TRACKER_KEYS:
             return float
         if k in navigate.EXPERIMENT_KEYS - {"name", "description", "laws", "tracker"}:
@@ -194,6 +296,8 @@ class Navigate:
     @classmethod
     def check_base(cls, base: dict, base_dir: pathlib.Path) -> dict:
         from sil import navigate
+        for k in base:
+            _no_seed(k)
         try:
             navigate.effective(base)
         except (navigate.NavError, TypeError, ValueError) as exc:
@@ -208,6 +312,8 @@ class Navigate:
             cls.check_key(k)
             if k == "law":
                 raw["laws"] = [v]
+            elif k.startswith(FAULT_PREFIX):
+                raw["faults"] = {**(raw.get("faults") or {}), k[len(FAULT_PREFIX):]: v}
             elif k in navigate.TRACKER_KEYS:
                 raw["tracker"][k] = v
             else:
@@ -224,12 +330,15 @@ class Navigate:
     def run(task: dict) -> dict:
         from sil import navigate
         exp = task["config"]
+        if navigate.realism_of(exp):  # the realism options' seed: the run's
+            exp = {**exp, "seed": task["seed"]}
         m = navigate.run_experiment(exp, task["run_dir"], task["bin_dir"], jobs=1)
         r = m["laws"][exp["laws"][0]]
         curve = [math.nan if (x is None or y is None) else (x + y) / 2.0
                  for x, y in zip(r["mse_x"], r["mse_y"])]
         return {"status": r["status"], "exit_code": r["exit_code"], "mse": curve,
-                "error": r.get("error", "") or ""}
+                "error": r.get("error", "") or "",
+                "extra": link_counts(pathlib.Path(task["run_dir"]) / exp["laws"][0])}
 
 
 KINDS = {"track": Track, "plan": Plan, "navigate": Navigate}

@@ -18,16 +18,21 @@ FIXED_BEFORE = ["run_id"]
 FIXED_AFTER = ["seed", "status", "exit_code", "final_mse", "final_mse_hex", "iterations_done",
                "iters_to_threshold", "wall_s", "error"]
 EXTRA = ["iterations", "length", "min_dist", "Q"]  # plan runs
+# SIL runs: the messages' re-sends and the plant's injected faults (sil/sweep/kinds.py)
+LINK = ["resends", "duplicates", "stale", "malformed", "answers_dropped", "answers_corrupted",
+        "answers_held"]
 
 
 class ResultsError(RuntimeError):
     """DIR holds the results of another sweep (other columns)."""
 
 
-def columns(keys: list, experiment: str) -> list:
+def columns(keys: list, experiment: str, mode: str = "inproc") -> list:
     cols = FIXED_BEFORE + list(keys) + FIXED_AFTER
     if experiment == "plan":
         cols += EXTRA
+    if mode == "sil":
+        cols += LINK
     return cols
 
 

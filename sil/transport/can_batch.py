@@ -11,7 +11,9 @@ Job (a dict, JSON):
      "plant": {track: "a_k", "plant", "K", "iterations", "experiment_id", "step_us";
                plan: "scenario", "overrides", "sense_radius", "experiment_id", "step_us";
                navigate: "scenario", "overrides", "sense_radius", "K", "laps", "params",
-               "experiment_id"},
+               "experiment_id"; each kind: "realism": {"seed", "noise_sigma", ...} (absent:
+               off; sil/plants/rng.py Realism), "answer_faults": {"drop_every", ..., "seed"}
+               (absent: none; sil/transport/faults.py check_loss)},
      "faults": {"drop_frames": [i, ...],   # drop the plant's i-th sent frame (0-based)
                 "drop_after": N,           # drop every frame the plant sends after N frames
                 "ifdown_after": N},        # after N sent frames: ip link set IF down
@@ -44,11 +46,13 @@ from sil import scenario as scenario_mod
 from sil.plants.mecanum import plant_params
 from sil.plants.mecanum_can import MecanumCanPlant
 from sil.plants.robot import Robot
+from sil.plants.rng import Realism
 from sil.plants.robot_can import RobotCanPlant
 from sil.plants.tracking import TrackingPlant
 from sil.plants.tracking_can import CanPlant
 from sil.transport import can_bus as cb
 from sil.transport import stops
+from sil.transport.faults import loss_faults
 from sil.transport.vm import CanVm, VmError
 
 
@@ -86,20 +90,26 @@ class FaultBus:
         return self.bus.recv(timeout)
 
 
+def _realism(p: dict):
+    """The plant's realism options of a job's "plant" dict ("realism": {seed, noise_sigma, ...},
+    absent: off), a fresh generator per run."""
+    return Realism(**p.get("realism") or {})
+
+
 def _plant(job: dict, bus, codec):
     p = job["plant"]
     if job["kind"] == "track":
         return CanPlant(bus, codec, TrackingPlant(p.get("a_k", "paper"), p.get("plant", "paper")),
                         int(p["K"]), int(p["iterations"]), p.get("experiment_id", ""),
-                        int(p.get("step_us", 1000)))
+                        int(p.get("step_us", 1000)), realism=_realism(p))
     scn = scenario_mod.load(p["scenario"], None, dict(p.get("overrides", {})))
     if job["kind"] == "navigate":
         return MecanumCanPlant(bus, codec, scn, plant_params(p.get("params") or {}),
                                float(p["sense_radius"]), int(p["K"]), int(p["laps"]),
-                               p.get("experiment_id", ""))
+                               p.get("experiment_id", ""), realism=_realism(p))
     radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
     return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
-                         int(p.get("step_us", 1000)))
+                         int(p.get("step_us", 1000)), realism=_realism(p))
 
 
 def run_job(job: dict, ifname: str, codec) -> dict:
@@ -121,6 +131,10 @@ def run_job(job: dict, ifname: str, codec) -> dict:
     node_s = None
     try:
         plant = _plant(job, bus, codec)
+        loss = job["plant"].get("answer_faults")
+        if loss:  # the loss faults on the plant's answers (sil/transport/faults.py)
+            seed = loss.get("seed", 0)
+            plant.faults = loss_faults({k: v for k, v in loss.items() if k != "seed"}, seed)
         with open(run_dir / "node.out", "w") as out, open(run_dir / "node.err", "w") as err:
             t_node = time.monotonic()
             node = subprocess.Popen(job["node_argv"], stdout=out, stderr=err,
@@ -154,6 +168,8 @@ def run_job(job: dict, ifname: str, codec) -> dict:
         elif plant_rc == 0 and not plant.stopped:
             plant_rc = 4  # the node ended without STOP reaching the plant
         counts = dict(plant.counts, dropped=bus.dropped, sent_frames=bus.sent)
+        if plant.faults is not None:
+            counts.update({f"answers_{k}": v for k, v in plant.faults.counts.items()})
     except Exception as exc:  # noqa: BLE001 - reported in exit.json, the next job runs
         counts = {"error": repr(exc)}
         plant_rc = 5

@@ -17,6 +17,8 @@ class AnswerFaults:
     - drop_prob P, drop_seed S: each transmission (first or re-sent) of the answer to seq is
       dropped when a draw seeded by (S, seq, attempt) is below P: the same seed drops the same
       transmissions whatever the timing.
+    - drop_every N: the first transmission of every N-th answer is dropped (its re-sent copy
+      goes out).
     - corrupt_every N, corrupt_bytes [(offset, xor mask), ...]: the first transmission of every
       N-th answer goes out with those bytes flipped (its re-sent copy is intact).
     - reorder_every N: the first transmission of every N-th answer is held back and delivered
@@ -34,11 +36,13 @@ class AnswerFaults:
 
     def __init__(self, drop_prob: float = 0.0, drop_seed: int = 0, corrupt_every: int = 0,
                  corrupt_bytes=(), reorder_every: int = 0, fault_log=None,
-                 duplicate_every: int = 0, nan_at=None, nan_mode: str = "state"):
+                 duplicate_every: int = 0, nan_at=None, nan_mode: str = "state",
+                 drop_every: int = 0):
         if not 0.0 <= drop_prob <= 1.0:
             raise ValueError(f"invalid --drop-prob {drop_prob!r} (0..1)")
-        if corrupt_every < 0 or reorder_every < 0:
-            raise ValueError("--corrupt-every and --reorder-every are >= 0")
+        if corrupt_every < 0 or reorder_every < 0 or drop_every < 0:
+            raise ValueError("--corrupt-every, --reorder-every and --drop-every are >= 0")
+        self.drop_every = drop_every
         if duplicate_every < 0:
             raise ValueError("--duplicate-every is >= 0")
         self.duplicate_every = duplicate_every
@@ -56,7 +60,7 @@ class AnswerFaults:
 
     def active(self) -> bool:
         return (self.drop_prob > 0.0 or self.corrupt_every > 0 or self.reorder_every > 0
-                or self.duplicate_every > 0)
+                or self.duplicate_every > 0 or self.drop_every > 0)
 
     def state(self, physics, state, stepped: bool):
         """The state a plant is about to send (name, fields), with y = NaN at nan_at = (n, k):
@@ -80,6 +84,8 @@ class AnswerFaults:
                            f'"seq": {seq}, "attempt": {attempt}}}\n')
 
     def _dropped(self, seq: int, attempt: int) -> bool:
+        if self.drop_every and attempt == 0 and self.answers % self.drop_every == 0:
+            return True
         if self.drop_prob <= 0.0:
             return False
         return random.Random((self.drop_seed << 40) ^ (seq << 8) ^ attempt).random() < self.drop_prob
@@ -173,3 +179,64 @@ def parse_nan_at(text):
     if len(nan_at) != 2 or min(nan_at) < 1:
         raise ValueError(f"invalid --nan-at {text!r} (N:K, both >= 1)")
     return nan_at
+
+
+# ------------------------------------------------------------------ loss faults of experiments
+# The message-loss faults an experiment (track, plan, navigate: its "faults" object) or a sweep
+# grid ("faults.NAME") selects, applied by the plant process to its answers (AnswerFaults):
+# each is recovered by the lockstep protocol (the node re-sends after resend_ms, duplicates and
+# stale answers are ignored, a corrupted answer fails its decoding: the LCM fingerprint, the
+# CAN FD CRC), so that the results stay bit for bit those of the loss-free run.
+LOSS_KEYS = {"drop_every": int, "drop_prob": float, "drop_seed": int, "corrupt_every": int,
+             "reorder_every": int, "duplicate_every": int}
+LOSS_CORRUPT_BYTES = "0:0x01"  # byte 0: LCM's fingerprint, a CAN FD payload byte under the CRC
+
+
+def check_loss(faults, where: str = "faults") -> dict:
+    """The loss faults of an experiment's "faults" object that are on ({} when none), checked;
+    ValueError naming the key otherwise."""
+    if faults is None:
+        return {}
+    if not isinstance(faults, dict):
+        raise ValueError(f"{where}: an object of {', '.join(sorted(LOSS_KEYS))}")
+    out = {}
+    for k, v in faults.items():
+        typ = LOSS_KEYS.get(k)
+        if typ is None:
+            raise ValueError(f"{where}.{k}: unknown fault (known: {', '.join(sorted(LOSS_KEYS))})")
+        if isinstance(v, bool) or not isinstance(v, (int, float) if typ is float else int):
+            raise ValueError(f"{where}.{k}: must be {'a number' if typ is float else 'an integer'}")
+        if k == "drop_prob" and not (math.isfinite(v) and 0.0 <= v <= 1.0):
+            raise ValueError(f"{where}.drop_prob: must be in 0..1")
+        if k == "drop_seed" and not 0 <= v < 2 ** 24:
+            raise ValueError(f"{where}.drop_seed: must be in 0..2^24-1")
+        if k.endswith("_every") and not 0 <= v <= 10 ** 9:
+            raise ValueError(f"{where}.{k}: must be in 0..1000000000 (0: off)")
+        out[k] = float(v) if typ is float else v
+    on = {k: v for k, v in out.items() if k != "drop_seed" and v > 0}
+    if "drop_prob" in on and "drop_seed" in out:
+        on["drop_seed"] = out["drop_seed"]
+    return on
+
+
+def loss_argv(faults: dict, seed: int = 0) -> list:
+    """A plant process's options of check_loss's faults (drop_seed default: seed, the run's)."""
+    argv = []
+    if faults.get("drop_prob"):
+        argv += ["--drop-prob", repr(faults["drop_prob"]),
+                 "--drop-seed", str(faults.get("drop_seed", seed % 2 ** 24))]
+    for k in ("drop_every", "corrupt_every", "reorder_every", "duplicate_every"):
+        if faults.get(k):
+            argv += [f"--{k.replace('_', '-')}", str(faults[k])]
+    if faults.get("corrupt_every"):
+        argv += ["--corrupt-bytes", LOSS_CORRUPT_BYTES]
+    return argv
+
+
+def loss_faults(faults: dict, seed: int = 0) -> "AnswerFaults":
+    """The AnswerFaults of check_loss's faults (a plant served in process: the CAN batch)."""
+    return AnswerFaults(faults.get("drop_prob", 0.0), faults.get("drop_seed", seed % 2 ** 24),
+                        faults.get("corrupt_every", 0), parse_corrupt_bytes(LOSS_CORRUPT_BYTES),
+                        faults.get("reorder_every", 0),
+                        duplicate_every=faults.get("duplicate_every", 0),
+                        drop_every=faults.get("drop_every", 0))

@@ -83,7 +83,13 @@ def test_fast_codec_equals_cantools():
 
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
-        "plan_concave", "c_plant", "navigate", "realtime")
+        "plan_concave", "c_plant", "navigate", "realtime", "realism_py", "realism_c",
+        "realism_plan")
+# every realism option on (issue 21): the plants over CAN draw what they draw over LCM
+REALISM = {"seed": 2026, "noise_sigma": 0.01, "disturbance_sigma": 0.005, "y0_sigma": 0.02,
+           "ak_sigma": 0.05}
+PLAN_REALISM = {"seed": 11, "noise_sigma": 0.01, "disturbance_sigma": 0.02, "y0_sigma": 0.05}
+REALISM_K, REALISM_ITERATIONS = 50, 4
 NAV_LAW, NAV_LAPS = "exponential", 2
 RT_K, RT_ITERATIONS, RT_PERIOD_US = 50, 3, 2000
 
@@ -162,6 +168,12 @@ def vm_run(bindir):
     jobs.append(njob)
     jobs.append(track.track_job(_track_exp("conventional", RT_ITERATIONS, K=RT_K, plant_impl="c",
                                            period_us=RT_PERIOD_US), runs["realtime"], bindir, IF))
+    for name, impl in (("realism_py", "python"), ("realism_c", "c")):
+        jobs.append(track.track_job(_track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K,
+                                               plant_impl=impl, **REALISM), runs[name], bindir, IF))
+    rjob, rctx = plan.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["realism_plan"], bindir,
+                               ifname=IF, realism=PLAN_REALISM)
+    jobs.append(rjob)
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -174,7 +186,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 12 jobs
+    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 15 jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
@@ -185,6 +197,7 @@ def vm_run(bindir):
         f = runs[name] / "exit.json"
         exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
     exits["_plan_ctx"] = pctx
+    exits["_realism_plan_ctx"] = rctx
     exits["_nav_finish"] = nfinish
     return work, res, boot, exits
 
@@ -373,6 +386,45 @@ def test_c_plant_twin_over_can(vm_run, bindir, tmp_path):
     ref = _track_mse(bindir, "exponential", tmp_path)
     assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(v for _, v in ref)
     print(f"C plant: {ITERATIONS * 500} steps in {ex['seconds']:.1f} s")
+
+
+@pytest.mark.usefixtures("need_netns")  # the LCM reference runs
+@pytest.mark.parametrize("impl", ["python", "c"])
+def test_realism_over_can_equals_lcm(vm_run, bindir, impl, tmp_path):
+    """The tracking plant's realism options over CAN (Python plant in can_batch, the C twin
+    navctl-tracking-plant-can): per-iteration MSE bit for bit the LCM run's with the same seed
+    (and navctl.track's, the in-process C loop), and not the run without realism."""
+    import navctl
+    from sil import track
+    run_dir, ex = _job(vm_run, "realism_py" if impl == "python" else "realism_c")
+    assert ex["plant"] == 0, ex
+    an = track.analyse_track_can(run_dir, REALISM_K)
+    assert an["node_mse_agrees"] is True and len(an["mse"]) == REALISM_ITERATIONS
+    exp = _track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K, plant_impl=impl, **REALISM)
+    lcm = track.run_experiment(exp, tmp_path / "lcm", bindir)  # over LCM (this namespace)
+    assert lcm["status"] == "done", lcm.get("error")
+    lcm_mse = lcm["mse"]
+    assert _hexes(an["mse"]) == _hexes(lcm_mse)
+    ref = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS, **REALISM)
+    assert _hexes(an["mse"]) == _hexes(ref.mse)
+    off = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS)
+    assert _hexes(an["mse"]) != _hexes(off.mse)
+
+
+def test_robot_realism_over_can_equals_in_process(vm_run, bindir):
+    """The robot plant's realism options over CAN: the path and metrics of navctl.Planner.plan
+    with the same options and seed (sil/sim/plan_run.c, the twin of the LCM robot plant)."""
+    import navctl
+    from sil import plan
+    run_dir, ex = _job(vm_run, "realism_plan")
+    m = plan.finish_plan(vm_run[3]["_realism_plan_ctx"], run_dir, bindir, ex, None)
+    ref = navctl.Planner(PLAN_SCENARIO).plan(PLAN_METHOD, **PLAN_REALISM)
+    assert m["status"] == ref["status"] and m["iterations"] == ref["iterations"]
+    assert [_hexes(p) for p in m["path"]] == [_hexes(p) for p in ref["path"].tolist()]
+    for k in ("length", "min_dist", "Q"):
+        assert float(m[k]).hex() == float(ref[k]).hex(), k
+    plain = navctl.Planner(PLAN_SCENARIO).plan(PLAN_METHOD)
+    assert m["path"] != plain["path"].tolist()
 
 
 @pytest.mark.usefixtures("need_netns")  # the LCM reference run

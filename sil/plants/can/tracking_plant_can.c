@@ -19,6 +19,7 @@
 
 #include "can_port.h"
 #include "channels.h"
+#include "plant_realism.h"
 #include "tracking_plant.h"
 
 #define PROG "navctl-tracking-plant-can"
@@ -30,6 +31,8 @@ typedef struct {
     const char *ifname, *log_path, *experiment_id, *ready_file;
     uint64_t hash;
     char text[512];
+    plant_realism_t realism; /* issue 21: as tracking_plant_lcm.c (plant_realism.h) */
+    double a_off;
     can_port_t port;
     bool have_last;
     uint32_t last_seq;
@@ -74,7 +77,7 @@ static void set_state(uint32_t seq)
     g.reply.u.state.t_us = g.t_us;
     g.reply.u.state.iteration = g.n;
     g.reply.u.state.k = g.k;
-    g.reply.u.state.y = (navctl_real_t)g.y;
+    g.reply.u.state.y = (navctl_real_t)plant_realism_measure(&g.realism, g.y);
     g.reply.u.state.yd = (navctl_real_t)tracking_plant_yd_next((unsigned)g.k);
 }
 
@@ -125,7 +128,8 @@ static void on_run(const node_run_msg_t *r)
         if (!g.started || r->iteration < 1u) { g.unexpected += 1u; return; }
         g.n = r->iteration;
         g.k = 1u;
-        g.y = 0.0; /* y[1] = 0 every iteration */
+        g.y = plant_realism_y0(&g.realism); /* y[1] = 0 every iteration (or jittered) */
+        g.a_off = plant_realism_a_offset(&g.realism);
         advance_clock();
         set_state(r->seq);
         break;
@@ -148,7 +152,8 @@ static void on_cmd(const node_track_cmd_t *c)
 {
     if (!new_request(c->seq)) return;
     if (!g.started || c->iteration != g.n || c->k != g.k || c->k < 1u) { g.unexpected += 1u; return; }
-    g.y = tracking_plant_step(&g.plant, (unsigned)g.k, g.y, (double)c->u);
+    g.y = tracking_plant_step_a(&g.plant, (unsigned)g.k, g.y,
+                                plant_realism_disturb(&g.realism, (double)c->u), g.a_off);
     g.k += 1u;
     advance_clock();
     set_state(c->seq);
@@ -171,6 +176,7 @@ static int usage(FILE *f, int code)
         "  --timeout-ms N                 node lost after N ms without a request (default 10000)\n"
         "  --start-timeout-ms N           wait this long for the first request (default 30000)\n"
         "  --ready-file FILE              create FILE once the socket is open\n"
+        PLANT_REALISM_USAGE
         "  --help\n"
         "exit status: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error,\n"
         "             6 configuration mismatch\n");
@@ -213,6 +219,7 @@ int main(int argc, char **argv)
         const char *v = argv[++i];
         long l;
         bool ok = true;
+        int realism;
         if (strcmp(a, "--ifname") == 0) g.ifname = v;
         else if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
         else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);
@@ -224,6 +231,7 @@ int main(int argc, char **argv)
         else if (strcmp(a, "--timeout-ms") == 0) { ok = parse_long(v, 1, 3600000, &l); g.timeout_us = (int64_t)l * 1000; }
         else if (strcmp(a, "--start-timeout-ms") == 0) { ok = parse_long(v, 1, 3600000, &l); g.start_timeout_us = (int64_t)l * 1000; }
         else if (strcmp(a, "--ready-file") == 0) g.ready_file = v;
+        else if ((realism = plant_realism_option(&g.realism, a, v)) >= 0) ok = realism == 1;
         else { fprintf(stderr, PROG ": unknown option: %s\n", a); return usage(stderr, 2); }
         if (!ok) { fprintf(stderr, PROG ": invalid value for %s: %s\n", a, v); return 2; }
     }
@@ -231,6 +239,7 @@ int main(int argc, char **argv)
                             NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
     g.hash = fnv1a64(g.text);
+    plant_realism_start(&g.realism);
     can_port_handle_signals();
     if (can_port_open(&g.port, PROG, g.ifname, CAN_ROLE_PLANT, g.log_path) != 0) return 5;
     if (g.ready_file != NULL) {

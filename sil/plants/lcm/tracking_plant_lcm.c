@@ -25,7 +25,7 @@
 #include <lcm/lcm.h>
 
 #include "channels.h"
-#include "plant_rng.h"
+#include "plant_realism.h"
 #include "lcm_url.h"
 #include "navctl_run_control_t.h"
 #include "navctl_tracker_command_t.h"
@@ -43,9 +43,7 @@ typedef struct {
     uint64_t hash;
     char text[512];
     /* realism options (issue 21; tracking_experiment.h's meaning, sil/plants/tracking.py's draws) */
-    uint64_t seed;
-    double noise_sigma, disturbance_sigma, y0_sigma, ak_sigma;
-    plant_rng_t r_noise, r_dist, r_y0, r_ak;
+    plant_realism_t realism;
     double a_off;
     /* run state */
     lcm_t *lcm;
@@ -123,7 +121,7 @@ static void reply_state(uint32_t seq)
     s.t_us = g.t_us;
     s.iteration = g.n;
     s.k = g.k;
-    s.y = g.noise_sigma > 0.0 ? g.y + g.noise_sigma * plant_rng_gauss(&g.r_noise) : g.y;
+    s.y = plant_realism_measure(&g.realism, g.y);
     s.yd = tracking_plant_yd_next((unsigned)g.k);
     g.reply_channel = NAVCTL_CH_TRACK_STATE;
     g.reply_len = navctl_tracker_state_t_encode(g.reply, 0, (int)sizeof g.reply, &s);
@@ -187,9 +185,8 @@ static void on_run(const lcm_recv_buf_t *rb, const char *ch, void *user)
         if (!g.started || r.iteration < 1) { g.unexpected += 1u; return; }
         g.n = r.iteration;
         g.k = 1;
-        g.y = 0.0; /* y[1] = 0 every iteration (or jittered) */
-        if (g.y0_sigma > 0.0) g.y = g.y0_sigma * plant_rng_gauss(&g.r_y0);
-        g.a_off = g.ak_sigma > 0.0 ? g.ak_sigma * plant_rng_gauss(&g.r_ak) : 0.0;
+        g.y = plant_realism_y0(&g.realism); /* y[1] = 0 every iteration (or jittered) */
+        g.a_off = plant_realism_a_offset(&g.realism);
         advance_clock();
         reply_state(seq);
         break;
@@ -219,7 +216,7 @@ static void on_cmd(const lcm_recv_buf_t *rb, const char *ch, void *user)
     const uint32_t seq = (uint32_t)c.seq;
     if (!new_request(seq)) return;
     if (!g.started || c.iteration != g.n || c.k != g.k || c.k < 1) { g.unexpected += 1u; return; }
-    const double ua = g.disturbance_sigma > 0.0 ? c.u + g.disturbance_sigma * plant_rng_gauss(&g.r_dist) : c.u;
+    const double ua = plant_realism_disturb(&g.realism, c.u);
     g.y = tracking_plant_step_a(&g.plant, (unsigned)g.k, g.y, ua, g.a_off);
     g.k += 1;
     advance_clock();
@@ -242,11 +239,7 @@ static int usage(FILE *f, int code)
         "  --timeout-ms N                 node lost after N ms without a request (default 10000)\n"
         "  --start-timeout-ms N           wait this long for the first request (default 30000)\n"
         "  --ready-file FILE              create FILE once subscribed (a launcher waits for it)\n"
-        "  --seed S                       seed of the realism options (default 0)\n"
-        "  --noise-sigma X                measurement noise on the y sent (default 0: off)\n"
-        "  --disturbance-sigma X          input disturbance on u (default 0: off)\n"
-        "  --y0-sigma X                   initial-state jitter per iteration (default 0: off)\n"
-        "  --ak-sigma X                   a(k) offset drawn per iteration (default 0: off)\n"
+        PLANT_REALISM_USAGE
         "  --help, --version\n"
         "exit status: 0 stopped by the node, 2 bad option, 4 node lost, 5 transport error,\n"
         "             6 configuration mismatch\n", NAVCTL_DEFAULT_LCM_URL);
@@ -260,28 +253,6 @@ static bool parse_long(const char *s, long lo, long hi, long *out)
     const long v = strtol(s, &end, 10);
     if (s[0] == '\0' || *end != '\0' || errno != 0 || v < lo || v > hi) return false;
     *out = v;
-    return true;
-}
-
-/* A realism sigma: a finite number >= 0. */
-static bool parse_sigma(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    const double v = strtod(s, &end);
-    if (s[0] == '\0' || *end != '\0' || errno != 0 || !isfinite(v) || v < 0.0) return false;
-    *out = v;
-    return true;
-}
-
-static bool parse_seed(const char *s, uint64_t *out)
-{
-    char *end = NULL;
-    errno = 0;
-    if (s[0] < '0' || s[0] > '9') return false;
-    const unsigned long long v = strtoull(s, &end, 10);
-    if (*end != '\0' || errno != 0) return false;
-    *out = (uint64_t)v;
     return true;
 }
 
@@ -312,6 +283,7 @@ int main(int argc, char **argv)
         const char *v = argv[++i];
         long l = 0;
         bool ok = true;
+        int realism;
         if (strcmp(a, "--a-k") == 0) ok = tracking_plant_parse_ak(&g.plant, v);
         else if (strcmp(a, "--plant") == 0) ok = tracking_plant_parse_model(&g.plant, v);
         else if (strcmp(a, "--K") == 0) { ok = parse_long(v, 2, 1000000000L, &l); g.K = l; }
@@ -329,20 +301,13 @@ int main(int argc, char **argv)
             }
         }
         else if (strcmp(a, "--log") == 0) g.log_path = v;
-        else if (strcmp(a, "--seed") == 0) ok = parse_seed(v, &g.seed);
-        else if (strcmp(a, "--noise-sigma") == 0) ok = parse_sigma(v, &g.noise_sigma);
-        else if (strcmp(a, "--disturbance-sigma") == 0) ok = parse_sigma(v, &g.disturbance_sigma);
-        else if (strcmp(a, "--y0-sigma") == 0) ok = parse_sigma(v, &g.y0_sigma);
-        else if (strcmp(a, "--ak-sigma") == 0) ok = parse_sigma(v, &g.ak_sigma);
         else if (strcmp(a, "--experiment-id") == 0) g.experiment_id = v;
         else if (strcmp(a, "--ready-file") == 0) g.ready_file = v;
+        else if ((realism = plant_realism_option(&g.realism, a, v)) >= 0) ok = realism == 1;
         else { fprintf(stderr, PROG ": unknown option %s\n", a); return usage(stderr, 2); }
         if (!ok) { fprintf(stderr, PROG ": invalid value for %s: %s\n", a, v); return 2; }
     }
-    plant_rng_seed(&g.r_noise, g.seed, PLANT_RNG_NOISE);
-    plant_rng_seed(&g.r_dist, g.seed, PLANT_RNG_DISTURBANCE);
-    plant_rng_seed(&g.r_y0, g.seed, PLANT_RNG_Y0);
-    plant_rng_seed(&g.r_ak, g.seed, PLANT_RNG_AK);
+    plant_realism_start(&g.realism);
     const int tn = snprintf(g.text, sizeof g.text, "%s;K=%ld;iterations=%ld;experiment=%s",
                             NAVCTL_TRACK_CONFIG_TAG, g.K, g.iterations, g.experiment_id);
     if (tn < 0 || (size_t)tn >= sizeof g.text) { fprintf(stderr, PROG ": experiment id too long\n"); return 2; }
