@@ -205,3 +205,35 @@ def test_sil_plan_with_realism_equals_c_twin(tmp_path, bindir):
     assert cfg["realism"] == ON
     m = json.loads((out / "metrics.json").read_text())
     assert m["python_metrics_agree"] is True
+
+
+@pytest.mark.parametrize("cmd", [["track"], ["plan", "U", "--method", "exp_vt"], ["navigate"]])
+@pytest.mark.parametrize("bad", [["--fault", "drop_every"], ["--fault", "drop_evry=3"],
+                                 ["--fault", "drop_prob=2"], ["--noise-sigma", "-1"]])
+def test_cli_bad_fault_and_realism_options_exit_2(cmd, bad, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "sil", *cmd, *bad, "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and not (tmp_path / "o").exists()
+
+
+@pytest.mark.usefixtures("need_netns")
+def test_cli_track_with_loss_same_bits(tmp_path, bindir):
+    """`python -m sil track --fault drop_every=5 --fault duplicate_every=7`: the node re-sends,
+    the plant counts what it dropped, the MSE is the loss-free run's bit for bit."""
+    args = [sys.executable, "-m", "sil", "track", "--K", "40", "--iterations", "3",
+            "--resend-ms", "30", "--seed", "9", "--y0-sigma", "0.01", "--quiet", "--bin",
+            str(bindir)]
+    runs = {}
+    for name, extra in (("plain", []), ("loss", ["--fault", "drop_every=5", "--fault",
+                                                 "duplicate_every=7"])):
+        r = subprocess.run(args + extra + ["--out", str(tmp_path / name)], capture_output=True,
+                           text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        runs[name] = json.loads((tmp_path / name / "metrics.json").read_text())
+    assert [float(x).hex() for x in runs["loss"]["mse"]] == \
+        [float(x).hex() for x in runs["plain"]["mse"]]
+    assert runs["loss"]["counters"]["resends"] > 0 and runs["loss"]["counters"]["duplicates"] > 0
+    assert runs["plain"]["counters"]["resends"] == 0
+    assert "dropped" in (tmp_path / "loss" / "plant.err").read_text()
+    assert runs["loss"]["experiment_id"] == runs["plain"]["experiment_id"]

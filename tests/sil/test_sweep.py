@@ -60,6 +60,12 @@ BASE = {"experiment": "track", "base": {"K": 50, "iterations": 6},
     ({"mode": "cluster"}, "mode"),
     ({"experiment": "fly"}, "experiment"),
     ({"experiment": "navigate", "base": {}, "grid": {"law": ["conventional"]}}, "mode"),
+    ({"grid": {"faults.drop_evry": [1]}}, "faults.drop_evry"),
+    ({"grid": {"faults.drop_prob": [0.5, 1.5]}, "mode": "sil"}, "drop_prob"),
+    ({"base": {"K": 50, "faults": {"drop_every": -1}}, "mode": "sil"}, "drop_every"),
+    ({"grid": {"faults.drop_every": [0, 5]}}, "mode sil"),   # loss in process: refused
+    ({"base": {"K": 50, "plant_impl": "c"}, "grid": {"faults.drop_every": [5]}, "mode": "sil"},
+     "C plant"),
 ])
 def test_refused_before_anything_runs(tmp_path, capsys, change, key):
     spec = {**BASE, **change}
@@ -210,3 +216,74 @@ def test_navigate_sil_one_run(tmp_path):
     want = (law["mse_x"][-1] + law["mse_y"][-1]) / 2.0
     assert r["status"] == "done" and r["iterations_done"] == "2"
     assert r["final_mse_hex"] == want.hex()
+
+
+LINK = ("resends", "duplicates", "stale", "malformed", "answers_dropped", "answers_corrupted",
+        "answers_held")
+
+
+@pytest.mark.usefixtures("need_netns")
+def test_sil_loss_grid_counts_resends_results_unchanged(tmp_path):
+    """A sweep over message loss (the plant's answers dropped every N-th / with a seeded
+    probability, corrupted, reordered, duplicated): every row's learning is bit for bit the
+    loss-free row's (lockstep re-sends), the re-sends and the injected faults are counted in
+    their columns, and the loss-free rows count none."""
+    spec = {"experiment": "track",
+            "base": {"K": 40, "iterations": 3, "law": "exponential", "resend_ms": 30,
+                     "noise_sigma": 0.01},
+            "grid": {"faults.drop_every": [0, 6], "faults.drop_prob": [0, 0.1],
+                     "faults.corrupt_every": [0, 17]},
+            "seeds": [4], "mode": "sil"}
+    p = sweep(tmp_path, spec, "--out", str(tmp_path / "o"), "--jobs", "2")
+    assert p.returncode == 0, p.stderr
+    rs = rows(tmp_path / "o")
+    assert len(rs) == 8
+    want = navctl.track(law="exponential", K=40, iterations=3, seed=4, noise_sigma=0.01)
+    for r in rs:
+        assert all(r[c] != "" for c in LINK), r
+        assert r["status"] == "done" and r["final_mse_hex"] == want.final_mse.hex(), r
+        lossy = r["faults.drop_every"] != "0" or r["faults.drop_prob"] != "0" \
+            or r["faults.corrupt_every"] != "0"
+        injected = int(r["answers_dropped"]) + int(r["answers_corrupted"])
+        if not lossy:
+            assert int(r["resends"]) == 0 and injected == 0
+            continue
+        assert injected > 0 and int(r["resends"]) >= injected, r
+        if r["faults.drop_every"] == "6":  # 3 x 41 states + ACKs: one in six dropped
+            assert int(r["answers_dropped"]) >= 3 * 41 // 6
+        if r["faults.corrupt_every"] == "17":
+            assert int(r["answers_corrupted"]) > 0 and int(r["malformed"]) > 0
+        curves = {}
+        for line in (tmp_path / "o" / "curves.jsonl").read_text().splitlines():
+            d = json.loads(line)
+            curves[d["run_id"]] = d["mse"]
+        assert [float(x).hex() for x in curves[r["run_id"]]] == [x.hex() for x in want.mse]
+
+
+@pytest.mark.usefixtures("need_netns")
+def test_sil_loss_plan_and_navigate(tmp_path):
+    """Loss in a plan sweep (duplicates, reordering) and a navigate sweep (dropped answers):
+    the same path metrics / lap MSE as without, the re-sends counted."""
+    spec = {"experiment": "plan", "base": {"scenario": "U", "method": "exp_vt"},
+            "grid": {"faults.duplicate_every": [0, 5], "faults.reorder_every": [0, 11]},
+            "seeds": [0], "mode": "sil"}
+    p = sweep(tmp_path, spec, "--out", str(tmp_path / "p"), "--jobs", "2")
+    assert p.returncode == 0, p.stderr
+    rs = rows(tmp_path / "p")
+    ref = navctl.Planner("U").plan("exp_vt")
+    assert len(rs) == 4
+    for r in rs:
+        assert r["status"] == "reached" and float(r["length"]).hex() == float(ref["length"]).hex()
+        if r["faults.duplicate_every"] == "5":
+            assert int(r["duplicates"]) > 0 and int(r["stale"]) > 0
+        if r["faults.reorder_every"] == "11":
+            assert int(r["answers_held"]) > 0 and int(r["resends"]) > 0
+    spec = {"experiment": "navigate", "base": {"laps": 2, "K": 40, "resend_ms": 30},
+            "grid": {"law": ["exponential"], "faults.drop_every": [0, 9]}, "seeds": [0],
+            "mode": "sil"}
+    p = sweep(tmp_path, spec, "--out", str(tmp_path / "n"), "--jobs", "2")
+    assert p.returncode == 0, p.stderr
+    rs = {r["faults.drop_every"]: r for r in rows(tmp_path / "n")}
+    assert rs["0"]["final_mse_hex"] == rs["9"]["final_mse_hex"] != ""
+    assert int(rs["9"]["resends"]) >= int(rs["9"]["answers_dropped"]) > 0
+    assert int(rs["0"]["resends"]) == 0
