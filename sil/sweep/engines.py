@@ -40,18 +40,26 @@ class Stop:
         return False
 
 
-def _worker_init():
+def _worker_init(experiment: str, mode: str):
     # a worker of its own process group: a terminal's ^C reaches the sweep, which decides;
     # the sweep can end the worker and what it started with one killpg
     os.setpgrp()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    kinds.warm_up(experiment, mode)
 
 
-def run_local(tasks: list, jobs: int, on_result, stop: Stop) -> bool:
-    """Runs tasks on a local process pool of `jobs` workers; True when all finished."""
+def run_local(tasks: list, jobs: int, on_result, stop: Stop, timing: dict = None) -> bool:
+    """Runs tasks on a local process pool of `jobs` workers; True when all finished. timing
+    (optional dict) receives start_s, the seconds until every worker was up (warmed up)."""
     if not tasks:
         return True
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    t0 = time.monotonic()
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init,
+                                  initargs=(tasks[0]["experiment"], tasks[0]["mode"]))
+    if timing is not None:  # start the workers now (else on the first submits)
+        for f in [pool.submit(os.getpid) for _ in range(jobs)]:
+            f.result()
+        timing["start_s"] = time.monotonic() - t0
     futs = {pool.submit(kinds.execute, t): t for t in tasks}
     pending = set(futs)
     cancelled = False
@@ -108,6 +116,23 @@ def chunks(tasks: list, workers: int) -> list:
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
+# Dask's own periodic work, which competes with the lockstep SIL runs for the CPUs (a SIL run
+# is latency-bound: node and plant wake each other every step): the event loops' health tick
+# (every 20 ms in the scheduler, each nanny and each worker), the system and memory monitors
+# (500 ms, 100 ms), the statistical profiler (10 ms), work stealing and the active memory
+# manager. A sweep's tasks are long, independent and hold no data: none of these help it.
+# Remote workers (`dask worker`) take the same settings from their environment
+# (DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL=1s ...; README, Campaigns).
+DASK_QUIET = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "5s",
+    "distributed.scheduler.work-stealing": False,
+    "distributed.scheduler.active-memory-manager.start": False,
+}
+
+
 def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None,
              timing: dict = None) -> bool:
     """Runs tasks on Dask distributed: the scheduler at `scheduler` (tcp://HOST:8786; workers
@@ -121,15 +146,19 @@ def run_dask(tasks: list, jobs: int, on_result, stop: Stop, scheduler=None,
     except ImportError as exc:
         raise RuntimeError(f"--engine dask needs the packages dask and distributed ({exc})") from None
     import dask
-    # the worker's statistical profiler samples every 10 ms: off (a sweep's tasks are ours)
-    dask.config.set({"distributed.worker.profile.enabled": False})
+    dask.config.set(DASK_QUIET)  # (passed on to the LocalCluster's worker processes)
     cluster = None
     if scheduler:
         client = Client(scheduler, timeout=30)
     else:
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1", silence_logs=40)
+                               dashboard_address=None, host="127.0.0.1", silence_logs=40,
+                               memory_limit=0)
         client = Client(cluster)
+    # every worker imports the kinds' modules and probes the namespace launcher once, before
+    # the first run (a pool worker forked from this process has both already)
+    if tasks:
+        client.run(kinds.warm_up, tasks[0]["experiment"], tasks[0]["mode"])
     complete = True
     if timing is not None:
         timing["start_s"] = time.monotonic() - t0

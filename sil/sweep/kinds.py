@@ -344,6 +344,32 @@ class Navigate:
 KINDS = {"track": Track, "plan": Plan, "navigate": Navigate}
 
 
+WARM = {"track": ("navctl", "sil.track"), "plan": ("navctl", "sil.plan"),
+        "navigate": ("sil.navigate",)}
+
+
+def warm_up(experiment: str = "track", mode: str = "inproc") -> str:
+    """A worker's start: imports the modules the kind's runs import and, for SIL runs, probes
+    the private namespace launcher (sil/transport/netns.py, cached per process), so that no run
+    pays for either; returns the worker's host:pid."""
+    import importlib
+    for name in WARM.get(experiment, ()):
+        importlib.import_module(name)
+    if mode == "sil":
+        from sil.transport import netns
+        try:
+            netns.unshare_prefix()
+        except netns.NetnsUnavailable:
+            pass  # (the runs say so in their rows)
+    return f"{os.uname().nodename}:{os.getpid()}"
+
+
+def _children_cpu_s() -> float:
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def execute_many(tasks: list) -> list:
     """execute() of each task in order (a Dask task of several short inproc runs)."""
     return [execute(t) for t in tasks]
@@ -352,6 +378,7 @@ def execute_many(tasks: list) -> list:
 def execute(task: dict) -> dict:
     """Runs one task (spec.tasks) in this process; returns its result (never raises)."""
     t0 = time.monotonic()
+    c0 = _children_cpu_s()
     try:
         res = KINDS[task["experiment"]].run(task)
     except Exception as exc:  # noqa: BLE001 - a failed run is a row with its status
@@ -359,6 +386,7 @@ def execute(task: dict) -> dict:
                "error": f"{type(exc).__name__}: {exc}".splitlines()[0][:300],
                "traceback": traceback.format_exc()[-2000:]}
     res["wall_s"] = time.monotonic() - t0
+    res["cpu_s"] = _children_cpu_s() - c0  # the run's processes (node, plant, launcher)
     res["run_id"] = task["run_id"]
     res["worker"] = f"{os.uname().nodename}:{os.getpid()}"
     return res
