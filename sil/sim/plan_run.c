@@ -14,15 +14,15 @@ typedef struct {
     plant_rng_t r_noise, r_dist, r_y0;
 } realism_t;
 
-/* v[i] + sigma * g for the dim axes (sigma 0: no draw, v unchanged). */
-static void perturb(navctl_real_t *v, int dim, double sigma, plant_rng_t *r)
+/* v[i] + sigma * g for the dim (<= 3) axes of v[3] (sigma 0: no draw, v unchanged). */
+static void perturb(navctl_real_t v[3], int dim, double sigma, plant_rng_t *r)
 {
     if (!(sigma > 0.0)) return;
-    for (int i = 0; i < dim; i++) v[i] = (navctl_real_t)((double)v[i] + sigma * plant_rng_gauss(r));
+    for (int i = 0; i < dim && i < 3; i++) v[i] = (navctl_real_t)((double)v[i] + sigma * plant_rng_gauss(r));
 }
 
 /* The measured position Xm of the true X. */
-static void measure(realism_t *rl, const navctl_real_t *X, navctl_real_t *Xm, int dim)
+static void measure(realism_t *rl, const navctl_real_t X[3], navctl_real_t Xm[3], int dim)
 {
     for (int i = 0; i < 3; i++) Xm[i] = X[i];
     perturb(Xm, dim, rl->o.noise_sigma, &rl->r_noise);
