@@ -456,25 +456,19 @@ def main(argv: list) -> int:
     ap.add_argument("--out", help="run folder (created; default a new temporary folder)")
     ap.add_argument("--laws", help="comma-separated subset of the experiment's laws")
     ap.add_argument("--laps", type=int, help="override the number of laps")
-    ap.add_argument("--seed", type=int, help="seed of the mecanum plant's realism options")
-    for key, text in (("noise_sigma", "measurement noise sigma: the node gets position + "
-                       "SIGMA * gaussian per axis"),
-                      ("disturbance_sigma", "input disturbance sigma: the servo follows "
-                       "setpoint + SIGMA * gaussian per axis"),
-                      ("y0_sigma", "initial-state jitter sigma: each lap starts at start + "
-                       "SIGMA * gaussian per axis")):
-        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
-                        help=f"{text} (plant realism, overrides the file; default 0: off)")
+    runner.realism_fault_options(ap, "mecanum plant", (
+        ("noise_sigma", "measurement noise sigma: the node gets position + SIGMA * gaussian "
+         "per axis"),
+        ("disturbance_sigma", "input disturbance sigma: the servo follows setpoint + SIGMA * "
+         "gaussian per axis"),
+        ("y0_sigma", "initial-state jitter sigma: each lap starts at start + SIGMA * gaussian "
+         "per axis")), "overrides the file; default 0: off")
     ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
                     help="lcm (default: private network namespaces) or can: CAN FD frames on a "
                          "vcan interface (this host's, or the CAN VM's)")
     ap.add_argument("--ifname", default=runner.IFNAME, help="CAN FD interface (default vcan0)")
     ap.add_argument("--vm", action="store_true",
                     help="--transport can: run in the CAN VM even when this kernel has vcan")
-    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
-                    help="a message-loss fault on the plant's answers (repeatable): drop_every, "
-                    "drop_prob, drop_seed (default: --seed), corrupt_every, reorder_every, "
-                    "duplicate_every (the experiment's \"faults\" object)")
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--bin", help="host programs' folder (default $NAVCTL_BIN or build/host/bin)")
     try:

@@ -53,17 +53,11 @@ def scenario_path(name_or_path) -> pathlib.Path:
 
 
 def _fault_pairs(pairs) -> dict:
-    """{name: number} of --fault NAME=VALUE options."""
-    out = {}
-    for p in pairs or ():
-        k, eq, v = p.partition("=")
-        try:
-            if not eq:
-                raise ValueError
-            out[k] = json.loads(v)
-        except ValueError:
-            raise PlanError(f"--fault wants NAME=NUMBER, not {p!r}") from None
-    return out
+    """{name: number} of --fault NAME=VALUE options; PlanError if malformed."""
+    try:
+        return faults_mod.parse_fault_pairs(pairs)
+    except ValueError as exc:
+        raise PlanError(str(exc)) from None
 
 
 def _overrides(sets) -> dict:
@@ -401,19 +395,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant-impl", dest="plant_impl", default="python", help="python (default)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
                     help="the robot's sensing radius (default: the planner's Po)")
-    ap.add_argument("--seed", type=int, help="seed of the robot plant's realism options (default 0)")
-    for key, text in (("noise_sigma", "measurement noise sigma: the node gets position + "
-                       "SIGMA * gaussian per axis"),
-                      ("disturbance_sigma", "input disturbance sigma: the robot moves to the "
-                       "command + SIGMA * gaussian per axis"),
-                      ("y0_sigma", "initial-state jitter sigma: the robot starts at start + "
-                       "SIGMA * gaussian per axis")):
-        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
-                        help=f"{text} (plant realism, default 0: off)")
-    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
-                    help="a message-loss fault on the robot plant's answers (repeatable): "
-                    "drop_every, drop_prob, drop_seed (default: --seed), corrupt_every, "
-                    "reorder_every, duplicate_every")
+    runner.realism_fault_options(ap, "robot plant", (
+        ("noise_sigma", "measurement noise sigma: the node gets position + SIGMA * gaussian "
+         "per axis"),
+        ("disturbance_sigma", "input disturbance sigma: the robot moves to the command + "
+         "SIGMA * gaussian per axis"),
+        ("y0_sigma", "initial-state jitter sigma: the robot starts at start + SIGMA * gaussian "
+         "per axis")))
     ap.add_argument("--resend-ms", dest="resend_ms", type=int, default=200)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int, default=5000)
     ap.add_argument("--json", help="also write navctl-plan's JSON (the metrics.json keys of "

@@ -153,6 +153,19 @@ def launch(run_dir: pathlib.Path, proc_list: list) -> tuple:
     return node_rc, plant_rc, error
 
 
+def realism_fault_options(ap, plant: str, sigmas, suffix: str = "default 0: off") -> None:
+    """The plant realism options (--seed and each (key, text) of sigmas) and --fault of a
+    runner's command line (sil track, plan, navigate); dests are the experiment keys."""
+    ap.add_argument("--seed", type=int, help=f"seed of the {plant}'s realism options (default 0)")
+    for key, text in sigmas:
+        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
+                        help=f"{text} (plant realism, {suffix})")
+    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"a message-loss fault on the {plant}'s answers (repeatable): drop_every, "
+                    "drop_prob, drop_seed (default: --seed), corrupt_every, reorder_every, "
+                    "duplicate_every (the experiment's \"faults\" object)")
+
+
 def enter_namespace(prog: str):
     """netns.unshare_prefix() before a runner's first launch: None, or the exit code 5 with
     the reason on stderr when no private network namespace can be had."""

@@ -93,21 +93,6 @@ def _check_value(key: str, value):
     return value
 
 
-def parse_fault_options(pairs) -> dict:
-    """{name: value} of --fault NAME=VALUE options (the values as JSON numbers; checked by
-    check_loss); ExperimentError if malformed."""
-    out = {}
-    for p in pairs:
-        k, eq, v = p.partition("=")
-        try:
-            if not eq:
-                raise ValueError
-            out[k] = json.loads(v)
-        except ValueError:
-            raise ExperimentError(f"--fault wants NAME=NUMBER, not {p!r}") from None
-    return out
-
-
 def load_experiment(path) -> dict:
     """The experiment file's settings (validated keys and types; ranges are the node's job)."""
     try:  # capped, regular files only, strict JSON (sil/safeio.py)
@@ -477,16 +462,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--plant", choices=["paper", "script"])
     ap.add_argument("--diverge-limit", dest="diverge_limit", type=float)
     ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
-    ap.add_argument("--seed", type=int, help="seed of the plant's realism options (default 0)")
-    for key, text in (("noise_sigma", "measurement noise sigma"), ("disturbance_sigma",
-                      "input disturbance sigma"), ("y0_sigma", "initial-state jitter sigma"),
-                      ("ak_sigma", "a(k) offset sigma, drawn per iteration")):
-        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
-                        help=f"{text} (plant realism, default 0: off)")
-    ap.add_argument("--fault", action="append", default=[], metavar="NAME=VALUE",
-                    help="a message-loss fault on the plant's answers (repeatable): drop_every, "
-                    "drop_prob, drop_seed (default: --seed), corrupt_every, reorder_every, "
-                    "duplicate_every (the experiment file's \"faults\" object)")
+    runner.realism_fault_options(ap, "plant", (
+        ("noise_sigma", "measurement noise sigma"), ("disturbance_sigma", "input disturbance sigma"),
+        ("y0_sigma", "initial-state jitter sigma"),
+        ("ak_sigma", "a(k) offset sigma, drawn per iteration")))
     ap.add_argument("--resend-ms", dest="resend_ms", type=int)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
     ap.add_argument("--period-us", dest="period_us", type=int,
@@ -522,7 +501,11 @@ def main(argv: list) -> int:
         settings = load_experiment(args.experiment) if args.experiment else {}
         overrides = {k: getattr(args, k) for k in ALL_KEYS if getattr(args, k, None) is not None}
         if args.fault:
-            overrides["faults"] = {**settings.get("faults", {}), **parse_fault_options(args.fault)}
+            try:
+                pairs = faults_mod.parse_fault_pairs(args.fault)
+            except ValueError as exc:
+                raise ExperimentError(str(exc)) from None
+            overrides["faults"] = {**settings.get("faults", {}), **pairs}
         exp = effective(settings, overrides)
     except ExperimentError as exc:
         sys.stderr.write(f"sil track: {exc}\n")

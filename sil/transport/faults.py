@@ -219,6 +219,22 @@ def check_loss(faults, where: str = "faults") -> dict:
     return on
 
 
+def parse_fault_pairs(pairs) -> dict:
+    """{name: number} of --fault NAME=VALUE options (values as JSON numbers; check_loss checks
+    them); ValueError if one is malformed."""
+    import json
+    out = {}
+    for p in pairs or ():
+        k, eq, v = p.partition("=")
+        try:
+            if not eq:
+                raise ValueError
+            out[k] = json.loads(v)
+        except ValueError:
+            raise ValueError(f"--fault wants NAME=NUMBER, not {p!r}") from None
+    return out
+
+
 def loss_argv(faults: dict, seed: int = 0) -> list:
     """A plant process's options of check_loss's faults (drop_seed default: seed, the run's)."""
     argv = []

@@ -84,7 +84,8 @@ def test_fast_codec_equals_cantools():
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
         "plan_concave", "c_plant", "navigate", "realtime", "realism_py", "realism_c",
-        "realism_plan")
+        "realism_plan", "loss")
+LOSS = {"drop_every": 7, "duplicate_every": 11, "corrupt_every": 13}
 # every realism option on (issue 21): the plants over CAN draw what they draw over LCM
 REALISM = {"seed": 2026, "noise_sigma": 0.01, "disturbance_sigma": 0.005, "y0_sigma": 0.02,
            "ak_sigma": 0.05}
@@ -174,6 +175,8 @@ def vm_run(bindir):
     rjob, rctx = plan.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["realism_plan"], bindir,
                                ifname=IF, realism=PLAN_REALISM)
     jobs.append(rjob)
+    jobs.append(track.track_job(_track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K,
+                                           resend_ms=100, faults=LOSS), runs["loss"], bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -186,7 +189,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 15 jobs
+    boot, results = vm.run_many(cmds, work, timeout=1200, rwdirs=sorted(dirs))  # 16 jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
@@ -409,6 +412,24 @@ def test_realism_over_can_equals_lcm(vm_run, bindir, impl, tmp_path):
     assert _hexes(an["mse"]) == _hexes(ref.mse)
     off = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS)
     assert _hexes(an["mse"]) != _hexes(off.mse)
+
+
+def test_loss_faults_over_can_same_bits(vm_run):
+    """An experiment's loss faults over CAN (the CAN batch's plant drops, duplicates and
+    corrupts its answers): the node re-sends, the CRC catches the corrupted frames, the MSE is
+    the loss-free one bit for bit."""
+    import navctl
+    from sil import track
+    run_dir, ex = _job(vm_run, "loss")
+    assert ex["plant"] == 0, ex
+    an = track.analyse_track_can(run_dir, REALISM_K)
+    ref = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS)
+    assert _hexes(an["mse"]) == _hexes(ref.mse)
+    pc = ex["plant_counts"]
+    assert pc["answers_dropped"] > 0 and pc["answers_corrupted"] > 0, pc
+    port, cnt = _can_counters(run_dir)
+    assert cnt["resends"] >= pc["answers_dropped"] and cnt["duplicates"] > 0
+    assert port["crc_errors"] >= pc["answers_corrupted"]
 
 
 def test_robot_realism_over_can_equals_in_process(vm_run, bindir):
