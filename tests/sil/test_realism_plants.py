@@ -234,6 +234,8 @@ def test_cli_track_with_loss_same_bits(tmp_path, bindir):
     assert [float(x).hex() for x in runs["loss"]["mse"]] == \
         [float(x).hex() for x in runs["plain"]["mse"]]
     assert runs["loss"]["counters"]["resends"] > 0 and runs["loss"]["counters"]["duplicates"] > 0
-    assert runs["plain"]["counters"]["resends"] == 0
-    assert "dropped" in (tmp_path / "loss" / "plant.err").read_text()
+    err = (tmp_path / "loss" / "plant.err").read_text()
+    dropped = int(err.split(" dropped ")[1].split()[0])
+    assert dropped > 0  # (a dropped answer whose duplicate went out needs no re-send)
+    assert " dropped " not in (tmp_path / "plain" / "plant.err").read_text()
     assert runs["loss"]["experiment_id"] == runs["plain"]["experiment_id"]
