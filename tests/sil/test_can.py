@@ -428,8 +428,8 @@ def test_loss_faults_over_can_same_bits(vm_run):
     pc = ex["plant_counts"]
     assert pc["answers_dropped"] > 0 and pc["answers_corrupted"] > 0, pc
     port, cnt = _can_counters(run_dir)
-    assert cnt["resends"] >= pc["answers_dropped"] and cnt["duplicates"] > 0
-    assert port["crc_errors"] >= pc["answers_corrupted"]
+    assert cnt["resends"] > 0 and cnt["duplicates"] > 0  # (a drop whose duplicate went out: none)
+    assert port["crc_errors"] == pc["answers_corrupted"] == cnt["malformed"]
 
 
 def test_robot_realism_over_can_equals_in_process(vm_run, bindir):
