@@ -456,6 +456,10 @@ def main(argv: list) -> int:
         return 2
     if args.target != "host":
         from sil import plan_pil  # (it imports this module)
+        if realism or loss:
+            sys.stderr.write("sil plan: the realism options and --fault are not available with "
+                             "--target (the PIL plant has none)\n")
+            return 2
         if args.transport != "lcm":
             sys.stderr.write("sil plan: --target runs over the image's UART (no --transport)\n")
             return 2
