@@ -53,6 +53,7 @@ from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
 from sil.report import plots_nav
 from sil.report.nav import build_nav_section
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
@@ -69,7 +70,8 @@ FAMILY_OPTS = {"L": "--L", "Ly": "--Ly", "Lu": "--Lu", "m": "--m", "rho_vec": "-
                "phi_init": "--phi-init", "Phi1": "--Phi1", "phi_max": "--phi-max", "q": "--q"}
 EXPERIMENT_KEYS = {"name", "description", "scenario", "method", "set", "laws", "tracker", "K",
                    "laps", "profile", "feedforward", "u_max", "margin", "plant", "sense_radius",
-                   "resend_ms", "timeout_ms", "diverge_limit", "form", "plant_impl"} | set(FAMILY_KEYS)
+                   "resend_ms", "timeout_ms", "diverge_limit", "form", "plant_impl", "faults",
+                   *plan_mod.REALISM_KEYS} | set(FAMILY_KEYS)
 # the C twins of the mecanum plant (sil/plants/lockstep/mecanum_plant.c), per transport
 C_PLANT = {"lcm": "navctl-mecanum-plant", "can": "navctl-mecanum-plant-can"}
 STATUS = {0: "done", 1: "plan_not_reached", 2: "bad_configuration", 3: "tracker_error",
@@ -234,7 +236,25 @@ def effective(raw: dict) -> dict:
         raise NavError("u_max: must be a finite number >= 0 (0 = off)")
     if not (math.isfinite(exp["margin"]) and exp["margin"] >= 0):
         raise NavError("margin: must be a finite number >= 0")
+    try:  # the mecanum plant's realism (issue 21): in exp only when on (the ids of before)
+        exp.update(plan_mod.check_realism({k: raw[k] for k in plan_mod.REALISM_KEYS if k in raw}))
+    except plan_mod.PlanError as exc:
+        raise NavError(str(exc)) from None
+    try:  # loss faults on the plant's answers: in exp only when on, never in the id
+        loss = faults_mod.check_loss(raw.get("faults"))
+    except ValueError as exc:
+        raise NavError(str(exc)) from None
+    if loss:
+        exp["faults"] = loss
+    if exp["plant_impl"] == "c" and (loss or realism_of(exp)):
+        raise NavError("plant_impl c: the C mecanum plant twin has no realism options and no "
+                       "answer faults (use the Python plant)")
     return exp
+
+
+def realism_of(exp: dict) -> dict:
+    """The realism options of an effective() experiment ({} when off)."""
+    return {k: exp[k] for k in plan_mod.REALISM_KEYS if k in exp}
 
 
 def experiment_id(exp: dict, scn, law: str) -> str:
@@ -242,7 +262,7 @@ def experiment_id(exp: dict, scn, law: str) -> str:
     canon = json.dumps({"scenario": {"name": scn.name, "start": scn.start, "goal": scn.goal,
                                      "points": scn.points, "planner": scn.planner},
                         "exp": {k: v for k, v in exp.items()  # (plant_impl: the same bits)
-                                if k not in ("name", "description", "laws", "plant_impl")},
+                                if k not in ("name", "description", "laws", "plant_impl", "faults")},
                         "law": law}, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -389,6 +409,8 @@ def run_law(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
              "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
              "--ready-file", str(run_dir / "plant.ready"), "--bin", str(bin_dir)]
+    plant += plan_mod.realism_argv(realism_of(exp))
+    plant += faults_mod.loss_argv(exp.get("faults") or {}, exp.get("seed", 0))
     for k, v in exp["set"].items():
         plant += ["--set", f"{k}={v}"]
     for k, v in exp["plant"].items():
@@ -488,7 +510,9 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
            "node_argv": node, "faults": {},
            "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
                      "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
-                     "params": exp["plant"], "experiment_id": exp_id}}
+                     "params": exp["plant"], "experiment_id": exp_id, "realism": realism_of(exp)}}
+    if exp.get("faults"):
+        job["plant"]["answer_faults"] = dict(exp["faults"], seed=exp.get("seed", 0))
     if exp["plant_impl"] == "c":  # the C twin, started by can_batch as a program
         job["plant_argv"] = [str(bin_dir / C_PLANT["can"]), str(scen_path), "--ifname", ifname,
                              "--experiment-id", exp_id, "--K", str(exp["K"]),
@@ -595,6 +619,13 @@ def main(argv: list) -> int:
     ap.add_argument("--out", help="run folder (created; default a new temporary folder)")
     ap.add_argument("--laws", help="comma-separated subset of the experiment's laws")
     ap.add_argument("--laps", type=int, help="override the number of laps")
+    runner.realism_fault_options(ap, "mecanum plant", (
+        ("noise_sigma", "measurement noise sigma: the node gets position + SIGMA * gaussian "
+         "per axis"),
+        ("disturbance_sigma", "input disturbance sigma: the servo follows setpoint + SIGMA * "
+         "gaussian per axis"),
+        ("y0_sigma", "initial-state jitter sigma: each lap starts at start + SIGMA * gaussian "
+         "per axis")), "overrides the file; default 0: off")
     ap.add_argument("--transport", choices=["lcm", "can"], default="lcm",
                     help="lcm (default: private network namespaces) or can: CAN FD frames on a "
                          "vcan interface (this host's, or the CAN VM's)")
@@ -637,8 +668,16 @@ def main(argv: list) -> int:
                 raw[key] = _cli_value(key, v)
         if args.plant_impl:
             raw["plant_impl"] = args.plant_impl
+        for k in plan_mod.REALISM_KEYS:
+            if getattr(args, k) is not None:
+                raw[k] = getattr(args, k)
+        if args.fault:
+            raw["faults"] = {**(raw.get("faults") or {}), **plan_mod._fault_pairs(args.fault)}
         exp = effective(raw)
     except safeio.InputError as exc:
+        sys.stderr.write(f"sil navigate: {exc}\n")
+        return 2
+    except plan_mod.PlanError as exc:  # a malformed --fault
         sys.stderr.write(f"sil navigate: {exc}\n")
         return 2
     except (NavError, TypeError, ValueError, OverflowError) as exc:  # a value of a wrong type

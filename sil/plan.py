@@ -27,6 +27,7 @@ from sil import runner, safeio
 from sil import scenario as scenario_mod
 from sil.logs.pathmetrics import path_metrics
 from sil.logs.readers import read_plan_log
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plant_lost",
@@ -34,6 +35,8 @@ STATUS = {0: "reached", 1: "unreached", 2: "planner_error", 3: "error", 4: "plan
 PLANT_IMPLS = ("python", "c")
 # the C twins of the robot plant (sil/plants/lockstep/robot_plant.c), per transport
 C_PLANT = {"lcm": "navctl-robot-plant", "can": "navctl-robot-plant-can"}
+# the robot plant's realism options (issue 21; sil/plants/robot.py, twin sil/sim/plan_run.c)
+REALISM_KEYS = ("seed", "noise_sigma", "disturbance_sigma", "y0_sigma")
 SCENARIO_DIR = pathlib.Path(__file__).resolve().parent / "scenarios"
 
 
@@ -50,6 +53,14 @@ def scenario_path(name_or_path) -> pathlib.Path:
     if q.is_file():
         return q
     return p  # the loader reports "cannot read file"
+
+
+def _fault_pairs(pairs) -> dict:
+    """{name: number} of --fault NAME=VALUE options; PlanError if malformed."""
+    try:
+        return faults_mod.parse_fault_pairs(pairs)
+    except ValueError as exc:
+        raise PlanError(str(exc)) from None
 
 
 def _overrides(sets) -> dict:
@@ -72,6 +83,42 @@ def load(path, method: str, overrides: Optional[dict] = None):
         raise PlanError(f"{path}: {exc}") from None
 
 
+def check_realism(realism: Optional[dict]) -> dict:
+    """The realism options that are on ({} when every sigma is 0: the runs of before issue 21),
+    with their seed; PlanError naming a bad key or value."""
+    out = {}
+    for k, v in (realism or {}).items():
+        if k not in REALISM_KEYS:
+            raise PlanError(f"unknown realism option {k!r} (known: {', '.join(REALISM_KEYS)})")
+        if k == "seed":
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2 ** 64:
+                raise PlanError("seed must be an integer in 0..2^64-1")
+        elif (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+              or v < 0):
+            raise PlanError(f"{k} must be a finite number >= 0")
+        out[k] = v if k == "seed" else float(v)
+    if not any(out.get(k, 0.0) > 0.0 for k in REALISM_KEYS[1:]):
+        return {}
+    return {"seed": out.get("seed", 0),
+            **{k: out[k] for k in REALISM_KEYS[1:] if out.get(k, 0.0) > 0.0}}
+
+
+def _check_loss(loss) -> dict:
+    try:
+        return faults_mod.check_loss(loss)
+    except ValueError as exc:
+        raise PlanError(str(exc)) from None
+
+
+def realism_argv(realism: dict) -> list:
+    """The plant options of check_realism's dict."""
+    argv = []
+    for k in REALISM_KEYS:
+        if k in realism:
+            argv += [f"--{k.replace('_', '-')}", repr(realism[k]) if k != "seed" else str(realism[k])]
+    return argv
+
+
 def task_of(scn) -> dict:
     """The node's task: the scenario without its obstacles (resolved planner keys)."""
     planner = {k: v for k, v in scn.planner.items() if k != "method"}
@@ -79,12 +126,15 @@ def task_of(scn) -> dict:
             "planner": planner}
 
 
-def experiment_id(scn, sense_radius: float) -> str:
-    """16 hex digits identifying the run's world and task (floats by their exact repr)."""
-    canon = json.dumps({"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
-                        "points": scn.points, "cylinders": scn.cylinders,
-                        "planner": scn.planner, "sense_radius": sense_radius},
-                       sort_keys=True, separators=(",", ":"))
+def experiment_id(scn, sense_radius: float, realism: Optional[dict] = None) -> str:
+    """16 hex digits identifying the run's world and task (floats by their exact repr), and
+    the robot's realism options when on (without: the ids of before issue 21)."""
+    doc = {"name": scn.name, "dim": scn.dim, "start": scn.start, "goal": scn.goal,
+           "points": scn.points, "cylinders": scn.cylinders,
+           "planner": scn.planner, "sense_radius": sense_radius}
+    if realism:
+        doc["realism"] = realism
+    canon = json.dumps(doc, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
 
@@ -130,23 +180,33 @@ def _agree(node: dict, py: dict) -> bool:
 def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=None,
                  overrides: Optional[dict] = None, plant_impl: str = "python",
                  resend_ms: int = 200, timeout_ms: int = 5000,
-                 sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL) -> dict:
+                 sense_radius: Optional[float] = None, url: str = lcm_bus.DEFAULT_URL,
+                 realism: Optional[dict] = None, loss: Optional[dict] = None,
+                 loss_seed: int = 0) -> dict:
     """Runs one validated scenario (sil.scenario.load with method) through the SIL into run_dir;
-    returns the metrics written to run_dir/metrics.json (exit_code = the node's)."""
-    check_plant_impl(plant_impl)
+    returns the metrics written to run_dir/metrics.json (exit_code = the node's). realism: the
+    robot plant's options (check_realism; default off); loss: message-loss faults on its answers
+    (sil/transport/faults.py check_loss; drop_seed default loss_seed)."""
+    realism = check_realism(realism)
+    loss = _check_loss(loss)
+    check_plant_impl(plant_impl, realism, loss)
     bin_dir = pathlib.Path(bin_dir or lcm_bus.default_bin_dir()).resolve()
     run_dir = pathlib.Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
     runner.clear(run_dir, ("node.lcmlog", "plant.lcmlog", "exit.json", "node.pid", "plant.pid",
                            "plant.ready", "metrics.json"))
     radius = scn.planner["Po"] if sense_radius is None else float(sense_radius)
-    exp_id = experiment_id(scn, radius)
+    exp_id = experiment_id(scn, radius, realism)
     overrides = dict(overrides or {})
     (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
     config = {"scenario": scn.name, "scenario_file": str(scen_path), "method": method,
               "overrides": {k: str(v) for k, v in overrides.items()}, "planner": scn.planner,
               "sense_radius": radius, "plant_impl": plant_impl, "resend_ms": resend_ms,
               "timeout_ms": timeout_ms, "experiment_id": exp_id}
+    if realism:
+        config["realism"] = realism
+    if loss:
+        config["faults"] = loss
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(bin_dir, run_dir, method, exp_id, runner.lcm_bus_args(url, run_dir),
                      resend_ms, timeout_ms)
@@ -155,7 +215,7 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
     plant = [*prog, str(scen_path), "--experiment-id", exp_id,
              "--sense-radius", repr(radius), "--lcm-url", url, "--log", str(run_dir / "plant.lcmlog"),
              "--timeout-ms", str(2 * timeout_ms + 1000), "--ready-file", str(run_dir / "plant.ready"),
-             "--bin", str(bin_dir)]
+             "--bin", str(bin_dir)] + realism_argv(realism) + faults_mod.loss_argv(loss, loss_seed)
     for k, v in overrides.items():
         plant += ["--set", f"{k}={v}"]
     t0 = time.monotonic()
@@ -165,10 +225,15 @@ def run_scenario(scn, scen_path: pathlib.Path, method: str, run_dir, bin_dir=Non
                            wall, plant_impl)
 
 
-def check_plant_impl(plant_impl: str) -> None:
-    """PlanError unless plant_impl is python or c."""
+def check_plant_impl(plant_impl: str, realism: Optional[dict] = None,
+                     loss: Optional[dict] = None) -> None:
+    """PlanError unless plant_impl is python or c; the C twin has neither the realism options
+    nor the answer faults (they are the Python plant's)."""
     if plant_impl not in PLANT_IMPLS:
         raise PlanError(f"--plant-impl {plant_impl!r}: python or c")
+    if plant_impl == "c" and (realism or loss):
+        raise PlanError("--plant-impl c: the C robot plant twin has no realism options and no "
+                        "answer faults (use the Python plant)")
 
 
 def node_argv(bin_dir: pathlib.Path, run_dir: pathlib.Path, method: str, exp_id: str, bus: list,
@@ -244,10 +309,15 @@ def finish_scenario(scn, method: str, run_dir: pathlib.Path, bin_dir: pathlib.Pa
 # ------------------------------------------------------------------ over CAN
 def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
              ifname: str = runner.IFNAME, faults: Optional[dict] = None, resend_ms: int = 200,
-             timeout_ms: int = 5000, name: str = "", plant_impl: str = "python") -> tuple:
+             timeout_ms: int = 5000, name: str = "", plant_impl: str = "python",
+             realism: Optional[dict] = None, loss: Optional[dict] = None,
+             loss_seed: int = 0) -> tuple:
     """(job, context) of one planner run over CAN FD (writes task.json and config.json);
-    plant_impl c: the C twin navctl-robot-plant-can (started by can_batch as a program)."""
-    check_plant_impl(plant_impl)
+    plant_impl c: the C twin navctl-robot-plant-can (started by can_batch as a program);
+    loss: the loss faults on the plant's answers (as over LCM)."""
+    realism = check_realism(realism)
+    loss = _check_loss(loss)
+    check_plant_impl(plant_impl, realism, loss)
     bin_dir = pathlib.Path(bin_dir).resolve()
     path = scenario_path(scenario)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
@@ -256,19 +326,24 @@ def plan_job(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "metrics.json").unlink(missing_ok=True)
     radius = scn.planner["Po"]
-    exp_id = experiment_id(scn, radius)
+    exp_id = experiment_id(scn, radius, realism)
     (run_dir / "task.json").write_text(json.dumps(task_of(scn), indent=1) + "\n")
     config = {"scenario": scn.name, "scenario_file": str(path), "method": method,
               "overrides": ov, "planner": scn.planner, "sense_radius": radius,
               "plant_impl": plant_impl, "resend_ms": resend_ms, "timeout_ms": timeout_ms,
               "experiment_id": exp_id, "transport": "can", "ifname": ifname}
+    if realism:
+        config["realism"] = realism
     (run_dir / "config.json").write_text(json.dumps(config, indent=1) + "\n")
     node = node_argv(pathlib.Path(bin_dir), run_dir, method, exp_id,
                      runner.can_bus_args(ifname, run_dir), resend_ms, timeout_ms)
     job = {"name": name or run_dir.name, "kind": "plan", "run_dir": str(run_dir),
            "node_argv": node, "faults": faults or {},
            "plant": {"scenario": str(path), "overrides": ov, "sense_radius": radius,
-                     "experiment_id": exp_id}}
+                     "experiment_id": exp_id, "realism": realism}}
+    if loss:
+        job["plant"]["answer_faults"] = dict(loss, seed=loss_seed)
+        config["faults"] = loss
     if plant_impl == "c":
         job["plant_argv"] = [str(bin_dir / C_PLANT["can"]), str(path), "--ifname", ifname,
                              *[a for k, v in ov.items() for a in ("--set", f"{k}={v}")],
@@ -295,30 +370,35 @@ def finish_plan(ctx: tuple, run_dir, bin_dir, result: Optional[dict], error: Opt
 
 
 def can_run(scenario, method: str, run_dir, bin_dir, overrides: Optional[dict] = None,
-            ifname: str = runner.IFNAME, plant_impl: str = "python") -> tuple:
-    """(job, finish) of one planner run for runner.run_can."""
-    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname,
-                        plant_impl=plant_impl)
+            ifname: str = runner.IFNAME, **job_kw) -> tuple:
+    """(job, finish) of one planner run for runner.run_can (job_kw: plan_job's plant_impl,
+    realism, loss, loss_seed)."""
+    job, ctx = plan_job(scenario, method, run_dir, bin_dir, overrides, ifname, **job_kw)
     return job, lambda result, error: finish_plan(ctx, run_dir, bin_dir, result, error)
 
 
 def run_plan_can(runs: list, bin_dir, ifname: str = runner.IFNAME, plant_impl: str = "python",
                  **kw) -> list:
-    """Planner runs [(scenario, method, run_dir, overrides)] over CAN in one go."""
-    return runner.run_can([can_run(sc, m, rd, bin_dir, ov, ifname, plant_impl)
-                           for sc, m, rd, ov in runs],
+    """Planner runs [(scenario, method, run_dir, overrides[, plan_job keywords])] over CAN in
+    one go (plant_impl: the default of the runs' plan_job keywords)."""
+    return runner.run_can([can_run(r[0], r[1], r[2], bin_dir, r[3], ifname,
+                                   **{"plant_impl": plant_impl, **(r[4] if len(r) > 4 else {})})
+                           for r in runs],
                           bin_dir, ifname=ifname, **kw)[0]
 
 
 def run_plan(scenario_path_or_name, method: str, run_dir, bin_dir=None,
-             overrides: Optional[dict] = None, plant_impl: str = "python") -> dict:
+             overrides: Optional[dict] = None, plant_impl: str = "python",
+             realism: Optional[dict] = None, loss: Optional[dict] = None,
+             loss_seed: int = 0) -> dict:
     """One planner run through the SIL (for the reproduction runner): loads and validates the
     scenario (PlanError on a bad file or option), runs node and robot plant in a private
     namespace into run_dir, returns the metrics dict written to run_dir/metrics.json."""
     path = scenario_path(scenario_path_or_name)
     ov = {k: str(v) if not isinstance(v, str) else v for k, v in (overrides or {}).items()}
     scn = load(path, method, ov)
-    m = run_scenario(scn, path, method, run_dir, bin_dir, ov, plant_impl)
+    m = run_scenario(scn, path, method, run_dir, bin_dir, ov, plant_impl, realism=realism,
+                     loss=loss, loss_seed=loss_seed)
     m.pop("summary", None)
     return m
 
@@ -350,6 +430,13 @@ def _parser() -> argparse.ArgumentParser:
                     "navctl-robot-plant-can over CAN: the same bits)")
     ap.add_argument("--sense-radius", dest="sense_radius", type=float,
                     help="the robot's sensing radius (default: the planner's Po)")
+    runner.realism_fault_options(ap, "robot plant", (
+        ("noise_sigma", "measurement noise sigma: the node gets position + SIGMA * gaussian "
+         "per axis"),
+        ("disturbance_sigma", "input disturbance sigma: the robot moves to the command + "
+         "SIGMA * gaussian per axis"),
+        ("y0_sigma", "initial-state jitter sigma: the robot starts at start + SIGMA * gaussian "
+         "per axis")))
     ap.add_argument("--resend-ms", dest="resend_ms", type=int, default=200)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int, default=5000)
     ap.add_argument("--json", help="also write navctl-plan's JSON (the metrics.json keys of "
@@ -379,6 +466,9 @@ def main(argv: list) -> int:
         path = scenario_path(args.scenario)
         overrides = _overrides(args.set)
         scn = load(path, args.method, overrides)
+        realism = check_realism({k: getattr(args, k) for k in REALISM_KEYS
+                                 if getattr(args, k) is not None})
+        loss = _check_loss(_fault_pairs(args.fault))
     except PlanError as exc:
         sys.stderr.write(f"sil plan: {exc}\n")
         return 2
@@ -404,6 +494,10 @@ def main(argv: list) -> int:
         return 2
     if args.target != "host":
         from sil import plan_pil  # (it imports this module)
+        if realism or loss:
+            sys.stderr.write("sil plan: the realism options and --fault are not available with "
+                             "--target (the PIL plant has none)\n")
+            return 2
         if args.transport != "lcm":
             sys.stderr.write("sil plan: --target runs over the image's UART (no --transport)\n")
             return 2
@@ -422,7 +516,8 @@ def main(argv: list) -> int:
             return 2
         runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's group, run folder, exit 5
         try:
-            m = run_plan_can([(path, args.method, run_dir, overrides)], bin_dir,
+            m = run_plan_can([(path, args.method, run_dir, overrides,
+                               dict(realism=realism, loss=loss, loss_seed=args.seed or 0))], bin_dir,
                              ifname=args.ifname, plant_impl=args.plant_impl,
                              use_vm=True if args.vm else None, can_profile=args.can_profile)[0]
         except runner.VmError as exc:
@@ -433,7 +528,8 @@ def main(argv: list) -> int:
         return 5
     runner.handle_stop_signals()  # INT, TERM, HUP: forwarded, run folder written, exit 5
     m = run_scenario(scn, path, args.method, run_dir, bin_dir, overrides, args.plant_impl,
-                     args.resend_ms, args.timeout_ms, args.sense_radius)
+                     args.resend_ms, args.timeout_ms, args.sense_radius, realism=realism,
+                     loss=loss, loss_seed=args.seed or 0)
     return _report(args, scn, m)
 
 

@@ -25,6 +25,7 @@ from sil.logs import candump
 from sil.logs.metrics import recompute_iterations, recompute_iterations_m
 from sil.plants import family
 from sil.plants.tracking import parse_ak
+from sil.transport import faults as faults_mod
 from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
@@ -43,8 +44,11 @@ RUN_KEYS = {"plant_impl": (str, "python"), "resend_ms": (int, 200), "timeout_ms"
             "period_us": (int, 0), "rt_priority": (int, 0), "cpu": (int, -1),
             "save_state": (str, ""), "load_state": (str, "")}
 RUN_RANGES = {"period_us": (0, 10000000), "rt_priority": (0, 99), "cpu": (-1, 1023)}
+# message-loss faults on the plant's answers (sil/transport/faults.py LOSS_KEYS; the lockstep
+# recovers every one: the results stay those without), not part of the experiment id
+FAULT_KEYS = {"faults": (dict, {})}
 INFO_KEYS = {"name": str, "description": str}
-ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS}
+ALL_KEYS = {**TRACKER_KEYS, **PLANT_KEYS, **REALISM_KEYS, **RUN_KEYS, **FAULT_KEYS}
 # the MFAC family's options (SPEC 6; sil/plants/family.py): in the settings only when given, so
 # that a cfdl run's config.json, metrics.json and experiment id stay those of before the family
 FAMILY_KEYS = {"form": str, "L": int, "Ly": int, "Lu": int, "m": int, "rho_vec": list,
@@ -61,6 +65,11 @@ class ExperimentError(ValueError):
 
 def _check_value(key: str, value):
     typ = ALL_KEYS[key][0]
+    if typ is dict:
+        try:
+            return faults_mod.check_loss(value, key)
+        except ValueError as exc:
+            raise ExperimentError(str(exc)) from None
     if typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ExperimentError(f"{key} must be an integer, not {value!r}")
@@ -146,6 +155,10 @@ def effective(file_settings: dict, overrides: dict) -> dict:
     exp.update({k: v for k, v in overrides.items() if v is not None})
     for k in ALL_KEYS:
         exp[k] = _check_value(k, exp[k])
+    if exp["faults"] and exp["plant_impl"] == "c":
+        raise ExperimentError("faults: the C plant has no answer faults (plant_impl python)")
+    if not exp["faults"]:
+        del exp["faults"]  # (none: the configuration of before issue 21)
     for k in FAMILY_KEYS:
         if exp.get(k) is not None:
             exp[k] = _check_family_value(k, exp[k])
@@ -206,6 +219,21 @@ def realism_active(exp: dict) -> bool:
     return any(exp.get(k, 0.0) > 0.0 for k in REALISM_KEYS if k != "seed")
 
 
+def realism_of(exp: dict) -> dict:
+    """The plant's realism options that are on, with the seed ({} when off)."""
+    if not realism_active(exp):
+        return {}
+    return {"seed": exp["seed"], **{k: exp[k] for k in REALISM_KEYS if k != "seed" and exp[k] > 0.0}}
+
+
+def realism_argv(exp: dict) -> List[str]:
+    """The plant processes' realism options (LCM and CAN, Python and C) of exp."""
+    out = []
+    for k, v in realism_of(exp).items():
+        out += [f"--{k.replace('_', '-')}", str(v) if k == "seed" else _num(v)]
+    return out
+
+
 def _num(x) -> str:
     return repr(float(x))  # shortest round-trip text: the C side parses the same double
 
@@ -244,14 +272,11 @@ def plant_argv(bin_dir: pathlib.Path, exp: dict, run_dir: pathlib.Path, exp_id: 
               "--timeout-ms", str(2 * exp["timeout_ms"] + 1000),
               "--ready-file", str(run_dir / "plant.ready")]
     common += family.argv(fam_of(exp))  # cfdl: none (hashed by the plant as by the node)
-    if realism_active(exp):
-        common += ["--seed", str(exp["seed"])]
-        for k in REALISM_KEYS:
-            if k != "seed" and exp[k] > 0.0:
-                common += [f"--{k.replace('_', '-')}", _num(exp[k])]
-    if exp["plant_impl"] == "c":
+    common += realism_argv(exp)
+    if exp["plant_impl"] == "c":  # (faults: refused by effective())
         return [str(bin_dir / "navctl-tracking-plant")] + common
-    return [sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
+    return ([sys.executable, "-m", "sil.plants.tracking", "--bin", str(bin_dir)] + common
+            + faults_mod.loss_argv(exp.get("faults") or {}, exp["seed"]))
 
 
 # ------------------------------------------------------------------ log analysis
@@ -439,15 +464,18 @@ def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
     job = {"name": name or run_dir.name, "kind": "track", "run_dir": str(run_dir),
            "node_argv": node, "faults": faults or {}, "inject": inject or [],
            "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
-                     "iterations": exp["iterations"], "experiment_id": exp_id}}
+                     "iterations": exp["iterations"], "experiment_id": exp_id,
+                     "realism": realism_of(exp)}}
     if family.active(fam_of(exp)):  # the family's options, hashed by the plant (cfdl: none)
         job["plant"]["family"] = family.text_of(family.check(fam_of(exp)))
+    if exp.get("faults"):  # the loss faults on the Python plant's answers (can_batch)
+        job["plant"]["answer_faults"] = dict(exp["faults"], seed=exp["seed"])
     if exp.get("plant_impl") == "c":
         job["plant_argv"] = [str(pathlib.Path(bin_dir) / "navctl-tracking-plant-can"),
                              "--ifname", ifname, "--a-k", exp["a_k"], "--plant", exp["plant"],
                              "--K", str(exp["K"]), "--iterations", str(exp["iterations"]),
                              "--experiment-id", exp_id, "--log", str(run_dir / "plant.candump"),
-                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000)]
+                             "--timeout-ms", str(2 * exp["timeout_ms"] + 1000), *realism_argv(exp)]
         job["plant_argv"] += family.argv(fam_of(exp))
     return job
 
@@ -544,12 +572,10 @@ def _parser() -> argparse.ArgumentParser:
     family.add_options(ap)
     ap.add_argument("--diverge-limit", dest="diverge_limit", type=float)
     ap.add_argument("--plant-impl", dest="plant_impl", choices=["c", "python"])
-    ap.add_argument("--seed", type=int, help="seed of the plant's realism options (default 0)")
-    for key, text in (("noise_sigma", "measurement noise sigma"), ("disturbance_sigma",
-                      "input disturbance sigma"), ("y0_sigma", "initial-state jitter sigma"),
-                      ("ak_sigma", "a(k) offset sigma, drawn per iteration")):
-        ap.add_argument(f"--{key.replace('_', '-')}", dest=key, type=float,
-                        help=f"{text} (plant realism, default 0: off)")
+    runner.realism_fault_options(ap, "plant", (
+        ("noise_sigma", "measurement noise sigma"), ("disturbance_sigma", "input disturbance sigma"),
+        ("y0_sigma", "initial-state jitter sigma"),
+        ("ak_sigma", "a(k) offset sigma, drawn per iteration")))
     ap.add_argument("--resend-ms", dest="resend_ms", type=int)
     ap.add_argument("--timeout-ms", dest="timeout_ms", type=int)
     ap.add_argument("--period-us", dest="period_us", type=int,
@@ -589,6 +615,12 @@ def main(argv: list) -> int:
         settings = load_experiment(args.experiment) if args.experiment else {}
         overrides = {k: getattr(args, k) for k in list(ALL_KEYS) + list(FAMILY_KEYS)
                      if getattr(args, k, None) is not None}
+        if args.fault:
+            try:
+                pairs = faults_mod.parse_fault_pairs(args.fault)
+            except ValueError as exc:
+                raise ExperimentError(str(exc)) from None
+            overrides["faults"] = {**settings.get("faults", {}), **pairs}
         exp = effective(settings, overrides)
     except ExperimentError as exc:
         sys.stderr.write(f"sil track: {exc}\n")

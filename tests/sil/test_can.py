@@ -87,11 +87,17 @@ def test_fast_codec_equals_cantools():
 
 JOBS = ("sil_conventional", "sil_exponential", "inject", "drop_one", "drop_all", "ifdown",
         "plan_concave", "c_plant", "navigate", "realtime", "navigate_mimo", "family_mimo",
-        "family_mimo_c", "plan_c", "navigate_c")
+        "family_mimo_c", "plan_c", "navigate_c", "realism_py", "realism_c", "realism_plan", "loss")
 # the MFAC family over CAN FD (SPEC 6): the MIMO form on mimo2 (m = 2), Python and C plant
 FAMILY_ARGS = ["--form", "mimo", "--m", "2", "--law", "exponential", "--q", "0.1",
                "--iterations", "2"]
 FAMILY_EXP = {"form": "mimo", "m": 2, "law": "exponential", "q": 0.1, "iterations": 2}
+LOSS = {"drop_every": 7, "duplicate_every": 11, "corrupt_every": 13}
+# every realism option on (issue 21): the plants over CAN draw what they draw over LCM
+REALISM = {"seed": 2026, "noise_sigma": 0.01, "disturbance_sigma": 0.005, "y0_sigma": 0.02,
+           "ak_sigma": 0.05}
+PLAN_REALISM = {"seed": 11, "noise_sigma": 0.01, "disturbance_sigma": 0.02, "y0_sigma": 0.05}
+REALISM_K, REALISM_ITERATIONS = 50, 4
 NAV_LAW, NAV_LAPS = "exponential", 2
 # the navigation with one 2 x 2 MIMO controller and the Q-filter (issue 19): 3 laps, so that
 # lap 3 applies a filtered feedforward
@@ -188,6 +194,14 @@ def vm_run(bindir):
     ncexp = dict(nexp, plant_impl="c")
     ncjob, ncfinish = navigate.can_run(ncexp, nscn, npath, NAV_LAW, runs["navigate_c"], bindir, IF)
     jobs.append(ncjob)
+    for name, impl in (("realism_py", "python"), ("realism_c", "c")):
+        jobs.append(track.track_job(_track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K,
+                                               plant_impl=impl, **REALISM), runs[name], bindir, IF))
+    rjob, rctx = plan.plan_job(PLAN_SCENARIO, PLAN_METHOD, runs["realism_plan"], bindir,
+                               ifname=IF, realism=PLAN_REALISM)
+    jobs.append(rjob)
+    jobs.append(track.track_job(_track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K,
+                                           resend_ms=100, faults=LOSS), runs["loss"], bindir, IF))
     cmd, dirs = can_batch.prepare_jobs(jobs, work / "batch", [work], IF)
     cmds = [
         ("selftest", f"{q(str(check))} vcan0 selftest"),
@@ -200,7 +214,7 @@ def vm_run(bindir):
                     f"cansend vcan0 101##1{good.hex()}; wait $R; cat {W}/recv.out"),
         ("sil", cmd),
     ]
-    boot, results = vm.run_many(cmds, work, timeout=1800, rwdirs=sorted(dirs))  # 16 SIL jobs
+    boot, results = vm.run_many(cmds, work, timeout=2400, rwdirs=sorted(dirs))  # 20 SIL jobs
     res = {r.name: r for r in results}
     (work / "boot.out").write_text(boot.output)
     print(f"VM boot + all CAN commands: {boot.seconds:.1f} s (exit {boot.code})")
@@ -211,6 +225,7 @@ def vm_run(bindir):
         f = runs[name] / "exit.json"
         exits[name] = (runs[name], json.loads(f.read_text()) if f.is_file() else None)
     exits["_plan_ctx"] = pctx
+    exits["_realism_plan_ctx"] = rctx
     exits["_nav_finish"] = nfinish
     exits["_nav_mimo_finish"] = mfinish
     exits["_plan_c_ctx"] = pcctx
@@ -402,6 +417,63 @@ def test_c_plant_twin_over_can(vm_run, bindir, tmp_path):
     ref = _track_mse(bindir, "exponential", tmp_path)
     assert _hexes(_node_mse(run_dir)["mse"]) == _hexes(v for _, v in ref)
     print(f"C plant: {ITERATIONS * 500} steps in {ex['seconds']:.1f} s")
+
+
+@pytest.mark.usefixtures("need_netns")  # the LCM reference runs
+@pytest.mark.parametrize("impl", ["python", "c"])
+def test_realism_over_can_equals_lcm(vm_run, bindir, impl, tmp_path):
+    """The tracking plant's realism options over CAN (Python plant in can_batch, the C twin
+    navctl-tracking-plant-can): per-iteration MSE bit for bit the LCM run's with the same seed
+    (and navctl.track's, the in-process C loop), and not the run without realism."""
+    import navctl
+    from sil import track
+    run_dir, ex = _job(vm_run, "realism_py" if impl == "python" else "realism_c")
+    assert ex["plant"] == 0, ex
+    an = track.analyse_track_can(run_dir, REALISM_K)
+    assert an["node_mse_agrees"] is True and len(an["mse"]) == REALISM_ITERATIONS
+    exp = _track_exp("exponential", REALISM_ITERATIONS, K=REALISM_K, plant_impl=impl, **REALISM)
+    lcm = track.run_experiment(exp, tmp_path / "lcm", bindir)  # over LCM (this namespace)
+    assert lcm["status"] == "done", lcm.get("error")
+    lcm_mse = lcm["mse"]
+    assert _hexes(an["mse"]) == _hexes(lcm_mse)
+    ref = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS, **REALISM)
+    assert _hexes(an["mse"]) == _hexes(ref.mse)
+    off = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS)
+    assert _hexes(an["mse"]) != _hexes(off.mse)
+
+
+def test_loss_faults_over_can_same_bits(vm_run):
+    """An experiment's loss faults over CAN (the CAN batch's plant drops, duplicates and
+    corrupts its answers): the node re-sends, the CRC catches the corrupted frames, the MSE is
+    the loss-free one bit for bit."""
+    import navctl
+    from sil import track
+    run_dir, ex = _job(vm_run, "loss")
+    assert ex["plant"] == 0, ex
+    an = track.analyse_track_can(run_dir, REALISM_K)
+    ref = navctl.track(law="exponential", K=REALISM_K, iterations=REALISM_ITERATIONS)
+    assert _hexes(an["mse"]) == _hexes(ref.mse)
+    pc = ex["plant_counts"]
+    assert pc["answers_dropped"] > 0 and pc["answers_corrupted"] > 0, pc
+    port, cnt = _can_counters(run_dir)
+    assert cnt["resends"] > 0 and cnt["duplicates"] > 0  # (a drop whose duplicate went out: none)
+    assert port["crc_errors"] == pc["answers_corrupted"] == cnt["malformed"]
+
+
+def test_robot_realism_over_can_equals_in_process(vm_run, bindir):
+    """The robot plant's realism options over CAN: the path and metrics of navctl.Planner.plan
+    with the same options and seed (sil/sim/plan_run.c, the twin of the LCM robot plant)."""
+    import navctl
+    from sil import plan
+    run_dir, ex = _job(vm_run, "realism_plan")
+    m = plan.finish_plan(vm_run[3]["_realism_plan_ctx"], run_dir, bindir, ex, None)
+    ref = navctl.Planner(PLAN_SCENARIO).plan(PLAN_METHOD, **PLAN_REALISM)
+    assert m["status"] == ref["status"] and m["iterations"] == ref["iterations"]
+    assert [_hexes(p) for p in m["path"]] == [_hexes(p) for p in ref["path"].tolist()]
+    for k in ("length", "min_dist", "Q"):
+        assert float(m[k]).hex() == float(ref[k]).hex(), k
+    plain = navctl.Planner(PLAN_SCENARIO).plan(PLAN_METHOD)
+    assert m["path"] != plain["path"].tolist()
 
 
 @pytest.mark.usefixtures("need_netns")  # the LCM reference run
