@@ -42,7 +42,7 @@ from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
 from sil.report import plots_nav
 from sil.report.nav import build_nav_section
-from sil.transport import lcm_bus
+from sil.transport import can_batch, lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
 LAWS = ("conventional", "exponential")
@@ -352,7 +352,8 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
            "node_argv": node, "faults": {},
            "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
                      "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
-                     "params": exp["plant"], "experiment_id": exp_id}}
+                     "params": exp["plant"], "experiment_id": exp_id},
+           "node_timeout_s": can_batch.node_timeout_s(exp["K"] * exp["laps"])}
 
     def finish(result, error):
         node_rc, plant_rc, wall, error = runner.outcome(result, error)

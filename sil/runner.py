@@ -266,6 +266,8 @@ def run_can(runs: list, bin_dir, work_dir=None, rwdirs=(), ifname: str = IFNAME,
     if stop_signal():  # interrupted before: no boot, every run folder says so
         return [finish(None, f"interrupted by {stop_signal()} before the run started")
                 for _, finish in runs], {"boot_s": 0.0, "output": ""}
+    # the boot's guard covers its jobs' own (long runs scale theirs: can_batch.node_timeout_s)
+    timeout = max(timeout, 600.0 + sum(float(j.get("node_timeout_s", 600)) for j in jobs))
     r = can_batch.run_jobs(jobs, build_dir_of(bin_dir), work, rwdirs, ifname, timeout, use_vm)
     error = None
     if stop_signal():  # forwarded to the VM's (or the host batch's) process group: all gone

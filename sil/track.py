@@ -24,7 +24,7 @@ from sil import runner, safeio, track_pil  # track_pil uses this module's functi
 from sil.logs import candump
 from sil.logs.metrics import recompute_iterations
 from sil.plants.tracking import parse_ak
-from sil.transport import lcm_bus
+from sil.transport import can_batch, lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
 TRACKER_KEYS = {
@@ -344,7 +344,8 @@ def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
     job = {"name": name or run_dir.name, "kind": "track", "run_dir": str(run_dir),
            "node_argv": node, "faults": faults or {}, "inject": inject or [],
            "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
-                     "iterations": exp["iterations"], "experiment_id": exp_id}}
+                     "iterations": exp["iterations"], "experiment_id": exp_id},
+           "node_timeout_s": can_batch.node_timeout_s(exp["K"] * exp["iterations"])}
     if exp.get("plant_impl") == "c":
         job["plant_argv"] = [str(pathlib.Path(bin_dir) / "navctl-tracking-plant-can"),
                              "--ifname", ifname, "--a-k", exp["a_k"], "--plant", exp["plant"],

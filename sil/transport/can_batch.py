@@ -19,7 +19,7 @@ Job (a dict, JSON):
      "plant_argv": [...],     # instead of the Python plant: a plant program (the C twin
                               # navctl-tracking-plant-can), started first, waited for
 
-     "node_timeout_s": 600}
+     "node_timeout_s": 600}    # the hang guard (node_timeout_s(steps) for a long run)
 Each run folder receives node.out/.err (the node's output), node.candump (the node's own
 log), plant.candump, bus.candump (candump -L -d -r 8388608 IF: the capture of the bus, with
 candump's DROPCOUNT lines if its socket overflowed), plant.err (counts) and exit.json
@@ -100,6 +100,14 @@ def _plant(job: dict, bus, codec):
     radius = scn.planner["Po"] if p.get("sense_radius") is None else float(p["sense_radius"])
     return RobotCanPlant(bus, codec, Robot(scn, radius), p.get("experiment_id", ""),
                          int(p.get("step_us", 1000)))
+
+
+def node_timeout_s(steps: int) -> float:
+    """The wall-time guard on a job's node for a run of `steps` lockstep steps: 600 s plus 0.1 s
+    per step (ten steps a second: slower than software emulation under load ever went), so a
+    long run (a soak of 10^6 steps) is never cut short; a node that stops getting answers ends
+    itself much earlier (plant lost, exit 4)."""
+    return 600.0 + 0.1 * max(0, int(steps))
 
 
 def run_job(job: dict, ifname: str, codec) -> dict:
