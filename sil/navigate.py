@@ -53,8 +53,8 @@ from sil.logs.readers import read_plan_log
 from sil.plants import mecanum
 from sil.report import plots_nav
 from sil.report.nav import build_nav_section
+from sil.transport import can_batch, lcm_bus
 from sil.transport import faults as faults_mod
-from sil.transport import lcm_bus
 
 DEFAULT_EXPERIMENT = ROOT / "sil" / "experiments" / "navigate-U.json"
 LAWS = ("conventional", "exponential")
@@ -510,7 +510,8 @@ def can_run(exp: dict, scn, scen_path: pathlib.Path, law: str, run_dir: pathlib.
            "node_argv": node, "faults": {},
            "plant": {"scenario": str(scen_path), "overrides": {k: str(v) for k, v in exp["set"].items()},
                      "sense_radius": radius, "K": exp["K"], "laps": exp["laps"],
-                     "params": exp["plant"], "experiment_id": exp_id, "realism": realism_of(exp)}}
+                     "params": exp["plant"], "experiment_id": exp_id, "realism": realism_of(exp)},
+           "node_timeout_s": can_batch.node_timeout_s(exp["K"] * exp["laps"])}
     if exp.get("faults"):
         job["plant"]["answer_faults"] = dict(exp["faults"], seed=exp.get("seed", 0))
     if exp["plant_impl"] == "c":  # the C twin, started by can_batch as a program

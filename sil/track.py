@@ -25,8 +25,8 @@ from sil.logs import candump
 from sil.logs.metrics import recompute_iterations, recompute_iterations_m
 from sil.plants import family
 from sil.plants.tracking import parse_ak
+from sil.transport import can_batch, lcm_bus
 from sil.transport import faults as faults_mod
-from sil.transport import lcm_bus
 
 # key: (type, default); the experiment file's keys (unknown keys are an error)
 TRACKER_KEYS = {
@@ -465,7 +465,8 @@ def track_job(exp: dict, run_dir, bin_dir, ifname: str = runner.IFNAME,
            "node_argv": node, "faults": faults or {}, "inject": inject or [],
            "plant": {"a_k": exp["a_k"], "plant": exp["plant"], "K": exp["K"],
                      "iterations": exp["iterations"], "experiment_id": exp_id,
-                     "realism": realism_of(exp)}}
+                     "realism": realism_of(exp)},
+           "node_timeout_s": can_batch.node_timeout_s(exp["K"] * exp["iterations"])}
     if family.active(fam_of(exp)):  # the family's options, hashed by the plant (cfdl: none)
         job["plant"]["family"] = family.text_of(family.check(fam_of(exp)))
     if exp.get("faults"):  # the loss faults on the Python plant's answers (can_batch)
