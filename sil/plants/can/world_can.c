@@ -19,6 +19,7 @@
 #include "can_nav_frames.h"
 #include "can_plan_frames.h"
 #include "can_port.h"
+#include "can_seg.h"
 #include "navctl_can.h"
 
 typedef struct {
@@ -140,7 +141,9 @@ int world_can_main(int argc, char **argv, world_kind_t kind, const char *prog)
         return 2;
     }
     can_port_handle_signals();
-    if (can_port_open(&g.port, prog, o.ifname, CAN_ROLE_PLANT, o.log_path) != 0) {
+    can_profile_t profile = CAN_PROFILE_FD;
+    (void)can_profile_parse(o.can_profile, &profile); /* checked by world_cli_parse */
+    if (can_port_open_profile(&g.port, prog, o.ifname, CAN_ROLE_PLANT, o.log_path, profile) != 0) {
         world_plant_free(&g.w);
         return 5;
     }

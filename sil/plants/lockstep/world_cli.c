@@ -34,6 +34,7 @@ static int usage(const world_cli_t *o, FILE *f, int code)
     fprintf(f, "  --experiment-id ID           (default empty)\n");
     if (o->can)
         fprintf(f, "  --ifname NAME                CAN FD interface (default vcan0)\n"
+                   "  --can-profile fd|classic     CAN FD frames (default) or classic CAN parts\n"
                    "  --log FILE                   the plant's own candump -L log\n");
     else
         fprintf(f, "  --lcm-url URL                (default: LCM's, inside a private namespace only)\n"
@@ -70,6 +71,7 @@ int world_cli_parse(world_cli_t *o, world_kind_t kind, bool can, const char *pro
     o->K = 200;
     o->laps = 20;
     o->ifname = "vcan0";
+    o->can_profile = "fd";
     o->timeout_us = 10000000;
     o->start_timeout_us = 30000000;
     for (int i = 1; i < argc; ++i) {
@@ -115,6 +117,10 @@ int world_cli_parse(world_cli_t *o, world_kind_t kind, bool can, const char *pro
         else if (!can && strcmp(a, "--lcm-url") == 0) o->url = v;
         else if (!can && strcmp(a, "--bin") == 0) { /* the Python plant's: ignored */ }
         else if (can && strcmp(a, "--ifname") == 0) o->ifname = v;
+        else if (can && strcmp(a, "--can-profile") == 0) {
+            o->can_profile = v;
+            ok = strcmp(v, "fd") == 0 || strcmp(v, "classic") == 0;
+        }
         else if (strcmp(a, "--log") == 0) o->log_path = v;
         else if (strcmp(a, "--ready-file") == 0) o->ready_file = v;
         else if (strcmp(a, "--timeout-ms") == 0) { ok = parse_long(v, 1, 3600000L, &l); o->timeout_us = (int64_t)l * 1000; }

@@ -38,6 +38,7 @@ typedef struct {
     long K, laps;                /* mecanum: --K, --laps */
     const char *url;             /* --lcm-url (NULL: the default) */
     const char *ifname;          /* --ifname */
+    const char *can_profile;     /* --can-profile fd|classic (CAN; checked by the CAN process) */
     const char *log_path, *ready_file;
     int64_t timeout_us, start_timeout_us;
 } world_cli_t;
