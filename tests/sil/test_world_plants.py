@@ -73,6 +73,22 @@ def test_c_world_plant_options(bindir, prog, tmp_path):
     assert p.returncode == 5 and "refusing LCM" in p.stderr, p.stderr
 
 
+@pytest.mark.parametrize("prog", ["navctl-robot-plant-can", "navctl-mecanum-plant-can"])
+def test_c_world_can_plant_profile_option(bindir, prog):
+    """The CAN twins take --can-profile fd|classic (the port's classic parts, as the tracking
+    twin); another value exits 2 naming the option; the LCM twins do not have it."""
+    exe = str(bindir / prog)
+    p = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=10)
+    assert p.returncode == 0 and "--can-profile fd|classic" in p.stdout
+    p = subprocess.run([exe, str(ROOT / "sil/scenarios/U.json"), "--can-profile", "canopen"],
+                       capture_output=True, text=True, timeout=10)
+    assert p.returncode == 2 and "--can-profile" in p.stderr, p.stderr
+    lcm = str(bindir / prog[:-len("-can")])
+    p = subprocess.run([lcm, str(ROOT / "sil/scenarios/U.json"), "--can-profile", "classic"],
+                       capture_output=True, text=True, timeout=10)
+    assert p.returncode == 2 and "unknown option" in p.stderr, p.stderr
+
+
 def test_c_mecanum_plant_refuses_3d_and_bad_params(bindir):
     exe = str(bindir / "navctl-mecanum-plant")
     for argv, text in (([str(ROOT / "sil/scenarios/3D-1.json")], "2D"),
