@@ -41,7 +41,12 @@ void node_session_init(node_session_t *s, const node_session_config_t *cfg,
     const node_counters_t zero = { 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u };
     s->ops = ops;
     s->task = task;
-    s->cfg = *cfg;
+    /* member by member: a struct copy would carry the caller's padding bytes (undefined for a
+     * stack initializer), and callers compare the whole session state byte for byte */
+    s->cfg.config_hash = cfg->config_hash;
+    s->cfg.seq0 = cfg->seq0;
+    s->cfg.resend_us = cfg->resend_us;
+    s->cfg.timeout_us = cfg->timeout_us;
     s->phase = NODE_IDLE;
     s->seq = cfg->seq0;
     s->answered_any = false;

@@ -29,6 +29,7 @@ static mfacf_t F2;  /* the same, run in-process */
 static node_config_t config(mfac_law_t law, uint32_t K, uint32_t iterations, uint32_t seq0)
 {
     node_config_t c;
+    memset(&c, 0, sizeof c); /* every byte defined: the node keeps a copy that tests compare */
     mfac_config_default(&c.tracker);
     c.tracker.law = law;
     c.tracker.K = K;
@@ -815,7 +816,10 @@ static void test_family_m_channel_answers(void **st)
     assert_int_equal(safe->u.cmd_m.status, NODE_CMD_SAFE_DIVERGED);
     assert_int_equal(safe->u.cmd_m.m, 2u);
     for (uint32_t i = 0u; i < NODE_M_MAX; ++i) assert_true(safe->u.cmd_m.u[i] == 0.0);
-    /* refused configurations: nd untouched */
+    /* refused configurations: nd untouched (on a node just configured: after a run its stored
+     * messages hold union bytes no one wrote, which a byte comparison would read) */
+    memset(&N, 0, sizeof N);
+    assert_int_equal(node_configure_family(&N, &c, &fc, &F), NAVCTL_OK);
     memcpy(&N2, &N, sizeof N);
     fc.m = 5u;
     assert_int_equal(node_configure_family(&N, &c, &fc, &F), NAVCTL_E_P_M);
