@@ -74,9 +74,9 @@ static navctl_status_t fam_step_one(mfacf_t *t, uint32_t a0, const navctl_real_t
     return e;
 }
 
-static navctl_status_t fam_step(node_nav_t *nn, const navctl_real_t y[2],
-                                const navctl_real_t yd_next[2], navctl_real_t u_max,
-                                navctl_real_t u[2], uint8_t *saturated)
+static navctl_status_t nav_fam_step(node_nav_t *nn, const navctl_real_t y[2],
+                                    const navctl_real_t yd_next[2], navctl_real_t u_max,
+                                    navctl_real_t u[2], uint8_t *saturated)
 {
     if (node_nav_family_controllers(&nn->cfg) == 1u) {
         return fam_step_one(&nn->fam[0], 0u, y, yd_next, u_max, u, saturated);
@@ -106,4 +106,4 @@ static navctl_status_t fam_end_lap(node_nav_t *nn, const navctl_real_t y[2], nav
     return NAVCTL_OK;
 }
 
-const node_nav_ctrl_ops_t node_nav_family_ctrl = { fam_validate, fam_configure, fam_step, fam_end_lap };
+const node_nav_ctrl_ops_t node_nav_family_ctrl = { fam_validate, fam_configure, nav_fam_step, fam_end_lap };
