@@ -91,7 +91,10 @@ def test_duplicate_and_stale_answers_are_counted_and_ignored(bindir, tmp_path):
     assert res["mse"] == track_mse(bindir, "--iterations", "6")
     c = fl.final_counters(tmp_path, bindir)
     injected = (tmp_path / "inject.err").read_text()
-    assert c.duplicates >= 100 and c.stale >= 100, (c, injected)
+    # every copy counted and ignored: a duplicate that arrives after the node's next request is
+    # an older sequence number by then and counts as stale (which of the two depends on the
+    # timing of the three processes); the copies 3 answers back are always stale
+    assert c.duplicates + c.stale >= 200 and c.stale >= 100, (c, injected)
     assert c.unexpected == 0 and c.malformed == 0 and c.timeouts == 0
     assert c.exit_code == 0
     assert fl.safe_commands(tmp_path, bindir) == []  # nothing went wrong: no safe command
