@@ -190,6 +190,7 @@ def main(argv) -> int:
     bin_dir = pathlib.Path(args.bin).resolve() if args.bin else lcm_bus.default_bin_dir()
     run_dir = pathlib.Path(args.out or tempfile.mkdtemp(prefix="navctl-soak-")).resolve()
     if args.transport == "can" and not vm.inside_can_vm() and not can_batch.host_has_vcan():
+        runner.handle_stop_signals()  # INT, TERM, HUP: to the VM's process group, exit 5
         return in_vm(argv, run_dir, bin_dir, args.timeout_s)
     if args.transport == "lcm" and runner.enter_namespace("soak") is not None:
         return 5
@@ -278,6 +279,9 @@ def in_vm(argv: list, run_dir: pathlib.Path, bin_dir: pathlib.Path, timeout_s: f
         sys.stderr.write(f"soak: {exc}\n")
         return 5
     sys.stdout.write(r.output)
+    if runner.stop_signal():  # forwarded to the VM's process group: all gone
+        sys.stderr.write(f"soak: interrupted by {runner.stop_signal()}\n")
+        return 5
     if r.timed_out:
         sys.stderr.write(f"soak: the CAN VM timed out after {r.seconds:.0f} s\n")
         return 5

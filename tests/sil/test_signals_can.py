@@ -70,6 +70,33 @@ def test_signal_to_a_can_run_stops_the_vm_group(bindir, root, tmp_path, sig, cmd
     assert not os.path.exists(out / "exit.json")
 
 
+def test_signal_to_a_can_soak_stops_the_vm_group(bindir, root, tmp_path):
+    """tools.soak --transport can runs the whole soak in the CAN VM: a SIGTERM to it goes to the
+    VM's process group (the stand-in's qemu, which ignores it, is killed), exit 5, no survivor."""
+    out = tmp_path / "soak"
+    out.mkdir()
+    vng = tmp_path / "vng"
+    vng.write_text(FAKE_VNG)
+    vng.chmod(0o755)
+    env = env_for(bindir)
+    env.update(NAVCTL_VNG=str(vng), FAKE_VM_MARK=str(out), PYTHON=sys.executable)
+    p = subprocess.Popen([sys.executable, "-m", "tools.soak", "--transport", "can", "--steps",
+                          "1000", "--K", "500", "--out", str(out)], cwd=root, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_for(lambda: (out / "qemu.started").is_file() or p.poll() is not None, 60), \
+            "the stand-in VM did not start"
+        assert p.poll() is None, p.communicate()
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    no_traceback(p, err)
+    assert p.returncode == 5 and "interrupted by SIGTERM" in err, (p.returncode, err[-2000:])
+    assert wait_for(lambda: not survivors(out), 5), survivors(out)
+
+
 def _stopped_process(folder) -> bool:
     """True while a process whose command line names folder is stopped (state T)."""
     for pid in os.listdir("/proc"):
